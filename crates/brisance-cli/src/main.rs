@@ -1,0 +1,220 @@
+//! `brisance`: run, resume, validate and benchmark blast cases.
+
+use anyhow::{anyhow, Context, Result};
+use brisance::output::{self, Writer};
+use brisance::solver::Progress;
+use brisance::{Overrides, Simulation};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::time::Instant;
+
+mod bench;
+
+#[derive(Parser)]
+#[command(
+    name = "brisance",
+    version,
+    about = "Particle blast simulation: CPM and PBM gas particles"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file into a results folder.
+    Run {
+        case: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no start-up listing.
+        #[arg(long)]
+        quiet: bool,
+        /// Override a case value by its dotted path, e.g. --set gas.model=cpm (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Multiply every gas particle count by this factor.
+        #[arg(long)]
+        resolution: Option<f64>,
+        /// Write checkpoint.bin into the results folder every T seconds of simulated time.
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+        /// Write into a results folder that is not empty.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Continue a run from the checkpoint in its results folder.
+    Resume {
+        dir: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Check a case file and print it with every default filled in.
+    Validate {
+        case: PathBuf,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        resolution: Option<f64>,
+    },
+    /// Benchmarks (`brisance bench gas`).
+    Bench {
+        #[command(subcommand)]
+        which: bench::Which,
+    },
+}
+
+fn threads(n: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = n {
+        b = b.num_threads(n);
+    }
+    Ok(b.build()?)
+}
+
+fn progress_bar(quiet: bool, end: f64) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(1_000_000);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{bar:30.cyan/blue} {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]",
+        )
+        .unwrap()
+        .progress_chars("=> "),
+    );
+    pb.set_message(format!("t = 0 / {end:.3e} s"));
+    pb
+}
+
+fn drive(sim: &mut Simulation, quiet: bool) -> Result<()> {
+    let pb = progress_bar(quiet, sim.end_time());
+    let mut last = Instant::now();
+    let mut cb = |p: &Progress| {
+        if last.elapsed().as_millis() >= 100 || p.t >= p.end_time {
+            last = Instant::now();
+            pb.set_position((p.t / p.end_time * 1e6) as u64);
+            pb.set_message(format!(
+                "t = {:.4e} s, step {}, {} particles",
+                p.t, p.step, p.particles
+            ));
+        }
+    };
+    let r = sim.run(&mut cb);
+    pb.finish_and_clear();
+    r.map_err(|e| anyhow!("{e}"))?;
+    if !quiet {
+        print_end(sim);
+    }
+    Ok(())
+}
+
+fn print_end(sim: &Simulation) {
+    let s = &sim.state;
+    if let Some(f) = s.last_front {
+        println!(
+            "front at t = {:.4e} s: radius {:.3} m, peak air density {:.3} kg/m^3 at {:.3} m, 99% explosive mass within {:.3} m",
+            s.t, f.radius, f.peak_air_density, f.peak_air_density_radius, f.he_99_radius
+        );
+    }
+    println!(
+        "energy ledger: largest relative residual {:.2e}",
+        s.max_ledger_residual
+    );
+    print!("{}", output::timing_report(s));
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            case,
+            out,
+            threads: nt,
+            quiet,
+            set,
+            resolution,
+            checkpoint_every,
+            force,
+        } => {
+            let ov = Overrides { set, resolution };
+            let c = match brisance::load_file(&case, &ov) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    std::process::exit(2);
+                }
+            };
+            let pool = threads(nt)?;
+            pool.install(|| -> Result<()> {
+                let mut sim = Simulation::new(&c).map_err(|e| anyhow!("{e}"))?;
+                if !quiet {
+                    print!(
+                        "{}",
+                        output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
+                    );
+                    println!("# running on {} threads", rayon::current_num_threads());
+                }
+                sim.writer = Some(Writer::create(&out, &sim.model, force).map_err(|e| anyhow!(e))?);
+                sim.checkpoint_every = checkpoint_every;
+                drive(&mut sim, quiet)
+            })
+        }
+        Command::Resume {
+            dir,
+            threads: nt,
+            quiet,
+            checkpoint_every,
+        } => {
+            let (case, state) = output::read_checkpoint(&dir).map_err(|e| anyhow!(e))?;
+            let pool = threads(nt)?;
+            pool.install(|| -> Result<()> {
+                let mut sim =
+                    Simulation::from_checkpoint(&case, state).map_err(|e| anyhow!("{e}"))?;
+                sim.writer =
+                    Some(Writer::reopen(&dir, &sim.model, &sim.state).map_err(|e| anyhow!(e))?);
+                sim.checkpoint_every = checkpoint_every;
+                if !quiet {
+                    println!(
+                        "# resuming {} at t = {:.6e} s, step {}",
+                        dir.display(),
+                        sim.state.t,
+                        sim.state.step
+                    );
+                }
+                drive(&mut sim, quiet)
+            })
+        }
+        Command::Validate {
+            case,
+            set,
+            resolution,
+        } => {
+            let c = match brisance::load_file(&case, &Overrides { set, resolution }) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    std::process::exit(2);
+                }
+            };
+            let sim = Simulation::new(&c).map_err(|e| anyhow!("{e}"))?;
+            print!(
+                "{}",
+                output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
+            );
+            println!("# {}: valid", case.display());
+            Ok(())
+        }
+        Command::Bench { which } => bench::run(which).context("benchmark"),
+    }
+}

@@ -1,0 +1,393 @@
+//! Gas-gas collisions: partners are chosen within collision cells (no-time-counter
+//! selection, Bird 1994), scattered elastically and isotropically in the centre-of-mass
+//! frame (hard spheres), then the translational-spin exchange of the chosen rule is
+//! applied. Products keep their co-volume through the consistent-Boltzmann displacement
+//! (Alexander, Garcia & Alder 1995) with an Enskog factor that targets Noble-Abel.
+//! Why this design and what it was measured against: docs/gas-model.md.
+
+use super::Species;
+use crate::case::{CpmFrame, ExchangeModel};
+use crate::geometry::Vec3;
+use crate::rng::Rng;
+use rand::Rng as _;
+use rand_distr::{Distribution, Gamma};
+
+/// The translational-spin exchange rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exchange {
+    /// PBM: serial Larsen-Borgnakke in the centre-of-mass frame, relaxation number Z.
+    LarsenBorgnakke { inverse_z: f64 },
+    /// CPM-A: each partner's laboratory energy re-split to its equilibrium fraction xi.
+    CpmParticle,
+    /// CPM-B: the pair's relative + spin energy re-split to the equilibrium means.
+    CpmPair,
+}
+
+impl Exchange {
+    pub fn from_case(model: ExchangeModel, frame: CpmFrame, z: f64) -> Exchange {
+        match (model, frame) {
+            (ExchangeModel::Pbm, _) => Exchange::LarsenBorgnakke { inverse_z: 1.0 / z },
+            (ExchangeModel::Cpm, CpmFrame::Particle) => Exchange::CpmParticle,
+            (ExchangeModel::Cpm, CpmFrame::Pair) => Exchange::CpmPair,
+        }
+    }
+}
+
+/// Everything a cell's collisions need that is the same for all cells in a step.
+pub struct CollisionRules<'a> {
+    pub species: &'a [Species],
+    /// Gamma(f_s/2) samplers per species (None for monatomic species).
+    pub spin_gamma: Vec<Option<Gamma<f64>>>,
+    pub gamma2: Gamma<f64>,
+    pub exchange: Exchange,
+    pub dt: f64,
+    pub cell_volume: f64,
+    pub cell_size: Vec3,
+    pub subcell_target: usize,
+}
+
+impl<'a> CollisionRules<'a> {
+    pub fn new(
+        species: &'a [Species],
+        exchange: Exchange,
+        dt: f64,
+        cell_size: Vec3,
+        subcell_target: usize,
+    ) -> Self {
+        CollisionRules {
+            species,
+            spin_gamma: species
+                .iter()
+                .map(|s| (s.spin_dof > 0.0).then(|| Gamma::new(0.5 * s.spin_dof, 1.0).unwrap()))
+                .collect(),
+            gamma2: Gamma::new(2.0, 1.0).unwrap(),
+            exchange,
+            dt,
+            cell_volume: cell_size[0] * cell_size[1] * cell_size[2],
+            cell_size,
+            subcell_target,
+        }
+    }
+}
+
+/// Mutable view of the particles of one or more consecutive cells.
+pub struct CellParticles<'p> {
+    pub pos: &'p mut [Vec3],
+    pub vel: &'p mut [Vec3],
+    pub spin: &'p mut [f64],
+    pub species: &'p [u8],
+}
+
+/// Reusable buffers of a worker (no allocation in the step loop).
+#[derive(Default)]
+pub struct Scratch {
+    order: Vec<u32>,
+    sub: Vec<u32>,
+    counts: Vec<u32>,
+}
+
+#[derive(Default, Clone, Copy)]
+pub struct CellTally {
+    pub collisions: u64,
+    pub candidates: u64,
+}
+
+#[inline]
+fn random_unit(rng: &mut Rng) -> Vec3 {
+    let z: f64 = 2.0 * rng.gen::<f64>() - 1.0;
+    let phi: f64 = std::f64::consts::TAU * rng.gen::<f64>();
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    [r * phi.cos(), r * phi.sin(), z]
+}
+
+/// Collide the particles of one cell with lower corner `origin`. `admissible` says whether
+/// a displaced position is still inside the gas (the displacement is skipped otherwise).
+pub fn collide_cell(
+    rules: &CollisionRules,
+    p: &mut CellParticles,
+    origin: Vec3,
+    rng: &mut Rng,
+    scratch: &mut Scratch,
+    admissible: &dyn Fn(Vec3) -> bool,
+) -> CellTally {
+    let n = p.pos.len();
+    let mut tally = CellTally::default();
+    if n < 2 {
+        return tally;
+    }
+    // Enskog factors from the species densities of the whole cell (smoother than sub-cells).
+    let mut chi = [1.0f64; 8];
+    let ns = rules.species.len().min(8);
+    let mut counts = [0u32; 8];
+    for &s in p.species.iter() {
+        if (s as usize) < ns {
+            counts[s as usize] += 1;
+        }
+    }
+    for k in 0..ns {
+        let sp = &rules.species[k];
+        if sp.co_volume > 0.0 {
+            chi[k] = sp.enskog_factor(counts[k] as f64 * sp.mass / rules.cell_volume);
+        }
+    }
+
+    // Sub-cells: split a crowded cell so that partners are near neighbours.
+    let k = if n > rules.subcell_target {
+        ((n as f64 / rules.subcell_target as f64).cbrt().ceil() as usize).max(1)
+    } else {
+        1
+    };
+    scratch.order.clear();
+    if k == 1 {
+        scratch.order.extend(0..n as u32);
+        tally = collide_group(
+            rules,
+            p,
+            &scratch.order,
+            rules.cell_volume,
+            &chi,
+            rng,
+            admissible,
+        );
+        return tally;
+    }
+    let nsub = k * k * k;
+    scratch.sub.clear();
+    scratch.counts.clear();
+    scratch.counts.resize(nsub + 1, 0);
+    let inv = [
+        k as f64 / rules.cell_size[0],
+        k as f64 / rules.cell_size[1],
+        k as f64 / rules.cell_size[2],
+    ];
+    for x in p.pos.iter() {
+        let mut idx = [0usize; 3];
+        for a in 0..3 {
+            idx[a] = (((x[a] - origin[a]) * inv[a]) as isize).clamp(0, k as isize - 1) as usize;
+        }
+        let s = (idx[2] * k + idx[1]) * k + idx[0];
+        scratch.sub.push(s as u32);
+        scratch.counts[s + 1] += 1;
+    }
+    for s in 0..nsub {
+        scratch.counts[s + 1] += scratch.counts[s];
+    }
+    scratch.order.resize(n, 0);
+    {
+        let mut fill = scratch.counts.clone();
+        for (i, &s) in scratch.sub.iter().enumerate() {
+            scratch.order[fill[s as usize] as usize] = i as u32;
+            fill[s as usize] += 1;
+        }
+    }
+    let vsub = rules.cell_volume / nsub as f64;
+    for s in 0..nsub {
+        let (a, b) = (scratch.counts[s] as usize, scratch.counts[s + 1] as usize);
+        if b - a >= 2 {
+            let t = collide_group(rules, p, &scratch.order[a..b], vsub, &chi, rng, admissible);
+            tally.collisions += t.collisions;
+            tally.candidates += t.candidates;
+        }
+    }
+    tally
+}
+
+/// No-time-counter collisions among the particles `idx` sharing the volume `volume`.
+fn collide_group(
+    rules: &CollisionRules,
+    p: &mut CellParticles,
+    idx: &[u32],
+    volume: f64,
+    chi: &[f64; 8],
+    rng: &mut Rng,
+    admissible: &dyn Fn(Vec3) -> bool,
+) -> CellTally {
+    let n = idx.len();
+    // Upper bound of sigma * g * chi over the pairs present: g <= 2 max|v - u_mean|.
+    let mut mean = [0.0; 3];
+    let mut dmax = 0.0f64;
+    let mut chimax = 1.0f64;
+    for &i in idx {
+        let v = p.vel[i as usize];
+        mean = [mean[0] + v[0], mean[1] + v[1], mean[2] + v[2]];
+        let s = p.species[i as usize] as usize;
+        dmax = dmax.max(rules.species[s].diameter);
+        chimax = chimax.max(chi[s.min(7)]);
+    }
+    let inv_n = 1.0 / n as f64;
+    mean = [mean[0] * inv_n, mean[1] * inv_n, mean[2] * inv_n];
+    let mut c2 = 0.0f64;
+    for &i in idx {
+        let v = p.vel[i as usize];
+        let d = [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]];
+        c2 = c2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    }
+    let gmax = 2.0 * c2.sqrt();
+    let sigma_max = std::f64::consts::PI * dmax * dmax;
+    let w = sigma_max * gmax * chimax;
+    let mut tally = CellTally::default();
+    if w <= 0.0 {
+        return tally;
+    }
+    let expected = 0.5 * n as f64 * (n as f64 - 1.0) * w * rules.dt / volume;
+    let ncand = (expected + rng.gen::<f64>()) as u64;
+    tally.candidates = ncand;
+    for _ in 0..ncand {
+        let a = rng.gen_range(0..n);
+        let mut b = rng.gen_range(0..n - 1);
+        if b >= a {
+            b += 1;
+        }
+        let (i, j) = (idx[a] as usize, idx[b] as usize);
+        let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+        let vi = p.vel[i];
+        let vj = p.vel[j];
+        let g = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+        let gmag = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        let d = 0.5 * (rules.species[si].diameter + rules.species[sj].diameter);
+        let same_dense = si == sj && rules.species[si].co_volume > 0.0;
+        let chi_ij = if same_dense { chi[si.min(7)] } else { 1.0 };
+        let rate = std::f64::consts::PI * d * d * gmag * chi_ij;
+        if rng.gen::<f64>() * w >= rate {
+            continue;
+        }
+        tally.collisions += 1;
+        collide_pair(rules, p, i, j, g, gmag, rng);
+        if same_dense {
+            displace(rules, p, i, j, g, admissible);
+        }
+    }
+    tally
+}
+
+/// Elastic isotropic scattering followed by the exchange rule. Conserves momentum and
+/// energy exactly (CPM-A conserves each particle's energy but not momentum).
+#[inline]
+fn collide_pair(
+    rules: &CollisionRules,
+    p: &mut CellParticles,
+    i: usize,
+    j: usize,
+    g: Vec3,
+    gmag: f64,
+    rng: &mut Rng,
+) {
+    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+    let (spi, spj) = (&rules.species[si], &rules.species[sj]);
+    let (mi, mj) = (spi.mass, spj.mass);
+    let m = mi + mj;
+    let mu = mi * mj / m;
+    let vi = p.vel[i];
+    let vj = p.vel[j];
+    let vcm = [
+        (mi * vi[0] + mj * vj[0]) / m,
+        (mi * vi[1] + mj * vj[1]) / m,
+        (mi * vi[2] + mj * vj[2]) / m,
+    ];
+    let dir = random_unit(rng);
+    let mut gnew = gmag;
+    match rules.exchange {
+        Exchange::LarsenBorgnakke { inverse_z } => {
+            let mut ed = 0.5 * mu * gmag * gmag;
+            let first_i = rng.gen::<bool>();
+            for &k in if first_i { &[0usize, 1] } else { &[1usize, 0] } {
+                let (idx, s) = if k == 0 { (i, si) } else { (j, sj) };
+                let Some(gs) = &rules.spin_gamma[s] else {
+                    continue;
+                };
+                if inverse_z < 1.0 && rng.gen::<f64>() >= inverse_z {
+                    continue;
+                }
+                ed += p.spin[idx];
+                let x = gs.sample(rng);
+                let y = rules.gamma2.sample(rng);
+                let e_spin = ed * x / (x + y);
+                p.spin[idx] = e_spin;
+                ed -= e_spin;
+            }
+            gnew = (2.0 * ed.max(0.0) / mu).sqrt();
+        }
+        Exchange::CpmPair => {
+            let fsum = spi.spin_dof + spj.spin_dof;
+            if fsum > 0.0 {
+                let ec = 0.5 * mu * gmag * gmag + p.spin[i] + p.spin[j];
+                let alpha = 2.0 / (2.0 + 0.5 * fsum);
+                let er = alpha * ec;
+                p.spin[i] = spi.spin_dof / fsum * (1.0 - alpha) * ec;
+                p.spin[j] = spj.spin_dof / fsum * (1.0 - alpha) * ec;
+                gnew = (2.0 * er / mu).sqrt();
+            }
+        }
+        Exchange::CpmParticle => {}
+    }
+    let gp = [dir[0] * gnew, dir[1] * gnew, dir[2] * gnew];
+    p.vel[i] = [
+        vcm[0] + mj / m * gp[0],
+        vcm[1] + mj / m * gp[1],
+        vcm[2] + mj / m * gp[2],
+    ];
+    p.vel[j] = [
+        vcm[0] - mi / m * gp[0],
+        vcm[1] - mi / m * gp[1],
+        vcm[2] - mi / m * gp[2],
+    ];
+    if rules.exchange == Exchange::CpmParticle {
+        for (idx, sp) in [(i, spi), (j, spj)] {
+            let v = p.vel[idx];
+            let et = 0.5 * sp.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+            let eps = et + p.spin[idx];
+            let target = sp.xi * eps;
+            p.spin[idx] = eps - target;
+            if et > 0.0 {
+                let f = (target / et).sqrt();
+                p.vel[idx] = [v[0] * f, v[1] * f, v[2] * f];
+            } else {
+                let u = random_unit(rng);
+                let s = (2.0 * target / sp.mass).sqrt();
+                p.vel[idx] = [u[0] * s, u[1] * s, u[2] * s];
+            }
+        }
+    }
+    let _ = g;
+}
+
+/// Consistent-Boltzmann displacement: move each partner by the collision diameter along
+/// the change of its own velocity, so that the momentum flux of the jump equals the
+/// collisional virial of hard spheres of that diameter (sigma m g_n per collision for equal
+/// masses: the jumps carry the partners' post-collision momenta, whose difference projected
+/// on the apse line is g_n, so each must jump the full diameter). This adds the co-volume
+/// pressure without geometric contact detection.
+#[inline]
+fn displace(
+    rules: &CollisionRules,
+    p: &mut CellParticles,
+    i: usize,
+    j: usize,
+    g_before: Vec3,
+    admissible: &dyn Fn(Vec3) -> bool,
+) {
+    let vi = p.vel[i];
+    let vj = p.vel[j];
+    let g_after = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+    let dg = [
+        g_after[0] - g_before[0],
+        g_after[1] - g_before[1],
+        g_after[2] - g_before[2],
+    ];
+    let l = (dg[0] * dg[0] + dg[1] * dg[1] + dg[2] * dg[2]).sqrt();
+    if l == 0.0 {
+        return;
+    }
+    let (si, sj) = (p.species[i] as usize, p.species[j] as usize);
+    let (mi, mj) = (rules.species[si].mass, rules.species[sj].mass);
+    let a = 0.5 * (rules.species[si].displacement + rules.species[sj].displacement) / l;
+    let (fi, fj) = (2.0 * a * mj / (mi + mj), 2.0 * a * mi / (mi + mj));
+    let xi = p.pos[i];
+    let xj = p.pos[j];
+    let ni = [xi[0] + fi * dg[0], xi[1] + fi * dg[1], xi[2] + fi * dg[2]];
+    let nj = [xj[0] - fj * dg[0], xj[1] - fj * dg[1], xj[2] - fj * dg[2]];
+    if admissible(ni) && admissible(nj) {
+        p.pos[i] = ni;
+        p.pos[j] = nj;
+    }
+}

@@ -1,0 +1,121 @@
+//! The one spatial grid of the model: uniform cells over the particle domain. Gas
+//! particles are kept sorted in cell order (counting sort every step), so that a cell's
+//! particles are contiguous in memory; DEM spheres will use the same cells for contacts.
+
+use crate::gas::{Particles, REMOVED};
+use crate::geometry::Vec3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Grid {
+    pub origin: Vec3,
+    pub n: [usize; 3],
+    pub h: Vec3,
+}
+
+impl Grid {
+    /// Cells of edge close to `size` that tile the box `lo..hi` exactly.
+    pub fn new(lo: Vec3, hi: Vec3, size: f64) -> Grid {
+        let mut n = [1usize; 3];
+        let mut h = [0.0; 3];
+        for k in 0..3 {
+            let l = hi[k] - lo[k];
+            n[k] = ((l / size).round() as usize).max(1);
+            h[k] = l / n[k] as f64;
+        }
+        Grid { origin: lo, n, h }
+    }
+
+    pub fn cell_count(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+
+    pub fn cell_volume(&self) -> f64 {
+        self.h[0] * self.h[1] * self.h[2]
+    }
+
+    pub fn min_edge(&self) -> f64 {
+        self.h[0].min(self.h[1]).min(self.h[2])
+    }
+
+    #[inline]
+    pub fn cell_of(&self, x: Vec3) -> usize {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = ((x[k] - self.origin[k]) / self.h[k]) as isize;
+            c[k] = f.clamp(0, self.n[k] as isize - 1) as usize;
+        }
+        (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
+    }
+
+    /// Lower corner of cell `c`.
+    pub fn corner(&self, c: usize) -> Vec3 {
+        let i = c % self.n[0];
+        let j = (c / self.n[0]) % self.n[1];
+        let k = c / (self.n[0] * self.n[1]);
+        [
+            self.origin[0] + i as f64 * self.h[0],
+            self.origin[1] + j as f64 * self.h[1],
+            self.origin[2] + k as f64 * self.h[2],
+        ]
+    }
+}
+
+/// Buffers of the counting sort, reused every step.
+#[derive(Default)]
+pub struct CellSort {
+    pub cell: Vec<u32>,
+    /// `start[c]..start[c+1]` are the particles of cell `c` after the sort.
+    pub start: Vec<u32>,
+    spare: Particles,
+}
+
+impl CellSort {
+    /// Sort `p` by cell (stable, so the order is deterministic) and drop removed particles.
+    pub fn sort(&mut self, grid: &Grid, p: &mut Particles) {
+        use rayon::prelude::*;
+        let nc = grid.cell_count();
+        self.cell.resize(p.len(), 0);
+        self.cell
+            .par_iter_mut()
+            .zip(p.pos.par_iter())
+            .zip(p.species.par_iter())
+            .for_each(|((c, x), &s)| {
+                *c = if s == REMOVED {
+                    nc as u32
+                } else {
+                    grid.cell_of(*x) as u32
+                }
+            });
+        self.start.clear();
+        self.start.resize(nc + 2, 0);
+        for &c in &self.cell {
+            self.start[c as usize + 1] += 1;
+        }
+        for c in 0..=nc {
+            self.start[c + 1] += self.start[c];
+        }
+        let kept = self.start[nc] as usize;
+        let s = &mut self.spare;
+        s.pos.resize(kept, [0.0; 3]);
+        s.vel.resize(kept, [0.0; 3]);
+        s.spin.resize(kept, 0.0);
+        s.species.resize(kept, 0);
+        s.id.resize(kept, 0);
+        let mut fill: Vec<u32> = self.start[..nc].to_vec();
+        for (i, &c) in self.cell.iter().enumerate() {
+            if c as usize == nc {
+                continue;
+            }
+            let d = fill[c as usize] as usize;
+            fill[c as usize] += 1;
+            s.pos[d] = p.pos[i];
+            s.vel[d] = p.vel[i];
+            s.spin[d] = p.spin[i];
+            s.species[d] = p.species[i];
+            s.id[d] = p.id[i];
+        }
+        std::mem::swap(p, s);
+        self.start.truncate(nc + 1);
+    }
+}

@@ -1,0 +1,16 @@
+//! brisance: blast loading on structures with particle gas (CPM and PBM), DEM soil and
+//! explicit shells. This crate is the engine; the `brisance` command and the Python
+//! package are thin layers over it.
+
+pub mod case;
+pub mod gas;
+pub mod geometry;
+pub mod grid;
+pub mod output;
+pub mod rng;
+pub mod sense;
+pub mod solver;
+pub mod units;
+
+pub use case::{load_file, load_str, Case, CaseError, Overrides};
+pub use solver::{RunError, Simulation};

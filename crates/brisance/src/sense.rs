@@ -1,0 +1,207 @@
+//! Measurements: sensors (wall patches summing particle impacts) and the free-field
+//! shock-front tracker (validation.md section 3.3).
+
+use crate::case::FaceCondition;
+use crate::gas::{Particles, Pending, Species};
+use crate::geometry::{dot, sub, Vec3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SensorTarget {
+    /// Domain face 0..6 (x_min, x_max, y_min, ...).
+    Face(usize),
+    /// Index into the model's walls.
+    Wall(usize),
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SensorDef {
+    pub name: String,
+    pub target: SensorTarget,
+    pub patch: Option<(Vec3, f64)>,
+    /// Patch area, m^2.
+    pub area: f64,
+}
+
+impl SensorDef {
+    #[inline]
+    pub fn catches(&self, target: SensorTarget, hit: Vec3) -> bool {
+        self.target == target
+            && self.patch.map_or(true, |(c, r)| {
+                let d = sub(hit, c);
+                dot(d, d) <= r * r
+            })
+    }
+}
+
+/// Shock-front tracker on the air around a centre.
+///
+/// The air is binned in spherical shells of width `shell_width`. In each shell the air
+/// partial pressure is the kinetic estimator `sum m |v - u_r r_hat|^2 / (3 V)`, relative to
+/// the shell's mean radial air velocity `u_r` (air is ideal here, so there is no virial
+/// term). The front is the largest shell radius where that pressure is at least
+/// `threshold` times ambient. Shell volumes are those of the shell parts inside the domain,
+/// measured once with a fixed set of directions; shells reaching beyond the nearest face
+/// that is not a mirror through the centre are ignored.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FrontTracker {
+    pub center: Vec3,
+    pub shell_width: f64,
+    pub threshold: f64,
+    pub ambient_pressure: f64,
+    pub air_species: u8,
+    pub shell_volume: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct FrontReading {
+    pub radius: f64,
+    pub peak_air_density: f64,
+    pub peak_air_density_radius: f64,
+    pub peak_air_pressure: f64,
+    pub he_99_radius: f64,
+}
+
+impl FrontTracker {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        center: Vec3,
+        w: f64,
+        threshold: f64,
+        p0: f64,
+        air: u8,
+        lo: Vec3,
+        hi: Vec3,
+        faces: &[FaceCondition; 6],
+    ) -> Self {
+        // usable radius: distance to the nearest face that does not pass through the centre
+        let mut rmax = f64::INFINITY;
+        for k in 0..3 {
+            for (side, b) in [(0, lo[k]), (1, hi[k])] {
+                let dist = (center[k] - b).abs();
+                let mirror = faces[2 * k + side] != FaceCondition::Free && dist < 1e-12;
+                if !mirror {
+                    rmax = rmax.min(dist);
+                }
+            }
+        }
+        let nshell = ((rmax / w).floor() as usize).max(1);
+        // fraction of each shell inside the domain from a Fibonacci set of directions
+        const NDIR: usize = 20_000;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let dirs: Vec<Vec3> = (0..NDIR)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / NDIR as f64;
+                let r = (1.0 - z * z).sqrt();
+                let phi = golden * i as f64;
+                [r * phi.cos(), r * phi.sin(), z]
+            })
+            .collect();
+        let shell_volume = (0..nshell)
+            .map(|s| {
+                let (r0, r1) = (s as f64 * w, (s + 1) as f64 * w);
+                let rm = 0.5 * (r0 + r1);
+                let inside = dirs
+                    .iter()
+                    .filter(|d| {
+                        (0..3).all(|k| {
+                            let x = center[k] + rm * d[k];
+                            x >= lo[k] && x <= hi[k]
+                        })
+                    })
+                    .count();
+                inside as f64 / NDIR as f64 * 4.0 / 3.0
+                    * std::f64::consts::PI
+                    * (r1.powi(3) - r0.powi(3))
+            })
+            .collect();
+        FrontTracker {
+            center,
+            shell_width: w,
+            threshold,
+            ambient_pressure: p0,
+            air_species: air,
+            shell_volume,
+        }
+    }
+
+    pub fn measure(
+        &self,
+        p: &Particles,
+        pending: &[Pending],
+        species: &[Species],
+        removed_he_mass: f64,
+    ) -> FrontReading {
+        let ns = self.shell_volume.len();
+        let mut mass = vec![0.0; ns];
+        let mut mom_r = vec![0.0; ns];
+        let mut sum_v2 = vec![0.0; ns];
+        let mut he: Vec<(f64, f64)> = Vec::with_capacity(pending.len() + p.len() / 4);
+        let mut he_total = removed_he_mass;
+        for i in 0..p.len() {
+            let s = p.species[i];
+            if s as usize >= species.len() {
+                continue;
+            }
+            let d = sub(p.pos[i], self.center);
+            let r = dot(d, d).sqrt();
+            let m = species[s as usize].mass;
+            if s == self.air_species {
+                let b = (r / self.shell_width) as usize;
+                if b < ns && r > 0.0 {
+                    let v = p.vel[i];
+                    let vr = dot(v, d) / r;
+                    mass[b] += m;
+                    mom_r[b] += m * vr;
+                    sum_v2[b] += m * dot(v, v);
+                }
+            } else {
+                he.push((r, m));
+                he_total += m;
+            }
+        }
+        for q in pending {
+            let d = sub(q.pos, self.center);
+            let m = species[q.species as usize].mass;
+            he.push((dot(d, d).sqrt(), m));
+            he_total += m;
+        }
+        // pressure relative to the mean radial velocity: sum m|v|^2 - M u_r^2 with u_r = P/M
+        let mut reading = FrontReading::default();
+        let mut front_bin = None;
+        let mut pressure = vec![0.0; ns];
+        for b in 0..ns {
+            if mass[b] > 0.0 {
+                let thermal = sum_v2[b] - mom_r[b] * mom_r[b] / mass[b];
+                pressure[b] = thermal / (3.0 * self.shell_volume[b]);
+            }
+            if pressure[b] >= self.threshold * self.ambient_pressure {
+                front_bin = Some(b);
+            }
+        }
+        if let Some(fb) = front_bin {
+            reading.radius = (fb as f64 + 0.5) * self.shell_width;
+            for b in 0..=fb {
+                let rho = mass[b] / self.shell_volume[b];
+                if rho > reading.peak_air_density {
+                    reading.peak_air_density = rho;
+                    reading.peak_air_density_radius = (b as f64 + 0.5) * self.shell_width;
+                }
+                reading.peak_air_pressure = reading.peak_air_pressure.max(pressure[b]);
+            }
+        }
+        // radius holding 99% of the explosive mass (mass that left the domain counts outside)
+        he.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let target = 0.99 * he_total;
+        let mut acc = 0.0;
+        reading.he_99_radius = f64::INFINITY;
+        for (r, m) in he {
+            acc += m;
+            if acc >= target {
+                reading.he_99_radius = r;
+                break;
+            }
+        }
+        reading
+    }
+}

@@ -1,0 +1,347 @@
+//! From a validated case to the model: species, particles, walls, sensors, grid.
+
+use crate::case::{fraction_in_domain, Auto, Case, Count, FaceCondition, FACE_NAMES};
+use crate::gas::collide::Exchange;
+use crate::gas::seed::{seed_air, seed_charge};
+use crate::gas::{Particles, Pending, Species};
+use crate::geometry::{on_gas_side, GasSide, Shape, Vec3};
+use crate::grid::Grid;
+use crate::sense::{FrontTracker, SensorDef, SensorTarget};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RigidWall {
+    pub name: String,
+    pub shape: Shape,
+    pub gas_side: GasSide,
+}
+
+/// Everything fixed for the run; rebuilt from the resolved case on resume.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub case: Case,
+    pub species: Vec<Species>,
+    pub exchange: Exchange,
+    pub domain_lo: Vec3,
+    pub domain_hi: Vec3,
+    pub faces: [FaceCondition; 6],
+    pub walls: Vec<RigidWall>,
+    pub sensors: Vec<SensorDef>,
+    pub grid: Grid,
+    pub front: Option<FrontTracker>,
+    /// Derived numbers shown in case.resolved.toml and summary.json.
+    pub derived: Derived,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Derived {
+    pub particle_mass_kg: f64,
+    pub n_explosive: u64,
+    pub n_air: u64,
+    pub air_volume_m3: f64,
+    pub air_energy: f64,
+    pub air_pressure: f64,
+    pub air_spacing_m: f64,
+    pub explosive_energy: f64,
+    pub cell_size_m: f64,
+    pub cells: [usize; 3],
+    pub species: Vec<(String, f64, f64)>,
+}
+
+/// The initial state that setup produces.
+pub struct Initial {
+    pub particles: Particles,
+    pub pending: Vec<Pending>,
+    pub air_energy: f64,
+}
+
+impl Model {
+    pub fn admissible(&self, x: Vec3) -> bool {
+        (0..3).all(|k| x[k] >= self.domain_lo[k] && x[k] <= self.domain_hi[k])
+            && self
+                .walls
+                .iter()
+                .all(|w| on_gas_side(&w.shape, w.gas_side, x))
+    }
+}
+
+pub fn build(case: &Case) -> Result<(Model, Initial), String> {
+    let d = &case.domain;
+    let faces = [
+        d.faces.x_min,
+        d.faces.x_max,
+        d.faces.y_min,
+        d.faces.y_max,
+        d.faces.z_min,
+        d.faces.z_max,
+    ];
+    let walls: Vec<RigidWall> = case
+        .walls
+        .iter()
+        .map(|w| RigidWall {
+            name: w.name.clone(),
+            shape: w.geometry.clone(),
+            gas_side: w.gas_side,
+        })
+        .collect();
+    let seed = case.run.seed;
+    let mut species: Vec<Species> = vec![];
+    let mut pending: Vec<Pending> = vec![];
+    let mut derived = Derived::default();
+    let mut particle_mass = 0.0;
+    let mut next_id: u32 = 0;
+    let in_gas = |x: Vec3| {
+        (0..3).all(|k| x[k] > d.min[k] && x[k] < d.max[k])
+            && walls.iter().all(|w| on_gas_side(&w.shape, w.gas_side, x))
+    };
+    let mut charge_volumes = vec![];
+    for (ci, c) in case.charges.iter().enumerate() {
+        let rho0 = c.density.unwrap();
+        let vol = c.geometry.volume() * fraction_in_domain(&c.geometry, d)?;
+        charge_volumes.push(vol);
+        let mut n = match c.n_particles {
+            Some(n) => n,
+            None => (rho0 * vol / particle_mass).round().max(2.0) as u64,
+        };
+        n += n % 2; // detonation activates antiparallel pairs
+        let mass = rho0 * vol / n as f64;
+        if ci == 0 {
+            particle_mass = mass;
+        }
+        let mut sp = Species::new(&c.name, false, mass, c.gamma.unwrap());
+        sp.set_co_volume(c.co_volume.unwrap(), rho0);
+        sp.activation_energy = mass * c.energy_density.unwrap() / rho0;
+        if sp.co_volume == 0.0 {
+            // an ideal explosive still needs a collision rate: hard spheres at the mean spacing
+            sp.diameter = 0.5 * (vol / n as f64).cbrt();
+        }
+        let (lo, hi) = clip_box(c.geometry.bounding_box(), d.min, d.max);
+        let si = species.len() as u8;
+        let mut pts = seed_charge(
+            seed,
+            ci as u64,
+            si,
+            &c.geometry,
+            n as usize,
+            &c.detonation.points,
+            c.detonation.time,
+            c.detonation_velocity.unwrap(),
+            lo,
+            hi,
+            &in_gas,
+            next_id,
+        )?;
+        next_id += n as u32;
+        pending.append(&mut pts);
+        derived.n_explosive += n;
+        derived.explosive_energy += c.energy_density.unwrap() * vol;
+        species.push(sp);
+    }
+    // activation order: antiparallel pairs of consecutive particles of one charge, by time
+    pending = interleave_by_time(pending);
+
+    let mut particles = Particles::default();
+    let mut air_energy = 0.0;
+    if let Some(a) = &case.air {
+        let rho = a.density.unwrap();
+        let e0 = a.energy_density.unwrap();
+        let region = a.region.clone().unwrap_or(Shape::Box {
+            min: d.min,
+            max: d.max,
+        });
+        let mut vol = region.volume() * fraction_in_domain(&region, d)?;
+        for v in &charge_volumes {
+            vol -= v;
+        }
+        for e in &a.exclude {
+            vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
+        }
+        for w in &walls {
+            if w.gas_side == GasSide::Outside && !matches!(w.shape, Shape::Plane { .. }) {
+                vol -= w.shape.volume() * fraction_in_domain(&w.shape, d).unwrap_or(1.0);
+            }
+        }
+        if vol <= 0.0 {
+            return Err(
+                "the air region has no volume left after the charges and exclusions".into(),
+            );
+        }
+        let n = match &a.n_particles {
+            Count::Number(n) => *n,
+            Count::Rule(_) => (rho * vol / particle_mass).round().max(1.0) as u64,
+        };
+        let mut sp = Species::new("air", true, rho * vol / n as f64, a.gamma.unwrap());
+        // Air is an ideal gas: no co-volume. Its collision diameter sets the mean free path
+        // lambda = 1/(sqrt(2) n sigma) to `air_mean_free_path` ambient spacings.
+        let n0 = n as f64 / vol;
+        let spacing = n0.powf(-1.0 / 3.0);
+        let lambda = case.gas.air_mean_free_path * spacing;
+        sp.diameter =
+            (1.0 / (std::f64::consts::SQRT_2 * std::f64::consts::PI * n0 * lambda)).sqrt();
+        air_energy = e0 * vol;
+        derived.n_air = n;
+        derived.air_volume_m3 = vol;
+        derived.air_energy = air_energy;
+        derived.air_pressure = (sp.gamma - 1.0) * e0;
+        derived.air_spacing_m = spacing;
+        let charges: Vec<Shape> = case.charges.iter().map(|c| c.geometry.clone()).collect();
+        let exclude = a.exclude.clone();
+        let reg = region.clone();
+        let accept = move |x: Vec3| {
+            reg.contains(x)
+                && in_gas(x)
+                && !charges.iter().any(|c| c.contains(x))
+                && !exclude.iter().any(|e| e.contains(x))
+        };
+        let (lo, hi) = clip_box(region.bounding_box(), d.min, d.max);
+        let si = species.len() as u8;
+        seed_air(
+            &mut particles,
+            seed,
+            si,
+            &sp,
+            n as usize,
+            air_energy,
+            lo,
+            hi,
+            &accept,
+            next_id,
+        )?;
+        species.push(sp);
+    }
+    if species.len() > 8 {
+        return Err("at most 7 charges and air are supported in one case".into());
+    }
+    derived.particle_mass_kg = if particle_mass > 0.0 {
+        particle_mass
+    } else {
+        species[0].mass
+    };
+    let total = derived.n_explosive + derived.n_air;
+    let vdom: f64 = (0..3).map(|k| d.max[k] - d.min[k]).product();
+    let h = match case.gas.cell_size {
+        Auto::Value(v) => v,
+        Auto::Word(_) => case.gas.cell_factor * (vdom / total as f64).cbrt(),
+    };
+    let grid = Grid::new(d.min, d.max, h);
+    derived.cell_size_m = grid.min_edge();
+    derived.cells = grid.n;
+    derived.species = species
+        .iter()
+        .map(|s| (s.name.clone(), s.mass, s.diameter))
+        .collect();
+
+    let mut sensors = vec![];
+    for s in &case.sensors {
+        let target = if let Some(face) = s.wall.strip_prefix("domain.") {
+            SensorTarget::Face(FACE_NAMES.iter().position(|f| *f == face).unwrap())
+        } else {
+            SensorTarget::Wall(walls.iter().position(|w| w.name == s.wall).unwrap())
+        };
+        let area = match (&s.patch, target) {
+            (Some(p), _) => std::f64::consts::PI * p.radius * p.radius,
+            (None, SensorTarget::Face(f)) => {
+                let k = f / 2;
+                (0..3)
+                    .filter(|&a| a != k)
+                    .map(|a| d.max[a] - d.min[a])
+                    .product()
+            }
+            (None, SensorTarget::Wall(w)) => walls[w].shape.surface_area(),
+        };
+        if !area.is_finite() {
+            return Err(format!(
+                "sensor `{}`: a plane wall needs a patch to have an area",
+                s.name
+            ));
+        }
+        sensors.push(SensorDef {
+            name: s.name.clone(),
+            target,
+            patch: s.patch.as_ref().map(|p| (p.center, p.radius)),
+            area,
+        });
+    }
+    let front = case.front.as_ref().map(|f| {
+        let center = f
+            .center
+            .unwrap_or_else(|| case.charges[0].detonation.points[0]);
+        let air = species.iter().position(|s| s.is_air).unwrap() as u8;
+        FrontTracker::new(
+            center,
+            f.shell_width,
+            f.threshold,
+            derived.air_pressure,
+            air,
+            d.min,
+            d.max,
+            &faces,
+        )
+    });
+    let exchange = Exchange::from_case(
+        case.gas.model,
+        case.gas.cpm_frame,
+        case.gas.relaxation_number,
+    );
+    let model = Model {
+        case: case.clone(),
+        species,
+        exchange,
+        domain_lo: d.min,
+        domain_hi: d.max,
+        faces,
+        walls,
+        sensors,
+        grid,
+        front,
+        derived,
+    };
+    Ok((
+        model,
+        Initial {
+            particles,
+            pending,
+            air_energy,
+        },
+    ))
+}
+
+/// Merge the per-charge activation queues (each sorted by time, pairs kept together)
+/// into one queue sorted by pair activation time.
+fn interleave_by_time(mut v: Vec<Pending>) -> Vec<Pending> {
+    // within each species block sort by time; then order pairs by the later time
+    let mut blocks: Vec<Vec<Pending>> = vec![];
+    for p in v.drain(..) {
+        match blocks.last_mut() {
+            Some(b) if b[0].species == p.species => b.push(p),
+            _ => blocks.push(vec![p]),
+        }
+    }
+    let mut pairs: Vec<[Pending; 2]> = vec![];
+    for mut b in blocks {
+        b.sort_by(|a, c| {
+            a.activation_time
+                .total_cmp(&c.activation_time)
+                .then(a.id.cmp(&c.id))
+        });
+        for ch in b.chunks(2) {
+            pairs.push([ch[0], ch[1]]);
+        }
+    }
+    pairs.sort_by(|a, b| {
+        a[1].activation_time
+            .total_cmp(&b[1].activation_time)
+            .then(a[0].id.cmp(&b[0].id))
+    });
+    pairs.into_iter().flatten().collect()
+}
+
+fn clip_box((lo, hi): (Vec3, Vec3), dlo: Vec3, dhi: Vec3) -> (Vec3, Vec3) {
+    let mut a = lo;
+    let mut b = hi;
+    for k in 0..3 {
+        a[k] = a[k].max(dlo[k]);
+        b[k] = b[k].min(dhi[k]);
+    }
+    (a, b)
+}

@@ -1,0 +1,160 @@
+//! SI values in case files, given as plain numbers or as strings with a unit
+//! (`"150 mm"`, `"0.4 ms"`, `"6.93 km/s"`). Everything inside the engine is SI.
+
+use serde::{Deserialize, Deserializer};
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum NumOrStr {
+    Num(f64),
+    Int(i64),
+    Str(String),
+}
+
+#[derive(Clone, Copy)]
+pub enum Kind {
+    Length,
+    Time,
+    Mass,
+    Density,
+    EnergyDensity,
+    Velocity,
+    Pressure,
+}
+
+impl Kind {
+    fn units(self) -> &'static [(&'static str, f64)] {
+        match self {
+            Kind::Length => &[
+                ("m", 1.0),
+                ("cm", 1e-2),
+                ("mm", 1e-3),
+                ("um", 1e-6),
+                ("km", 1e3),
+            ],
+            Kind::Time => &[
+                ("s", 1.0),
+                ("ms", 1e-3),
+                ("us", 1e-6),
+                ("µs", 1e-6),
+                ("ns", 1e-9),
+            ],
+            Kind::Mass => &[("kg", 1.0), ("g", 1e-3), ("mg", 1e-6)],
+            Kind::Density => &[
+                ("kg/m3", 1.0),
+                ("kg/m^3", 1.0),
+                ("g/cm3", 1e3),
+                ("g/cm^3", 1e3),
+            ],
+            Kind::EnergyDensity => &[
+                ("J/m3", 1.0),
+                ("J/m^3", 1.0),
+                ("kJ/m3", 1e3),
+                ("kJ/m^3", 1e3),
+                ("MJ/m3", 1e6),
+                ("MJ/m^3", 1e6),
+                ("GJ/m3", 1e9),
+                ("GJ/m^3", 1e9),
+            ],
+            Kind::Velocity => &[("m/s", 1.0), ("km/s", 1e3), ("mm/us", 1e3)],
+            Kind::Pressure => &[
+                ("Pa", 1.0),
+                ("kPa", 1e3),
+                ("MPa", 1e6),
+                ("GPa", 1e9),
+                ("bar", 1e5),
+            ],
+        }
+    }
+}
+
+pub fn parse(s: &str, kind: Kind) -> Result<f64, String> {
+    let s = s.trim();
+    let split = s
+        .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E')))
+        .unwrap_or(s.len());
+    // 'e' may start a unit only if no digit follows; the units used here never start with e
+    let (num, unit) = s.split_at(split);
+    let num: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number with a unit"))?;
+    let unit = unit.trim();
+    if unit.is_empty() {
+        return Ok(num);
+    }
+    for (u, f) in kind.units() {
+        if *u == unit {
+            return Ok(num * f);
+        }
+    }
+    let allowed: Vec<&str> = kind.units().iter().map(|(u, _)| *u).collect();
+    Err(format!(
+        "unknown unit `{unit}` in `{s}`; allowed units: {}",
+        allowed.join(", ")
+    ))
+}
+
+fn value<'de, D: Deserializer<'de>>(d: D, kind: Kind) -> Result<f64, D::Error> {
+    match NumOrStr::deserialize(d)? {
+        NumOrStr::Num(x) => Ok(x),
+        NumOrStr::Int(i) => Ok(i as f64),
+        NumOrStr::Str(s) => parse(&s, kind).map_err(serde::de::Error::custom),
+    }
+}
+
+macro_rules! unit_fns {
+    ($($scalar:ident, $opt:ident, $kind:expr;)*) => {$(
+        pub fn $scalar<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+            value(d, $kind)
+        }
+        pub fn $opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            value(d, $kind).map(Some)
+        }
+    )*};
+}
+
+unit_fns! {
+    de_length, de_opt_length, Kind::Length;
+    de_time, de_opt_time, Kind::Time;
+    de_mass, de_opt_mass, Kind::Mass;
+    de_density, de_opt_density, Kind::Density;
+    de_energy_density, de_opt_energy_density, Kind::EnergyDensity;
+    de_velocity, de_opt_velocity, Kind::Velocity;
+    de_pressure, de_opt_pressure, Kind::Pressure;
+}
+
+/// A point or vector whose components may carry length units.
+pub fn de_length3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    let v: Vec<NumOrStr> = Vec::deserialize(d)?;
+    if v.len() != 3 {
+        return Err(serde::de::Error::custom(format!(
+            "expected 3 components [x, y, z], found {}",
+            v.len()
+        )));
+    }
+    let mut out = [0.0; 3];
+    for (o, c) in out.iter_mut().zip(v) {
+        *o = match c {
+            NumOrStr::Num(x) => x,
+            NumOrStr::Int(i) => i as f64,
+            NumOrStr::Str(s) => parse(&s, Kind::Length).map_err(serde::de::Error::custom)?,
+        };
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn parses_units() {
+        assert_eq!(parse("150 mm", Kind::Length).unwrap(), 0.15);
+        assert!((parse("0.4 ms", Kind::Time).unwrap() - 4e-4).abs() < 1e-18);
+        assert_eq!(parse("6.93 km/s", Kind::Velocity).unwrap(), 6930.0);
+        assert_eq!(parse("1e-3", Kind::Time).unwrap(), 1e-3);
+        assert!(parse("3 furlongs", Kind::Length)
+            .unwrap_err()
+            .contains("allowed units"));
+    }
+}
