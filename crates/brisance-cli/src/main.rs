@@ -47,6 +47,9 @@ enum Command {
         /// Write into a results folder that is not empty.
         #[arg(long)]
         force: bool,
+        /// Stop once simulated time reaches T, leaving a checkpoint for `brisance resume`.
+        #[arg(long, value_name = "T")]
+        stop_at: Option<f64>,
     },
     /// Continue a run from the checkpoint in its results folder.
     Resume {
@@ -113,6 +116,13 @@ fn drive(sim: &mut Simulation, quiet: bool) -> Result<()> {
     let r = sim.run(&mut cb);
     pb.finish_and_clear();
     r.map_err(|e| anyhow!("{e}"))?;
+    if sim.state.t < sim.end_time() {
+        println!(
+            "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume`",
+            sim.state.t
+        );
+        return Ok(());
+    }
     if !quiet {
         print_end(sim);
     }
@@ -146,6 +156,7 @@ fn main() -> Result<()> {
             resolution,
             checkpoint_every,
             force,
+            stop_at,
         } => {
             let ov = Overrides { set, resolution };
             let c = match brisance::load_file(&case, &ov) {
@@ -167,6 +178,7 @@ fn main() -> Result<()> {
                 }
                 sim.writer = Some(Writer::create(&out, &sim.model, force).map_err(|e| anyhow!(e))?);
                 sim.checkpoint_every = checkpoint_every;
+                sim.stop_at = stop_at;
                 drive(&mut sim, quiet)
             })
         }

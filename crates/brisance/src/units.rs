@@ -3,12 +3,37 @@
 
 use serde::{Deserialize, Deserializer};
 
-#[derive(Deserialize)]
-#[serde(untagged)]
 enum NumOrStr {
     Num(f64),
     Int(i64),
     Str(String),
+}
+
+impl<'de> Deserialize<'de> for NumOrStr {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = NumOrStr;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a number in SI units or a string with a unit, such as 0.4e-3 or \"0.4 ms\"",
+                )
+            }
+            fn visit_f64<E>(self, v: f64) -> Result<NumOrStr, E> {
+                Ok(NumOrStr::Num(v))
+            }
+            fn visit_i64<E>(self, v: i64) -> Result<NumOrStr, E> {
+                Ok(NumOrStr::Int(v))
+            }
+            fn visit_u64<E>(self, v: u64) -> Result<NumOrStr, E> {
+                Ok(NumOrStr::Num(v as f64))
+            }
+            fn visit_str<E>(self, v: &str) -> Result<NumOrStr, E> {
+                Ok(NumOrStr::Str(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Clone, Copy)]

@@ -541,7 +541,7 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
             &format!("output.snapshot_times.{i}"),
             *t,
             0.0,
-            r.end_time,
+            f64::INFINITY, // later than end_time: a shortened run just does not reach it
             false,
             "s",
         )?;
@@ -729,7 +729,7 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
     fn unknown_key_names_line_and_key() {
         let t = OK.replace("explosive = \"TNT\"", "explosive = \"TNT\"\ndensty = 5");
         let e = load(&t, &[]).unwrap_err().to_string();
-        assert!(e.contains("case.toml:13"), "{e}");
+        assert!(e.contains("case.toml:11"), "{e}");
         assert!(e.contains("densty") && e.contains("expected one of"), "{e}");
     }
 
@@ -737,7 +737,7 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
     fn negative_density_names_line_key_and_range() {
         let t = OK.replace("explosive = \"TNT\"", "explosive = \"TNT\"\ndensity = -5");
         let e = load(&t, &[]).unwrap_err().to_string();
-        assert!(e.contains("case.toml:13"), "{e}");
+        assert!(e.contains("case.toml:11"), "{e}");
         assert!(
             e.contains("charges.0.density") && e.contains("must be > 0"),
             "{e}"

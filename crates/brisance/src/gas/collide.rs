@@ -100,12 +100,16 @@ fn random_unit(rng: &mut Rng) -> Vec3 {
     [r * phi.cos(), r * phi.sin(), z]
 }
 
-/// Collide the particles of one cell with lower corner `origin`. `admissible` says whether
-/// a displaced position is still inside the gas (the displacement is skipped otherwise).
+/// Collide the particles of one cell with lower corner `origin`. `chi` is the cell's Enskog
+/// factor for same-species pairs with co-volume (from the smoothed local excluded fraction,
+/// see `excluded_fraction`). `admissible` says whether a displaced position is still inside
+/// the gas (the displacement is skipped otherwise).
+#[allow(clippy::too_many_arguments)]
 pub fn collide_cell(
     rules: &CollisionRules,
     p: &mut CellParticles,
     origin: Vec3,
+    chi: f64,
     rng: &mut Rng,
     scratch: &mut Scratch,
     admissible: &dyn Fn(Vec3) -> bool,
@@ -115,22 +119,6 @@ pub fn collide_cell(
     if n < 2 {
         return tally;
     }
-    // Enskog factors from the species densities of the whole cell (smoother than sub-cells).
-    let mut chi = [1.0f64; 8];
-    let ns = rules.species.len().min(8);
-    let mut counts = [0u32; 8];
-    for &s in p.species.iter() {
-        if (s as usize) < ns {
-            counts[s as usize] += 1;
-        }
-    }
-    for k in 0..ns {
-        let sp = &rules.species[k];
-        if sp.co_volume > 0.0 {
-            chi[k] = sp.enskog_factor(counts[k] as f64 * sp.mass / rules.cell_volume);
-        }
-    }
-
     // Sub-cells: split a crowded cell so that partners are near neighbours.
     let k = if n > rules.subcell_target {
         ((n as f64 / rules.subcell_target as f64).cbrt().ceil() as usize).max(1)
@@ -145,7 +133,7 @@ pub fn collide_cell(
             p,
             &scratch.order,
             rules.cell_volume,
-            &chi,
+            chi,
             rng,
             admissible,
         );
@@ -184,7 +172,7 @@ pub fn collide_cell(
     for s in 0..nsub {
         let (a, b) = (scratch.counts[s] as usize, scratch.counts[s + 1] as usize);
         if b - a >= 2 {
-            let t = collide_group(rules, p, &scratch.order[a..b], vsub, &chi, rng, admissible);
+            let t = collide_group(rules, p, &scratch.order[a..b], vsub, chi, rng, admissible);
             tally.collisions += t.collisions;
             tally.candidates += t.candidates;
         }
@@ -198,7 +186,7 @@ fn collide_group(
     p: &mut CellParticles,
     idx: &[u32],
     volume: f64,
-    chi: &[f64; 8],
+    chi: f64,
     rng: &mut Rng,
     admissible: &dyn Fn(Vec3) -> bool,
 ) -> CellTally {
@@ -212,7 +200,9 @@ fn collide_group(
         mean = [mean[0] + v[0], mean[1] + v[1], mean[2] + v[2]];
         let s = p.species[i as usize] as usize;
         dmax = dmax.max(rules.species[s].diameter);
-        chimax = chimax.max(chi[s.min(7)]);
+        if rules.species[s].co_volume > 0.0 {
+            chimax = chi;
+        }
     }
     let inv_n = 1.0 / n as f64;
     mean = [mean[0] * inv_n, mean[1] * inv_n, mean[2] * inv_n];
@@ -246,7 +236,7 @@ fn collide_group(
         let gmag = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
         let d = 0.5 * (rules.species[si].diameter + rules.species[sj].diameter);
         let same_dense = si == sj && rules.species[si].co_volume > 0.0;
-        let chi_ij = if same_dense { chi[si.min(7)] } else { 1.0 };
+        let chi_ij = if same_dense { chi } else { 1.0 };
         let rate = std::f64::consts::PI * d * d * gmag * chi_ij;
         if rng.gen::<f64>() * w >= rate {
             continue;
@@ -389,5 +379,60 @@ fn displace(
     if admissible(ni) && admissible(nj) {
         p.pos[i] = ni;
         p.pos[j] = nj;
+    }
+}
+
+/// Local excluded-volume fraction `eta = sum_s b_s rho_s / rho0_s` of every cell, averaged
+/// over the 3x3x3 block of cells around it (separably, within the domain). The Enskog factor
+/// 1/(1 - eta) is strongly non-linear, so it must not be taken from a single cell's particle
+/// count: with a few particles per cell that count is Poisson-noisy, and the cells where
+/// collisions happen (two or more particles) would read a biased-high density.
+pub fn excluded_fraction(
+    species: &[Species],
+    cell_species: &[u8],
+    start: &[u32],
+    n: [usize; 3],
+    cell_volume: f64,
+    eta: &mut Vec<f64>,
+    tmp: &mut Vec<f64>,
+) {
+    use rayon::prelude::*;
+    let nc = n[0] * n[1] * n[2];
+    let weight: Vec<f64> = species
+        .iter()
+        .map(|s| {
+            if s.co_volume > 0.0 {
+                s.co_volume * s.mass / (s.reference_density * cell_volume)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    eta.resize(nc, 0.0);
+    tmp.resize(nc, 0.0);
+    eta.par_iter_mut().enumerate().for_each(|(c, e)| {
+        *e = cell_species[start[c] as usize..start[c + 1] as usize]
+            .iter()
+            .map(|&s| weight[s as usize])
+            .sum();
+    });
+    let stride = [1, n[0], n[0] * n[1]];
+    for axis in 0..3 {
+        let (src, dst) = (&*eta, &mut *tmp);
+        dst.par_iter_mut().enumerate().for_each(|(c, d)| {
+            let i = (c / stride[axis]) % n[axis];
+            let mut sum = src[c];
+            let mut k = 1.0;
+            if i > 0 {
+                sum += src[c - stride[axis]];
+                k += 1.0;
+            }
+            if i + 1 < n[axis] {
+                sum += src[c + stride[axis]];
+                k += 1.0;
+            }
+            *d = sum / k;
+        });
+        std::mem::swap(eta, tmp);
     }
 }

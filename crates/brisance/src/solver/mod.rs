@@ -4,8 +4,10 @@
 pub mod setup;
 
 use crate::case::{Case, FaceCondition};
-use crate::gas::collide::{collide_cell, CellParticles, CellTally, CollisionRules, Scratch};
-use crate::gas::{Particles, Pending, REMOVED};
+use crate::gas::collide::{
+    collide_cell, excluded_fraction, CellParticles, CellTally, CollisionRules, Scratch,
+};
+use crate::gas::{Particles, Pending, MAX_EXCLUDED_FRACTION, REMOVED};
 use crate::geometry::{dot, first_hit, Vec3};
 use crate::grid::CellSort;
 use crate::output::Writer;
@@ -126,9 +128,13 @@ pub struct Simulation {
     pub state: State,
     sort: CellSort,
     taus: Vec<f64>,
+    eta: Vec<f64>,
+    eta_tmp: Vec<f64>,
     pub writer: Option<Writer>,
     pub checkpoint_every: Option<f64>,
     next_checkpoint: f64,
+    /// Stop (with a checkpoint) once simulated time reaches this; resume continues.
+    pub stop_at: Option<f64>,
 }
 
 impl Simulation {
@@ -161,9 +167,12 @@ impl Simulation {
             state,
             sort: CellSort::default(),
             taus: vec![],
+            eta: vec![],
+            eta_tmp: vec![],
             writer: None,
             checkpoint_every: None,
             next_checkpoint: 0.0,
+            stop_at: None,
         };
         sim.sort.sort(&sim.model.grid, &mut sim.state.particles);
         Ok(sim)
@@ -172,8 +181,9 @@ impl Simulation {
     /// Rebuild a simulation from a checkpoint's resolved case and state.
     pub fn from_checkpoint(case: &Case, state: State) -> Result<Simulation, RunError> {
         let mut sim = Simulation::new(case)?;
+        // no sort here: the straight run sorts only after the next drift, and the order of
+        // particles within a cell decides which pairs collide
         sim.state = state;
-        sim.sort.sort(&sim.model.grid, &mut sim.state.particles);
         Ok(sim)
     }
 
@@ -183,7 +193,8 @@ impl Simulation {
 
     fn next_event(&self) -> f64 {
         let o = &self.model.case.output;
-        let mut e = self.end_time();
+        let end = self.end_time();
+        let mut e = end;
         e = e.min(self.state.next_history as f64 * o.history_interval);
         if o.vtk {
             e = e.min(self.state.next_snapshot as f64 * o.snapshot_interval);
@@ -191,7 +202,12 @@ impl Simulation {
                 e = e.min(*t);
             }
         }
-        e
+        // k * interval may land a rounding error short of the end time: one event, not two
+        if end - e <= 1e-9 * end {
+            end
+        } else {
+            e
+        }
     }
 
     /// Record the initial rows (t = 0) and open the outputs.
@@ -216,6 +232,9 @@ impl Simulation {
                 step: self.state.step,
                 particles: self.state.particles.len(),
             });
+            if self.stop_at.is_some_and(|t| self.state.t >= t) && self.state.t < self.end_time() {
+                return self.write_checkpoint();
+            }
             if self.state.t >= self.next_checkpoint {
                 self.write_checkpoint()?;
                 let c = self.checkpoint_every.unwrap();
@@ -423,6 +442,19 @@ impl Simulation {
         if c0 < nc {
             blocks.push((c0, nc));
         }
+        let dense = model.species.iter().any(|s| s.co_volume > 0.0) && self.state.next_pending > 0;
+        if dense {
+            excluded_fraction(
+                &model.species,
+                &self.state.particles.species,
+                start,
+                grid.n,
+                grid.cell_volume(),
+                &mut self.eta,
+                &mut self.eta_tmp,
+            );
+        }
+        let eta = &self.eta;
         let p = &mut self.state.particles;
         let mut views: Vec<(usize, usize, CellParticles)> = Vec::with_capacity(blocks.len());
         {
@@ -475,10 +507,16 @@ impl Simulation {
                         species: &view.species[i0..i1],
                     };
                     let mut rng = stream(seed, Stream::Collisions, step, c as u64);
+                    let chi = if dense {
+                        1.0 / (1.0 - eta[c].min(MAX_EXCLUDED_FRACTION))
+                    } else {
+                        1.0
+                    };
                     let ct = collide_cell(
                         &rules,
                         &mut cell,
                         grid.corner(c),
+                        chi,
                         &mut rng,
                         scratch,
                         &admissible,
@@ -536,7 +574,7 @@ impl Simulation {
         let clock = Instant::now();
         let last_row = self.state.energy_rows.last().map(|r| r[0]);
         let due = reached(self.state.next_history as f64 * o.history_interval);
-        if due || (reached(self.end_time()) && last_row.map_or(true, |r| r < t)) {
+        if due || (reached(self.end_time()) && last_row.map_or(true, |r| r < t * (1.0 - 1e-12))) {
             while reached(self.state.next_history as f64 * o.history_interval) {
                 self.state.next_history += 1;
             }

@@ -1,0 +1,259 @@
+//! The command line as a user meets it: results files, determinism across thread counts,
+//! checkpoint and resume, and bad input refused before anything runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_brisance"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brisance-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+const SMALL: [&str; 6] = [
+    "--set",
+    "charges.0.n_particles=6000",
+    "--set",
+    "run.end_time=30e-6",
+    "--set",
+    "output.snapshot_interval=10e-6",
+];
+
+fn run_ok(args: &[&str]) -> String {
+    let out = bin().args(args).output().unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "brisance {args:?} failed:\n{text}");
+    text
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn results_folder_has_every_output() {
+    let out = tmp("outputs");
+    let case = root().join("examples/closed_vessel_tnt.toml");
+    let text = run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ][..],
+            &SMALL,
+        ]
+        .concat(),
+    );
+    assert!(
+        text.contains("[run]") && text.contains("particle-steps/s"),
+        "start-up listing or timing block missing:\n{text}"
+    );
+    for f in [
+        "case.resolved.toml",
+        "energy.csv",
+        "sensors.csv",
+        "summary.json",
+        "particles.pvd",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let energy = String::from_utf8(read(&out.join("energy.csv"))).unwrap();
+    assert!(energy.starts_with(
+        "time_s,translational_J,spin_J,total_J,tnt_translational_J,tnt_spin_J,air_translational_J"
+    ));
+    let sensors = String::from_utf8(read(&out.join("sensors.csv"))).unwrap();
+    assert!(sensors.starts_with("time_s,vessel_force_N,vessel_pressure_Pa,vessel_impulse_Ns"));
+    let pvd = String::from_utf8(read(&out.join("particles.pvd"))).unwrap();
+    let files: Vec<&str> = pvd
+        .split("file=\"")
+        .skip(1)
+        .map(|s| s.split('"').next().unwrap())
+        .collect();
+    assert!(files.len() >= 3);
+    for f in files {
+        assert!(out.join(f).exists(), "{f} listed in the .pvd but missing");
+    }
+    // the resolved case is itself a valid case that gives the same run
+    let again = tmp("outputs-again");
+    run_ok(&[
+        "run",
+        out.join("case.resolved.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        read(&out.join("energy.csv")),
+        read(&again.join("energy.csv"))
+    );
+    // results are never overwritten silently
+    let o = bin()
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("not empty"));
+}
+
+#[test]
+fn energy_history_identical_with_one_and_two_threads() {
+    let case = root().join("examples/closed_vessel_tnt.toml");
+    let (a, b) = (tmp("threads1"), tmp("threads2"));
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_ok(
+            &[
+                &[
+                    "run",
+                    case.to_str().unwrap(),
+                    "--out",
+                    dir.to_str().unwrap(),
+                    "--quiet",
+                    "--threads",
+                    n,
+                ][..],
+                &SMALL,
+            ]
+            .concat(),
+        );
+    }
+    assert_eq!(read(&a.join("energy.csv")), read(&b.join("energy.csv")));
+    assert_eq!(read(&a.join("sensors.csv")), read(&b.join("sensors.csv")));
+}
+
+#[test]
+fn resumed_run_equals_straight_run() {
+    let case = root().join("examples/free_air_tnt_15kg.toml");
+    let small = [
+        "--resolution",
+        "0.05",
+        "--set",
+        "run.end_time=0.1e-3",
+        "--set",
+        "output.vtk=false",
+    ];
+    let (straight, split) = (tmp("straight"), tmp("split"));
+    run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                straight.to_str().unwrap(),
+                "--quiet",
+            ][..],
+            &small,
+        ]
+        .concat(),
+    );
+    let text = run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                split.to_str().unwrap(),
+                "--stop-at",
+                "0.043e-3",
+            ][..],
+            &small,
+        ]
+        .concat(),
+    );
+    assert!(text.contains("stopped at"), "{text}");
+    assert!(!split.join("summary.json").exists());
+    run_ok(&[
+        "resume",
+        split.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+    ]);
+    for f in ["energy.csv", "sensors.csv", "front.csv"] {
+        assert_eq!(
+            read(&straight.join(f)),
+            read(&split.join(f)),
+            "{f} differs after resume"
+        );
+    }
+}
+
+/// Each kind of bad input: exit code 2, a message naming the file, line, key and what is
+/// allowed, and no results folder.
+#[test]
+fn bad_input_is_refused_with_file_line_key_and_range() {
+    let good = std::fs::read_to_string(root().join("examples/closed_vessel_tnt.toml")).unwrap();
+    let cases = [
+        (
+            "unknown_key",
+            good.replace(
+                "n_particles = 100000",
+                "n_particles = 100000\nparticle_count = 5",
+            ),
+            vec!["particle_count", "expected one of"],
+        ),
+        (
+            "negative_density",
+            good.replace("density = 1.275", "density = -1.275"),
+            vec!["air.density", "must be > 0"],
+        ),
+        (
+            "charge_outside",
+            good.replace(
+                "center = [0, 0, 0], radius = \"10 mm\"",
+                "center = [0.04, 0, 0], radius = \"10 mm\"",
+            ),
+            vec!["charges.0.geometry", "outside the domain", "x_max"],
+        ),
+        (
+            "malformed",
+            good.replace("end_time = \"0.1 ms\"", "end_time = [0.1]"),
+            vec!["end_time", "invalid type"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let dir = tmp(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.join("results");
+        let o = bin()
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        let at = err
+            .find(&format!("{name}.toml:"))
+            .unwrap_or_else(|| panic!("{name}: no file name in {err}"));
+        let line = &err[at + name.len() + 6..];
+        assert!(
+            line.starts_with(|c: char| c.is_ascii_digit()),
+            "{name}: no line number in {err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
+        }
+        assert!(!out.exists(), "{name}: a results folder was created");
+    }
+}
