@@ -90,6 +90,9 @@ pub struct Scratch {
 pub struct CellTally {
     pub collisions: u64,
     pub candidates: u64,
+    /// Sum over collisions of the momentum moved times the distance it moved (J): the
+    /// collisional part of `3 p V` per unit time when divided by the step.
+    pub virial: f64,
 }
 
 #[inline]
@@ -175,6 +178,7 @@ pub fn collide_cell(
             let t = collide_group(rules, p, &scratch.order[a..b], vsub, chi, rng, admissible);
             tally.collisions += t.collisions;
             tally.candidates += t.candidates;
+            tally.virial += t.virial;
         }
     }
     tally
@@ -242,10 +246,20 @@ fn collide_group(
             continue;
         }
         tally.collisions += 1;
+        let (xi0, xj0, vi0) = (p.pos[i], p.pos[j], p.vel[i]);
         collide_pair(rules, p, i, j, g, gmag, rng);
         if same_dense {
             displace(rules, p, i, j, g, admissible);
         }
+        // collisional virial: momentum moved across the partners' separation and by jumps
+        let (mi, mj) = (rules.species[si].mass, rules.species[sj].mass);
+        let (vi, vj) = (p.vel[i], p.vel[j]);
+        let mut w = 0.0;
+        for a in 0..3 {
+            w += (xi0[a] - xj0[a]) * mi * (vi[a] - vi0[a]);
+            w += (p.pos[i][a] - xi0[a]) * mi * vi[a] + (p.pos[j][a] - xj0[a]) * mj * vj[a];
+        }
+        tally.virial += w;
     }
     tally
 }
@@ -341,12 +355,14 @@ fn collide_pair(
     let _ = g;
 }
 
-/// Consistent-Boltzmann displacement: move each partner by the collision diameter along
-/// the change of its own velocity, so that the momentum flux of the jump equals the
-/// collisional virial of hard spheres of that diameter (sigma m g_n per collision for equal
-/// masses: the jumps carry the partners' post-collision momenta, whose difference projected
-/// on the apse line is g_n, so each must jump the full diameter). This adds the co-volume
-/// pressure without geometric contact detection.
+/// Consistent-Boltzmann displacement (Alexander, Garcia & Alder 1995): move each partner
+/// by the collision diameter along the change of its own velocity, so that the momentum
+/// flux of the jump equals the collisional virial of hard spheres of that diameter
+/// (sigma m g_n per collision for equal masses: the jumps carry the partners'
+/// post-collision momenta, whose difference projected on the apse line is g_n, so each must
+/// jump the full diameter). This adds the co-volume pressure without geometric contact
+/// detection. (A variant that also subtracts the momentum the exchange moves across the
+/// partners' separation in the cell was measured and not kept: docs/gas-model.md.)
 #[inline]
 fn displace(
     rules: &CollisionRules,

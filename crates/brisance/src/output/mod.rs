@@ -268,6 +268,7 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
         "particle_steps": state.particle_steps,
         "particle_steps_per_s": if wall > 0.0 { state.particle_steps as f64 / wall } else { 0.0 },
         "collisions": state.collisions,
+        "collision_virial_J": state.collision_virial,
         "collisions_per_s": if wall > 0.0 { state.collisions as f64 / wall } else { 0.0 },
         "particles_final": state.particles.len(),
         "particles_removed": state.removed,

@@ -75,6 +75,8 @@ pub struct State {
     pub initial_energy: f64,
     pub collisions: u64,
     pub candidates: u64,
+    /// Cumulative collisional virial, J (see `CellTally::virial`).
+    pub collision_virial: f64,
     pub particle_steps: u64,
     pub next_history: u64,
     pub next_snapshot: u64,
@@ -323,6 +325,7 @@ impl Simulation {
         let ct = self.collide(dt);
         self.state.collisions += ct.collisions;
         self.state.candidates += ct.candidates;
+        self.state.collision_virial += ct.virial;
         self.state.timing.collide += clock.elapsed().as_secs_f64();
 
         // the fastest speed after collisions sets the next step
@@ -523,6 +526,7 @@ impl Simulation {
                     );
                     t.collisions += ct.collisions;
                     t.candidates += ct.candidates;
+                    t.virial += ct.virial;
                 }
                 t
             })
@@ -532,6 +536,7 @@ impl Simulation {
             .fold(CellTally::default(), |a, b| CellTally {
                 collisions: a.collisions + b.collisions,
                 candidates: a.candidates + b.candidates,
+                virial: a.virial + b.virial,
             })
     }
 
