@@ -144,6 +144,12 @@ fn air_at_rest_in_closed_box() {
     let g_mean = 4.0 * (kt / (std::f64::consts::PI * m)).sqrt();
     let rate = 0.5 * (n / vol).powi(2) * std::f64::consts::PI * dia * dia * g_mean * vol;
     let measured = sim.state.collisions as f64 / t_end;
+    eprintln!(
+        "closed box: p/p0 = {:.4}, xi = {xi:.5}, KS D = {d:.2e} (critical {critical:.2e}), collision rate / theory = {:.4}, steps {}",
+        p / p0,
+        measured / rate,
+        sim.state.step
+    );
     assert!(
         (measured / rate - 1.0).abs() < 0.02,
         "collision rate {measured:.4e}/s against kinetic theory {rate:.4e}/s"
@@ -234,6 +240,16 @@ fn closed_vessel_cpm_constant_pbm_rises_and_returns() {
     );
     let late: Vec<f64> = p.iter().filter(|(t, _)| *t >= 60e-6).map(|x| x.1).collect();
     let late_mean = late.iter().sum::<f64>() / late.len() as f64;
+    let cmax = c
+        .iter()
+        .map(|x| (x.1 / level - 1.0).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "closed vessel: CPM level {level:.1} J (max deviation {:.2}%), PBM peak {peak:.1} J ({:.3} of level), PBM 60-100 us mean {late_mean:.1} J ({:+.2}% of level)",
+        100.0 * cmax,
+        peak / level,
+        100.0 * (late_mean / level - 1.0)
+    );
     assert!(
         (late_mean / level - 1.0).abs() < 0.03,
         "PBM late mean {late_mean} vs CPM level {level}"
@@ -286,6 +302,7 @@ fn free_air_front_at_shipped_resolution() {
     .unwrap());
     let rc = 0.13003;
     let lag = 1.0 - (at(&cpm, 0.4e-3)[1] - rc) / (radius - rc);
+    eprintln!("free air 0.4 ms: PBM front {radius} m, peak air density {:.2} rho0, HE99 {he99:.3} m; CPM front {} m, lag {lag:.3}", peak / 1.275, at(&cpm, 0.4e-3)[1]);
     assert!((0.20..=0.35).contains(&lag), "CPM lag {lag} outside 20-35%");
 }
 
@@ -353,6 +370,10 @@ vtk = false
         let e_mass = (et[0] + es[0]) / (sim.state.particles.len() as f64 * m);
         let rho0_ref = 1630.0 * ratio;
         let na = 0.3 * rho * e_mass / (1.0 - 0.6 * ratio * rho / rho0_ref);
+        eprintln!(
+            "dense box rho/rho0 = {ratio}: p / Noble-Abel(bulk) = {:.4}",
+            p / na
+        );
         assert!((p / na - 1.0).abs() < 0.03, "rho/rho0 = {ratio}: wall pressure {p:.4e} Pa, Noble-Abel at bulk density {rho:.1} kg/m^3: {na:.4e} Pa");
     }
 }
