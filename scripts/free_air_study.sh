@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Validation case B (15 kg TNT, free air): front radius, peak air density and the radius
 # holding 99% of the explosive mass at 0.4 ms, against resolution (explosive particles in the
-# octant) and for CPM-A / CPM-B. Prints a Markdown table. About 3 minutes on two cores.
+# octant), for CPM-A / CPM-B, and for the numerical parameters at the shipped resolution.
+# Prints Markdown tables. About 6 minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p brisance-cli -q
@@ -28,3 +29,12 @@ PY
 for n in 4000 16000 64000 125000 256000; do row "pbm_$n" --set charges.0.n_particles=$n; done
 row cpm_particle --set gas.model=cpm
 row cpm_pair --set gas.model=cpm --set gas.cpm_frame=pair
+echo
+echo "Sensitivity at the shipped resolution:"
+echo
+echo "| explosive particles (octant) | air particles | model | steps | front (m) | peak air density (rho0) | at (m) | 99% explosive (m) | wall (s) |"
+echo "|---|---|---|---|---|---|---|---|---|"
+for s in gas.cell_factor=0.7 gas.cell_factor=1.5 run.cell_courant=0.25 gas.air_mean_free_path=0.15 gas.air_mean_free_path=0.6 gas.relaxation_number=5; do
+  echo -n "$s "
+  row "sens_$s" --set "$s"
+done

@@ -70,6 +70,12 @@ impl<'a> CollisionRules<'a> {
     }
 }
 
+/// Relative speeds beyond this many thermal speeds `sqrt(kT/m)` (with all of a group's
+/// energy counted as translational) are treated as this fast in the selection; in an
+/// equilibrium gas that is beyond 5 standard deviations of the relative speed. The count of
+/// such candidates is reported as `saturated_candidates` in summary.json.
+const G_BOUND: f64 = 7.0;
+
 /// Mutable view of the particles of one or more consecutive cells.
 pub struct CellParticles<'p> {
     pub pos: &'p mut [Vec3],
@@ -90,6 +96,8 @@ pub struct Scratch {
 pub struct CellTally {
     pub collisions: u64,
     pub candidates: u64,
+    /// Candidates whose rate exceeded the group's bound (accepted with probability 1).
+    pub saturated: u64,
     /// Sum over collisions of the momentum moved times the distance it moved (J): the
     /// collisional part of `3 p V` per unit time when divided by the step.
     pub virial: f64,
@@ -178,6 +186,7 @@ pub fn collide_cell(
             let t = collide_group(rules, p, &scratch.order[a..b], vsub, chi, rng, admissible);
             tally.collisions += t.collisions;
             tally.candidates += t.candidates;
+            tally.saturated += t.saturated;
             tally.virial += t.virial;
         }
     }
@@ -195,28 +204,43 @@ fn collide_group(
     admissible: &dyn Fn(Vec3) -> bool,
 ) -> CellTally {
     let n = idx.len();
-    // Upper bound of sigma * g * chi over the pairs present: g <= 2 max|v - u_mean|.
+    // Upper bound of sigma * g * chi over the pairs present. The bound on g must not depend
+    // on how the group's energy is shared out, only on what collisions conserve (momentum and
+    // energy of the group): a candidate count that follows the instantaneous fastest particle
+    // gives states with an outlier more exchanges, and the equilibrium drifts (measured:
+    // translational fraction of air 0.6038 instead of 0.6, docs/gas-model.md). From the
+    // group's energy E in its centre-of-mass frame (spin included, since the exchange can
+    // move it into translation): rigorously g <= sqrt(4E/m_min); for larger groups the
+    // Maxwellian bound G_BOUND sqrt(2E/(3 n m_min)) is tighter and exceeded only in the far tail.
     let mut mean = [0.0; 3];
+    let mut mass = 0.0;
+    let mut mmin = f64::INFINITY;
     let mut dmax = 0.0f64;
     let mut chimax = 1.0f64;
     for &i in idx {
         let v = p.vel[i as usize];
-        mean = [mean[0] + v[0], mean[1] + v[1], mean[2] + v[2]];
         let s = p.species[i as usize] as usize;
+        let m = rules.species[s].mass;
+        mean = [mean[0] + m * v[0], mean[1] + m * v[1], mean[2] + m * v[2]];
+        mass += m;
+        mmin = mmin.min(m);
         dmax = dmax.max(rules.species[s].diameter);
         if rules.species[s].co_volume > 0.0 {
             chimax = chi;
         }
     }
-    let inv_n = 1.0 / n as f64;
-    mean = [mean[0] * inv_n, mean[1] * inv_n, mean[2] * inv_n];
-    let mut c2 = 0.0f64;
+    mean = [mean[0] / mass, mean[1] / mass, mean[2] / mass];
+    let mut energy = 0.0f64;
     for &i in idx {
-        let v = p.vel[i as usize];
+        let i = i as usize;
+        let v = p.vel[i];
         let d = [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]];
-        c2 = c2.max(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        let m = rules.species[p.species[i] as usize].mass;
+        energy += 0.5 * m * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + p.spin[i];
     }
-    let gmax = 2.0 * c2.sqrt();
+    let gmax = (4.0 * energy / mmin)
+        .sqrt()
+        .min(G_BOUND * (2.0 * energy / (3.0 * n as f64 * mmin)).sqrt());
     let sigma_max = std::f64::consts::PI * dmax * dmax;
     let w = sigma_max * gmax * chimax;
     let mut tally = CellTally::default();
@@ -242,6 +266,7 @@ fn collide_group(
         let same_dense = si == sj && rules.species[si].co_volume > 0.0;
         let chi_ij = if same_dense { chi } else { 1.0 };
         let rate = std::f64::consts::PI * d * d * gmag * chi_ij;
+        tally.saturated += (rate > w) as u64;
         if rng.gen::<f64>() * w >= rate {
             continue;
         }

@@ -67,7 +67,18 @@ pub struct CellSort {
     pub cell: Vec<u32>,
     /// `start[c]..start[c+1]` are the particles of cell `c` after the sort.
     pub start: Vec<u32>,
+    order: Vec<u32>,
+    fill: Vec<u32>,
     spare: Particles,
+}
+
+fn gather<T: Copy + Default + Send + Sync>(dst: &mut Vec<T>, src: &[T], order: &[u32]) {
+    use rayon::prelude::*;
+    dst.resize(order.len(), T::default());
+    dst.par_iter_mut()
+        .zip(order.par_iter())
+        .with_min_len(4096)
+        .for_each(|(d, &i)| *d = src[i as usize]);
 }
 
 impl CellSort {
@@ -96,25 +107,26 @@ impl CellSort {
             self.start[c + 1] += self.start[c];
         }
         let kept = self.start[nc] as usize;
-        let s = &mut self.spare;
-        s.pos.resize(kept, [0.0; 3]);
-        s.vel.resize(kept, [0.0; 3]);
-        s.spin.resize(kept, 0.0);
-        s.species.resize(kept, 0);
-        s.id.resize(kept, 0);
-        let mut fill: Vec<u32> = self.start[..nc].to_vec();
+        // serial: the permutation (stable, so deterministic); parallel: gathering the fields,
+        // which is most of the memory traffic
+        self.order.resize(kept, 0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start[..nc]);
         for (i, &c) in self.cell.iter().enumerate() {
             if c as usize == nc {
                 continue;
             }
-            let d = fill[c as usize] as usize;
-            fill[c as usize] += 1;
-            s.pos[d] = p.pos[i];
-            s.vel[d] = p.vel[i];
-            s.spin[d] = p.spin[i];
-            s.species[d] = p.species[i];
-            s.id[d] = p.id[i];
+            let d = self.fill[c as usize] as usize;
+            self.fill[c as usize] += 1;
+            self.order[d] = i as u32;
         }
+        let s = &mut self.spare;
+        let order = &self.order;
+        gather(&mut s.pos, &p.pos, order);
+        gather(&mut s.vel, &p.vel, order);
+        gather(&mut s.spin, &p.spin, order);
+        gather(&mut s.species, &p.species, order);
+        gather(&mut s.id, &p.id, order);
         std::mem::swap(p, s);
         self.start.truncate(nc + 1);
     }

@@ -261,7 +261,10 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
     serde_json::json!({
         "brisance_version": env!("CARGO_PKG_VERSION"),
         "title": model.case.title,
-        "model": format!("{:?}", model.case.gas.model).to_lowercase(),
+        "model": match model.case.gas.model {
+            crate::case::ExchangeModel::Pbm => "pbm".to_string(),
+            crate::case::ExchangeModel::Cpm => format!("cpm-{:?}", model.case.gas.cpm_frame).to_lowercase(),
+        },
         "end_time_s": state.t,
         "steps": state.step,
         "wall_time_s": wall,
@@ -269,6 +272,8 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
         "particle_steps_per_s": if wall > 0.0 { state.particle_steps as f64 / wall } else { 0.0 },
         "collisions": state.collisions,
         "collision_virial_J": state.collision_virial,
+        "candidates": state.candidates,
+        "saturated_candidates": state.saturated,
         "collisions_per_s": if wall > 0.0 { state.collisions as f64 / wall } else { 0.0 },
         "particles_final": state.particles.len(),
         "particles_removed": state.removed,

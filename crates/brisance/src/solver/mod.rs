@@ -75,6 +75,8 @@ pub struct State {
     pub initial_energy: f64,
     pub collisions: u64,
     pub candidates: u64,
+    /// Candidate pairs faster than their group's selection bound (see `collide_group`).
+    pub saturated: u64,
     /// Cumulative collisional virial, J (see `CellTally::virial`).
     pub collision_virial: f64,
     pub particle_steps: u64,
@@ -326,6 +328,7 @@ impl Simulation {
         self.state.collisions += ct.collisions;
         self.state.candidates += ct.candidates;
         self.state.collision_virial += ct.virial;
+        self.state.saturated += ct.saturated;
         self.state.timing.collide += clock.elapsed().as_secs_f64();
 
         // the fastest speed after collisions sets the next step
@@ -527,6 +530,7 @@ impl Simulation {
                     t.collisions += ct.collisions;
                     t.candidates += ct.candidates;
                     t.virial += ct.virial;
+                    t.saturated += ct.saturated;
                 }
                 t
             })
@@ -537,6 +541,7 @@ impl Simulation {
                 collisions: a.collisions + b.collisions,
                 candidates: a.candidates + b.candidates,
                 virial: a.virial + b.virial,
+                saturated: a.saturated + b.saturated,
             })
     }
 
