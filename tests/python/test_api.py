@@ -15,16 +15,17 @@ FACES = ["x_min", "x_max", "y_min", "y_max", "z_min", "z_max"]
 
 
 def air_box(**air):
-    """Still air in a closed rigid 5 cm box, pressure read on the x_min face."""
+    """Still air in a closed rigid 5 cm box, pressure read on the x_min face. 5,000 particles
+    for 0.2 ms give about 5,000 hits on the face: shot noise of the mean pressure 1.5%."""
     return {
         "title": "closed air box",
-        "run": {"end_time": 20e-6, "seed": 1},
+        "run": {"end_time": 200e-6, "seed": 1},
         "domain": {
             "min": [0.0, 0.0, 0.0],
             "max": [0.05, 0.05, 0.05],
             "faces": {f: "reflect" for f in FACES},
         },
-        "air": {"preset": "air", "n_particles": 2000, **air},
+        "air": {"preset": "air", "n_particles": 5000, **air},
         "sensors": [{"name": "wall", "wall": "domain.x_min"}],
         "output": {"vtk": False},
     }
@@ -39,12 +40,13 @@ def test_closed_box_from_dict_conserves_energy_and_gives_wall_pressure():
     assert all(len(v) == n and v.dtype == np.float64 for v in e.values())
     total = e["total_J"]
     assert np.all(np.abs(total - total[0]) <= 1e-9 * abs(total[0]))
-    # air preset: e0 = 0.25 MJ/m^3, gamma = 1.4, so p = (gamma - 1) e0 = 0.1 MPa
+    # air preset: e0 = 0.25 MJ/m^3, gamma = 1.4, so p = (gamma - 1) e0 = 0.1 MPa; the band is
+    # four times the shot noise
     p = r.sensors["wall_pressure_Pa"][1:]
     assert len(p) == len(r.sensors["time_s"]) - 1
-    assert abs(p.mean() - 1.0e5) < 0.1e5, p.mean()
+    assert abs(p.mean() - 1.0e5) < 0.06e5, p.mean()
     assert r.front == {}
-    assert r.summary["air_particles"] == 2000
+    assert r.summary["air_particles"] == 5000
     assert r.summary["threads"] == 2
     assert r.dir is None
     assert "[domain]" in r.resolved_case

@@ -24,13 +24,18 @@ fn run(case: &Case) -> Simulation {
     sim
 }
 
-fn column(sim: &Simulation, rows: &[Vec<f64>], name: &str) -> Vec<f64> {
-    let cols = if rows.as_ptr() == sim.state.energy_rows.as_ptr() {
-        brisance::output::energy_columns(&sim.model)
-    } else if rows.as_ptr() == sim.state.sensor_rows.as_ptr() {
-        brisance::output::sensor_columns(&sim.model)
-    } else {
-        brisance::output::front_columns()
+/// A named column of a history (`energy`, `sensors` or `front`), as `energy.csv` names it.
+fn column(sim: &Simulation, history: &str, name: &str) -> Vec<f64> {
+    let (cols, rows) = match history {
+        "energy" => (
+            brisance::output::energy_columns(&sim.model),
+            &sim.state.energy_rows,
+        ),
+        "sensors" => (
+            brisance::output::sensor_columns(&sim.model),
+            &sim.state.sensor_rows,
+        ),
+        _ => (brisance::output::front_columns(), &sim.state.front_rows),
     };
     let k = cols
         .iter()
@@ -194,9 +199,8 @@ fn closed_vessel_cpm_constant_pbm_rises_and_returns() {
     let cpm = run(&cpm_case);
     let pbm = run(&pbm_case);
     for sim in [&cpm, &pbm] {
-        let rows = &sim.state.energy_rows;
-        let t = column(sim, rows, "time_s");
-        let e = column(sim, rows, "total_J");
+        let t = column(sim, "energy", "time_s");
+        let e = column(sim, "energy", "total_J");
         let after: Vec<f64> = t
             .iter()
             .zip(&e)
@@ -217,10 +221,9 @@ fn closed_vessel_cpm_constant_pbm_rises_and_returns() {
         );
     }
     let series = |sim: &Simulation| -> Vec<(f64, f64)> {
-        let rows = &sim.state.energy_rows;
-        column(sim, rows, "time_s")
+        column(sim, "energy", "time_s")
             .into_iter()
-            .zip(column(sim, rows, "translational_J"))
+            .zip(column(sim, "energy", "translational_J"))
             .filter(|(t, _)| *t > 2.0 * burn)
             .collect()
     };
@@ -350,10 +353,11 @@ vtk = false
         let case = load_str(&text, "dense_box.toml", &Overrides::default()).unwrap();
         let sim = run(&case);
         // pressure averaged from 5 us (after the first collisions) to the end
-        let rows = &sim.state.sensor_rows;
-        let t = column(&sim, rows, "time_s");
+        let t = column(&sim, "sensors", "time_s");
         let i5 = t.iter().position(|&x| x >= 5e-6 - 1e-12).unwrap();
-        let imp: f64 = sim.state.sensor_impulse.iter().sum::<f64>() - (rows[i5][3] + rows[i5][6]);
+        let at_5us = column(&sim, "sensors", "x_min_impulse_Ns")[i5]
+            + column(&sim, "sensors", "y_max_impulse_Ns")[i5];
+        let imp: f64 = sim.state.sensor_impulse.iter().sum::<f64>() - at_5us;
         let area: f64 = sim.model.sensors.iter().map(|s| s.area).sum();
         let p = imp / (area * (sim.state.t - t[i5]));
         // bulk density: particles in the central eighth of the box
@@ -404,4 +408,24 @@ fn identical_results_with_any_thread_count() {
             assert_eq!(u.to_bits(), v.to_bits());
         }
     }
+}
+
+/// A run that goes non-finite stops with a diagnosis naming the time and step.
+#[test]
+fn non_finite_state_stops_the_run_with_a_diagnosis() {
+    let case = load_str(
+        AIR_BOX,
+        "air_box.toml",
+        &overrides(&["air.n_particles=1000"]),
+    )
+    .unwrap();
+    let mut sim = Simulation::new(&case).unwrap();
+    sim.start().unwrap();
+    sim.step().unwrap();
+    sim.state.particles.vel[0] = [f64::NAN, 0.0, 0.0];
+    let err = sim.step().unwrap_err().to_string();
+    assert!(
+        err.contains("unstable") && err.contains("non-finite") && err.contains("step 2"),
+        "{err}"
+    );
 }

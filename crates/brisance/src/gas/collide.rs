@@ -272,7 +272,7 @@ fn collide_group(
         }
         tally.collisions += 1;
         let (xi0, xj0, vi0) = (p.pos[i], p.pos[j], p.vel[i]);
-        collide_pair(rules, p, i, j, g, gmag, rng);
+        collide_pair(rules, p, i, j, gmag, rng);
         if same_dense {
             displace(rules, p, i, j, g, admissible);
         }
@@ -297,7 +297,6 @@ fn collide_pair(
     p: &mut CellParticles,
     i: usize,
     j: usize,
-    g: Vec3,
     gmag: f64,
     rng: &mut Rng,
 ) {
@@ -377,7 +376,6 @@ fn collide_pair(
             }
         }
     }
-    let _ = g;
 }
 
 /// Consistent-Boltzmann displacement (Alexander, Garcia & Alder 1995): move each partner

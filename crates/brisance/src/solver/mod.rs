@@ -124,7 +124,6 @@ struct DriftTally {
     outflow_energy: f64,
     outflow_explosive_mass: f64,
     removed: u64,
-    v_max: f64,
 }
 
 pub struct Simulation {
@@ -338,7 +337,17 @@ impl Simulation {
             .vel
             .par_iter()
             .map(|v| dot(*v, *v))
-            .reduce(|| 0.0, f64::max)
+            // f64::max would drop a NaN; a non-finite speed must reach the check below
+            .reduce(
+                || 0.0,
+                |a, b| {
+                    if a.is_finite() && b.is_finite() {
+                        a.max(b)
+                    } else {
+                        f64::NAN
+                    }
+                },
+            )
             .sqrt();
         if !self.state.v_max.is_finite() {
             return self.fail(format!(
@@ -419,7 +428,6 @@ impl Simulation {
             total.outflow_energy += t.outflow_energy;
             total.outflow_explosive_mass += t.outflow_explosive_mass;
             total.removed += t.removed;
-            total.v_max = total.v_max.max(t.v_max);
         }
         total
     }
