@@ -429,3 +429,87 @@ fn non_finite_state_stops_the_run_with_a_diagnosis() {
         "{err}"
     );
 }
+
+/// A plane wall inside the domain (the gas on the side of its normal) with a disc sensor
+/// patch: the air fills only the gas side, its volume known to the lattice bound of 1/512 of
+/// the box (0.28% of the gas volume here), and the patch reads the ideal-gas pressure 0.1 MPa
+/// within 3% (shot noise of ~4e4 hits on the patch: 0.5%).
+#[test]
+fn plane_wall_with_patch_sensor_reads_ambient_pressure() {
+    let text = AIR_BOX.replace(
+        "[[sensors]]\nname = \"x_min\"",
+        "[[walls]]\nname = \"plate\"\ngeometry = { shape = \"plane\", point = [0.07, 0, 0], normal = [-1, 0, 0] }\ngas_side = \"outside\"\n\n[[sensors]]\nname = \"plate\"\nwall = \"plate\"\npatch = { center = [0.07, 0.05, 0.05], radius = \"30 mm\" }\n\n[[sensors]]\nname = \"x_min\"",
+    );
+    let case = load_str(
+        &text,
+        "plate_box.toml",
+        &overrides(&["air.n_particles=70000"]),
+    )
+    .unwrap();
+    let sim = run(&case);
+    assert!(
+        sim.state.particles.pos.iter().all(|x| x[0] <= 0.07),
+        "air behind the plate"
+    );
+    let vol = sim.model.derived.air_volume_m3;
+    assert!(
+        (vol / 0.7e-3 - 1.0).abs() < 2e-3,
+        "air volume {vol} m^3 against 0.7e-3"
+    );
+    let k = sim
+        .model
+        .sensors
+        .iter()
+        .position(|s| s.name == "plate")
+        .unwrap();
+    let p = sim.state.sensor_impulse[k] / (sim.model.sensors[k].area * sim.state.t);
+    eprintln!("plate patch pressure {p:.5e} Pa");
+    assert!(
+        (p / 1e5 - 1.0).abs() < 0.03,
+        "patch pressure {p:.5e} Pa against 1e5 Pa"
+    );
+}
+
+/// A cylinder charge with a tilted axis and two detonation points: every explosive particle
+/// lies inside the cylinder and becomes active at the burn time from the nearer point.
+#[test]
+fn tilted_cylinder_charge_with_two_detonation_points() {
+    let text = r#"
+[run]
+end_time = "2 us"
+[domain]
+min = [-0.2, -0.2, -0.2]
+max = [0.2, 0.2, 0.2]
+[[charges]]
+name = "m46"
+explosive = "M46"
+geometry = { shape = "cylinder", center = [0, 0, 0], axis = [1, 1, 0], radius = "62 mm", length = "41.4 mm" }
+n_particles = 5001
+detonation = { points = [[0, 0, 0.0207], [0, 0, -0.0207]], time = "1 us" }
+[output]
+vtk = false
+"#;
+    let case = load_str(text, "cylinder.toml", &Overrides::default()).unwrap();
+    let sim = Simulation::new(&case).unwrap();
+    let pend = &sim.state.pending;
+    assert_eq!(pend.len(), 5002, "odd count rounded up to an even one");
+    let shape = &case.charges[0].geometry;
+    let pts = [[0.0, 0.0, 0.0207], [0.0, 0.0, -0.0207]];
+    for q in pend {
+        assert!(shape.contains(q.pos));
+        let d = pts
+            .iter()
+            .map(|p| {
+                ((q.pos[0] - p[0]).powi(2) + (q.pos[1] - p[1]).powi(2) + (q.pos[2] - p[2]).powi(2))
+                    .sqrt()
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!((q.activation_time - (1e-6 + d / 7680.0)).abs() < 1e-15);
+    }
+    let m = sim.model.species[0].mass * pend.len() as f64;
+    let expected = 1500.0 * std::f64::consts::PI * 0.062f64.powi(2) * 0.0414;
+    assert!(
+        (m / expected - 1.0).abs() < 1e-12,
+        "charge mass {m} kg against {expected} kg"
+    );
+}

@@ -318,8 +318,24 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         "charges",
         "the case has no gas: give a [[charges]] or an [air] table",
     )?;
+    let mut charge_names: Vec<&str> = vec![];
     for (i, c) in case.charges.iter().enumerate() {
         let p = format!("charges.{i}");
+        check(
+            !c.name.is_empty()
+                && c.name != "air"
+                && !charge_names.contains(&c.name.as_str())
+                && c.name
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-'),
+            format!("{p}.name"),
+            format!(
+                "charge name `{}` is not allowed: names must be unique, not \"air\", and hold only \
+                 letters, digits, '_' and '-' (they become CSV columns)",
+                c.name
+            ),
+        )?;
+        charge_names.push(&c.name);
         check(
             c.explosive == "user" || presets::explosive(&c.explosive).is_some(),
             format!("{p}.explosive"),
@@ -763,6 +779,16 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
         let e = load(&t, &[]).unwrap_err().to_string();
         assert!(
             e.contains("case.toml:3") && e.contains("allowed units"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn charge_names_must_be_unique_column_names() {
+        let t = OK.replace("explosive = \"TNT\"", "explosive = \"TNT\"\nname = \"air\"");
+        let e = load(&t, &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("charges.0.name") && e.contains("not \"air\""),
             "{e}"
         );
     }

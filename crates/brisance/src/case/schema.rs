@@ -259,7 +259,8 @@ pub struct Air {
 pub struct Wall {
     pub name: String,
     pub geometry: Shape,
-    /// "inside": the gas is inside the shape (closed vessel); "outside": an obstacle.
+    /// "inside": the gas is inside the shape (closed vessel); "outside": an obstacle. For a
+    /// plane, "outside" puts the gas on the side its normal points to.
     pub gas_side: GasSide,
 }
 

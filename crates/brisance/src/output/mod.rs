@@ -269,12 +269,12 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
         "steps": state.step,
         "wall_time_s": wall,
         "particle_steps": state.particle_steps,
-        "particle_steps_per_s": if wall > 0.0 { state.particle_steps as f64 / wall } else { 0.0 },
+        "particle_steps_per_s": per_second(state.particle_steps, wall),
         "collisions": state.collisions,
         "collision_virial_J": state.collision_virial,
         "candidates": state.candidates,
         "saturated_candidates": state.saturated,
-        "collisions_per_s": if wall > 0.0 { state.collisions as f64 / wall } else { 0.0 },
+        "collisions_per_s": per_second(state.collisions, wall),
         "particles_final": state.particles.len(),
         "particles_removed": state.removed,
         "explosive_particles": model.derived.n_explosive,
@@ -288,6 +288,14 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
     })
 }
 
+fn per_second(count: u64, wall: f64) -> f64 {
+    if wall > 0.0 {
+        count as f64 / wall
+    } else {
+        0.0
+    }
+}
+
 /// The timing block printed at the end of a run.
 pub fn timing_report(state: &State) -> String {
     let wall = state.timing.total();
@@ -296,19 +304,11 @@ pub fn timing_report(state: &State) -> String {
     s += &format!("  steps             {:>10}\n", state.step);
     s += &format!(
         "  particle-steps/s  {:>10.3e}\n",
-        if wall > 0.0 {
-            state.particle_steps as f64 / wall
-        } else {
-            0.0
-        }
+        per_second(state.particle_steps, wall)
     );
     s += &format!(
         "  collisions/s      {:>10.3e}\n",
-        if wall > 0.0 {
-            state.collisions as f64 / wall
-        } else {
-            0.0
-        }
+        per_second(state.collisions, wall)
     );
     for (n, t) in state.timing.phases() {
         s += &format!(

@@ -156,10 +156,8 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         for e in &a.exclude {
             vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
         }
-        for w in &walls {
-            if w.gas_side == GasSide::Outside && !matches!(w.shape, Shape::Plane { .. }) {
-                vol -= w.shape.volume() * fraction_in_domain(&w.shape, d).unwrap_or(1.0);
-            }
+        if !walls.is_empty() {
+            vol *= gas_side_fraction(&region, d.min, d.max, &walls);
         }
         if vol <= 0.0 {
             return Err(
@@ -334,6 +332,41 @@ fn interleave_by_time(mut v: Vec<Pending>) -> Vec<Pending> {
             .then(a[0].id.cmp(&b[0].id))
     });
     pairs.into_iter().flatten().collect()
+}
+
+/// Fraction of the region (inside the domain) on the gas side of every wall, counted on a
+/// fixed 256^3 lattice of cell centres over the region's bounding box: exact for walls that
+/// coincide with the region or lie outside it; otherwise each wall surface crossing the
+/// region misplaces at most half a lattice layer, 1/512 of the region's extent.
+fn gas_side_fraction(region: &Shape, lo: Vec3, hi: Vec3, walls: &[RigidWall]) -> f64 {
+    use rayon::prelude::*;
+    const N: usize = 256;
+    let (a, b) = clip_box(region.bounding_box(), lo, hi);
+    let (inside, gas) = (0..N)
+        .into_par_iter()
+        .map(|k| {
+            let mut c = (0u64, 0u64);
+            for j in 0..N {
+                for i in 0..N {
+                    let x = [
+                        a[0] + (i as f64 + 0.5) / N as f64 * (b[0] - a[0]),
+                        a[1] + (j as f64 + 0.5) / N as f64 * (b[1] - a[1]),
+                        a[2] + (k as f64 + 0.5) / N as f64 * (b[2] - a[2]),
+                    ];
+                    if region.contains(x) {
+                        c.0 += 1;
+                        c.1 += walls.iter().all(|w| on_gas_side(&w.shape, w.gas_side, x)) as u64;
+                    }
+                }
+            }
+            c
+        })
+        .reduce(|| (0, 0), |p, q| (p.0 + q.0, p.1 + q.1));
+    if inside == 0 {
+        1.0
+    } else {
+        gas as f64 / inside as f64
+    }
 }
 
 fn clip_box((lo, hi): (Vec3, Vec3), dlo: Vec3, dhi: Vec3) -> (Vec3, Vec3) {
