@@ -312,13 +312,19 @@ fn free_air_front_at_shipped_resolution() {
 /// Co-volume of the products (validation.md A0): a closed box of TNT products at rest, all
 /// detonated at once. The wall pressure must equal Noble-Abel, p = (gamma-1) rho e /
 /// (1 - b rho/rho0), at the density of the bulk (the interior, where the wall layer of
-/// a dense gas, with the contact density p/kT, has no effect), within 3%, at rho/rho0 =
-/// 0.25 and 0.1 (co-volume pressure +18% and +6% over ideal). Denser states fall short of
-/// Noble-Abel (measured -4% at 0.5 and -8.5% at 1.0, docs/gas-model.md): that gap is known
-/// and open, so it is not asserted here.
+/// a dense gas, with the contact density p/kT, has no effect): within 3% at rho/rho0 = 0.5,
+/// 0.25 and 0.1 (co-volume share of the pressure 23%, 15%, 6%), and within 5% at rho0 (60%),
+/// where the bulk-density estimate alone is uncertain by 1.2% and the step-size limit of the
+/// collisions leaves a measured +4% (docs/gas-model.md). Cells of three mean spacings, as the
+/// products have in a blast run, where a charge's cells hold hundreds of particles.
 #[test]
 fn products_follow_noble_abel() {
-    for (ratio, n) in [(0.25f64, 60_000u64), (0.1, 60_000)] {
+    for (ratio, n, tolerance) in [
+        (1.0f64, 60_000u64, 0.05),
+        (0.5, 60_000, 0.03),
+        (0.25, 60_000, 0.03),
+        (0.1, 60_000, 0.03),
+    ] {
         let l = 0.05 / ratio.cbrt();
         let text = format!(
             r#"
@@ -350,7 +356,7 @@ vtk = false
             e = 7.0e9 * ratio,
             b = 0.6 * ratio,
         );
-        let case = load_str(&text, "dense_box.toml", &Overrides::default()).unwrap();
+        let case = load_str(&text, "dense_box.toml", &overrides(&["gas.cell_factor=3"])).unwrap();
         let sim = run(&case);
         // pressure averaged from 5 us (after the first collisions) to the end
         let t = column(&sim, "sensors", "time_s");
@@ -378,7 +384,7 @@ vtk = false
             "dense box rho/rho0 = {ratio}: p / Noble-Abel(bulk) = {:.4}",
             p / na
         );
-        assert!((p / na - 1.0).abs() < 0.03, "rho/rho0 = {ratio}: wall pressure {p:.4e} Pa, Noble-Abel at bulk density {rho:.1} kg/m^3: {na:.4e} Pa");
+        assert!((p / na - 1.0).abs() < tolerance, "rho/rho0 = {ratio}: wall pressure {p:.4e} Pa, Noble-Abel at bulk density {rho:.1} kg/m^3: {na:.4e} Pa");
     }
 }
 

@@ -267,6 +267,14 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         "(cells per step)",
     )?;
     range("run.max_dt", r.max_dt, 0.0, f64::INFINITY, false, "s")?;
+    range(
+        "run.collision_courant",
+        r.collision_courant,
+        0.0,
+        100.0,
+        false,
+        "(collisions per step)",
+    )?;
     let d = &case.domain;
     for k in 0..3 {
         check(

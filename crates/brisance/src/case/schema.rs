@@ -39,6 +39,11 @@ pub struct Run {
     /// Optional upper bound on the step (s); 0 means none.
     #[serde(default, deserialize_with = "de_time")]
     pub max_dt: f64,
+    /// Largest mean number of collisions per step of the explosive particles (with
+    /// co-volume) that share groups of four or more; 0: no such limit. The co-volume pressure needs the
+    /// step to resolve these collisions (docs/gas-model.md).
+    #[serde(default = "collision_courant")]
+    pub collision_courant: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -333,6 +338,9 @@ fn one_f64() -> f64 {
 }
 fn half() -> f64 {
     0.5
+}
+fn collision_courant() -> f64 {
+    0.2
 }
 fn two() -> f64 {
     2.0

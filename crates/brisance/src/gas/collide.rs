@@ -98,6 +98,11 @@ pub struct CellTally {
     pub candidates: u64,
     /// Candidates whose rate exceeded the group's bound (accepted with probability 1).
     pub saturated: u64,
+    /// Sum over co-volume particles in groups of four or more of their collision frequency
+    /// (1/s), and their count: the mean sets the collision limit of the step. A mean, not the
+    /// largest group's value, which Poisson-noisy small groups would dominate.
+    pub dense_collision_sum: f64,
+    pub dense_particles: u64,
     /// Sum over collisions of the momentum moved times the distance it moved (J): the
     /// collisional part of `3 p V` per unit time when divided by the step.
     pub virial: f64,
@@ -187,6 +192,8 @@ pub fn collide_cell(
             tally.collisions += t.collisions;
             tally.candidates += t.candidates;
             tally.saturated += t.saturated;
+            tally.dense_collision_sum += t.dense_collision_sum;
+            tally.dense_particles += t.dense_particles;
             tally.virial += t.virial;
         }
     }
@@ -231,19 +238,44 @@ fn collide_group(
     }
     mean = [mean[0] / mass, mean[1] / mass, mean[2] / mass];
     let mut energy = 0.0f64;
+    let mut dense_n = 0usize;
+    let mut dense_et = 0.0f64;
+    let mut dense_sp = 0usize;
     for &i in idx {
         let i = i as usize;
         let v = p.vel[i];
         let d = [v[0] - mean[0], v[1] - mean[1], v[2] - mean[2]];
-        let m = rules.species[p.species[i] as usize].mass;
-        energy += 0.5 * m * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + p.spin[i];
+        let sp = p.species[i] as usize;
+        let m = rules.species[sp].mass;
+        let et = 0.5 * m * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        energy += et + p.spin[i];
+        if rules.species[sp].co_volume > 0.0 {
+            dense_n += 1;
+            dense_et += et;
+            dense_sp = sp;
+        }
+    }
+    // collision frequency of the co-volume particles, nu = n sigma <g> chi, which the step
+    // must resolve for the displacement to carry their co-volume pressure (docs/gas-model.md)
+    let mut tally = CellTally::default();
+    if dense_n >= 4 {
+        let sp = &rules.species[dense_sp];
+        let kt = 2.0 * dense_et / (3.0 * dense_n as f64);
+        let g_mean = 4.0 * (kt / (std::f64::consts::PI * sp.mass)).sqrt();
+        let nu = (dense_n - 1) as f64 / volume
+            * std::f64::consts::PI
+            * sp.diameter
+            * sp.diameter
+            * g_mean
+            * chi;
+        tally.dense_collision_sum = dense_n as f64 * nu;
+        tally.dense_particles = dense_n as u64;
     }
     let gmax = (4.0 * energy / mmin)
         .sqrt()
         .min(G_BOUND * (2.0 * energy / (3.0 * n as f64 * mmin)).sqrt());
     let sigma_max = std::f64::consts::PI * dmax * dmax;
     let w = sigma_max * gmax * chimax;
-    let mut tally = CellTally::default();
     if w <= 0.0 {
         return tally;
     }

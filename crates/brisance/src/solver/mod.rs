@@ -75,6 +75,8 @@ pub struct State {
     pub initial_energy: f64,
     pub collisions: u64,
     pub candidates: u64,
+    /// Mean collision frequency of co-volume particles in the last step, 1/s.
+    pub dense_collision_frequency: f64,
     /// Candidate pairs faster than their group's selection bound (see `collide_group`).
     pub saturated: u64,
     /// Cumulative collisional virial, J (see `CellTally::virial`).
@@ -268,6 +270,9 @@ impl Simulation {
         if run.max_dt > 0.0 {
             dt = dt.min(run.max_dt);
         }
+        if run.collision_courant > 0.0 && self.state.dense_collision_frequency > 0.0 {
+            dt = dt.min(run.collision_courant / self.state.dense_collision_frequency);
+        }
         let event = self.next_event();
         let t1 = if t0 + dt >= event - 1e-12 * event.abs() {
             event
@@ -328,6 +333,11 @@ impl Simulation {
         self.state.candidates += ct.candidates;
         self.state.collision_virial += ct.virial;
         self.state.saturated += ct.saturated;
+        self.state.dense_collision_frequency = if ct.dense_particles > 0 {
+            ct.dense_collision_sum / ct.dense_particles as f64
+        } else {
+            0.0
+        };
         self.state.timing.collide += clock.elapsed().as_secs_f64();
 
         // the fastest speed after collisions sets the next step
@@ -539,6 +549,8 @@ impl Simulation {
                     t.candidates += ct.candidates;
                     t.virial += ct.virial;
                     t.saturated += ct.saturated;
+                    t.dense_collision_sum += ct.dense_collision_sum;
+                    t.dense_particles += ct.dense_particles;
                 }
                 t
             })
@@ -550,6 +562,8 @@ impl Simulation {
                 candidates: a.candidates + b.candidates,
                 virial: a.virial + b.virial,
                 saturated: a.saturated + b.saturated,
+                dense_collision_sum: a.dense_collision_sum + b.dense_collision_sum,
+                dense_particles: a.dense_particles + b.dense_particles,
             })
     }
 
