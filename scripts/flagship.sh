@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build brisance and run the flagship example: 15 kg TNT in free air (the seed paper's
 # Figure 2), octant at the validation base resolution (125,000 explosive + 348,000 air
-# particles). About 30 s on two cores after a 1-2 minute build.
+# particles). About 1 minute on two cores after a 1-2 minute build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p brisance-cli
