@@ -90,6 +90,7 @@ pub struct Scratch {
     order: Vec<u32>,
     sub: Vec<u32>,
     counts: Vec<u32>,
+    fill: Vec<u32>,
 }
 
 #[derive(Default, Clone, Copy)]
@@ -106,6 +107,17 @@ pub struct CellTally {
     /// Sum over collisions of the momentum moved times the distance it moved (J): the
     /// collisional part of `3 p V` per unit time when divided by the step.
     pub virial: f64,
+}
+
+impl CellTally {
+    pub fn add(&mut self, t: &CellTally) {
+        self.collisions += t.collisions;
+        self.candidates += t.candidates;
+        self.saturated += t.saturated;
+        self.dense_collision_sum += t.dense_collision_sum;
+        self.dense_particles += t.dense_particles;
+        self.virial += t.virial;
+    }
 }
 
 #[inline]
@@ -177,24 +189,25 @@ pub fn collide_cell(
         scratch.counts[s + 1] += scratch.counts[s];
     }
     scratch.order.resize(n, 0);
-    {
-        let mut fill = scratch.counts.clone();
-        for (i, &s) in scratch.sub.iter().enumerate() {
-            scratch.order[fill[s as usize] as usize] = i as u32;
-            fill[s as usize] += 1;
-        }
+    scratch.fill.clear();
+    scratch.fill.extend_from_slice(&scratch.counts);
+    for (i, &s) in scratch.sub.iter().enumerate() {
+        scratch.order[scratch.fill[s as usize] as usize] = i as u32;
+        scratch.fill[s as usize] += 1;
     }
     let vsub = rules.cell_volume / nsub as f64;
     for s in 0..nsub {
         let (a, b) = (scratch.counts[s] as usize, scratch.counts[s + 1] as usize);
         if b - a >= 2 {
-            let t = collide_group(rules, p, &scratch.order[a..b], vsub, chi, rng, admissible);
-            tally.collisions += t.collisions;
-            tally.candidates += t.candidates;
-            tally.saturated += t.saturated;
-            tally.dense_collision_sum += t.dense_collision_sum;
-            tally.dense_particles += t.dense_particles;
-            tally.virial += t.virial;
+            tally.add(&collide_group(
+                rules,
+                p,
+                &scratch.order[a..b],
+                vsub,
+                chi,
+                rng,
+                admissible,
+            ));
         }
     }
     tally

@@ -545,26 +545,17 @@ impl Simulation {
                         scratch,
                         &admissible,
                     );
-                    t.collisions += ct.collisions;
-                    t.candidates += ct.candidates;
-                    t.virial += ct.virial;
-                    t.saturated += ct.saturated;
-                    t.dense_collision_sum += ct.dense_collision_sum;
-                    t.dense_particles += ct.dense_particles;
+                    t.add(&ct);
                 }
                 t
             })
             .collect();
-        tallies
-            .into_iter()
-            .fold(CellTally::default(), |a, b| CellTally {
-                collisions: a.collisions + b.collisions,
-                candidates: a.candidates + b.candidates,
-                virial: a.virial + b.virial,
-                saturated: a.saturated + b.saturated,
-                dense_collision_sum: a.dense_collision_sum + b.dense_collision_sum,
-                dense_particles: a.dense_particles + b.dense_particles,
-            })
+        // in block order, so that the float sums do not depend on the thread count
+        let mut total = CellTally::default();
+        for t in &tallies {
+            total.add(t);
+        }
+        total
     }
 
     /// Per-species laboratory translational and spin energy, in a fixed reduction order.
