@@ -257,3 +257,19 @@ fn bad_input_is_refused_with_file_line_key_and_range() {
         assert!(!out.exists(), "{name}: a results folder was created");
     }
 }
+
+#[test]
+fn validate_prints_the_resolved_case_and_runs_nothing() {
+    let case = root().join("examples/free_air_tnt_15kg.toml");
+    let text = run_ok(&["validate", case.to_str().unwrap(), "--set", "gas.model=cpm"]);
+    assert!(
+        text.contains("model = \"cpm\"") && text.contains("cpm_frame = \"particle\""),
+        "{text}"
+    );
+    assert!(
+        text.contains("collision_courant = 0.2") && text.contains("detonation_velocity = 6930.0"),
+        "{text}"
+    );
+    assert!(text.contains("# derived: particle mass"), "{text}");
+    assert!(text.contains("valid"), "{text}");
+}
