@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The seed's Figure 1: TNT in a closed rigid sphere, PBM against CPM, energy curves as a PNG.
-# About 30 s on two cores after the build. Needs the Python package (scripts/test.sh makes .venv).
+# About 20 s on two cores after the build. Needs the Python package (scripts/test.sh makes .venv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p brisance-cli

@@ -2,7 +2,7 @@
 # Validation case B (15 kg TNT, free air): front radius, peak air density and the radius
 # holding 99% of the explosive mass at 0.4 ms, against resolution (explosive particles in the
 # octant), for CPM-A / CPM-B, and for the numerical parameters at the shipped resolution.
-# Prints Markdown tables. About 6 minutes on two cores.
+# Prints Markdown tables. About 12 minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p brisance-cli -q

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust engine and command line, then the Python package.
-# About 6-10 minutes on two cores from a fresh clone (most of it compiling).
+# About 3-4 minutes on two cores from a fresh clone (most of it compiling).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py
