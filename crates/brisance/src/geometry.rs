@@ -269,7 +269,7 @@ pub fn first_hit(shape: &Shape, side: GasSide, x0: Vec3, d: Vec3) -> Option<(f64
                 } else {
                     0.0
                 };
-                if best.map_or(true, |(b, _)| s < b) {
+                if best.is_none_or(|(b, _)| s < b) {
                     best = Some((s, n));
                 }
             }

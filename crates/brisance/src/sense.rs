@@ -27,7 +27,7 @@ impl SensorDef {
     #[inline]
     pub fn catches(&self, target: SensorTarget, hit: Vec3) -> bool {
         self.target == target
-            && self.patch.map_or(true, |(c, r)| {
+            && self.patch.is_none_or(|(c, r)| {
                 let d = sub(hit, c);
                 dot(d, d) <= r * r
             })

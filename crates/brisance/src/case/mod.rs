@@ -360,7 +360,7 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         let need = |v: Option<f64>, k: &str| -> Result<f64, Invalid> {
             v.ok_or((
                 format!("{p}.{k}"),
-                format!("missing: required when explosive = \"user\""),
+                "missing: required when explosive = \"user\"".to_string(),
             ))
         };
         positive(

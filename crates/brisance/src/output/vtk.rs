@@ -45,20 +45,20 @@ pub fn write_particles<W: Write>(mut w: W, model: &Model, state: &State) -> std:
         p.vel
             .iter()
             .flat_map(|v| v.iter().copied())
-            .chain(std::iter::repeat(0.0).take(3 * waiting.len())),
+            .chain(std::iter::repeat_n(0.0, 3 * waiting.len())),
     );
     let et = f64s(
         p.vel
             .iter()
             .zip(&p.species)
             .map(|(v, &s)| 0.5 * model.species[s as usize].mass * dot(*v, *v))
-            .chain(std::iter::repeat(0.0).take(waiting.len())),
+            .chain(std::iter::repeat_n(0.0, waiting.len())),
     );
     let es = f64s(
         p.spin
             .iter()
             .copied()
-            .chain(std::iter::repeat(0.0).take(waiting.len())),
+            .chain(std::iter::repeat_n(0.0, waiting.len())),
     );
     let species: Vec<u8> = p
         .species
@@ -73,9 +73,8 @@ pub fn write_particles<W: Write>(mut w: W, model: &Model, state: &State) -> std:
             .chain(waiting.iter().map(|q| q.id))
             .flat_map(|i| (i as i64).to_le_bytes())
             .collect();
-    let active: Vec<u8> = std::iter::repeat(1u8)
-        .take(p.len())
-        .chain(std::iter::repeat(0u8).take(waiting.len()))
+    let active: Vec<u8> = std::iter::repeat_n(1u8, p.len())
+        .chain(std::iter::repeat_n(0u8, waiting.len()))
         .collect();
     let conn: Vec<u8> = (0..n as i64).flat_map(|i| i.to_le_bytes()).collect();
     let offs: Vec<u8> = (1..=n as i64).flat_map(|i| i.to_le_bytes()).collect();

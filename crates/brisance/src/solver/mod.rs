@@ -597,7 +597,7 @@ impl Simulation {
         let clock = Instant::now();
         let last_row = self.state.energy_rows.last().map(|r| r[0]);
         let due = reached(self.state.next_history as f64 * o.history_interval);
-        if due || (reached(self.end_time()) && last_row.map_or(true, |r| r < t * (1.0 - 1e-12))) {
+        if due || (reached(self.end_time()) && last_row.is_none_or(|r| r < t * (1.0 - 1e-12))) {
             while reached(self.state.next_history as f64 * o.history_interval) {
                 self.state.next_history += 1;
             }
@@ -619,8 +619,7 @@ impl Simulation {
                 snap = true;
             }
             if snap
-                || (reached(self.end_time())
-                    && self.state.snapshots.last().map_or(true, |s| s.0 < t))
+                || (reached(self.end_time()) && self.state.snapshots.last().is_none_or(|s| s.0 < t))
             {
                 if let Some(w) = self.writer.as_mut() {
                     let name = w.snapshot(&self.model, &self.state).map_err(RunError::Io)?;
