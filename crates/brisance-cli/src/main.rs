@@ -69,6 +69,8 @@ enum Command {
         #[arg(long)]
         resolution: Option<f64>,
     },
+    /// Version, presets with their sources, and the machine's thread count.
+    Info,
     /// Benchmarks (`brisance bench gas`).
     Bench {
         #[command(subcommand)]
@@ -225,6 +227,26 @@ fn main() -> Result<()> {
                 output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
             );
             println!("# {}: valid", case.display());
+            Ok(())
+        }
+        Command::Info => {
+            println!("brisance {}", env!("CARGO_PKG_VERSION"));
+            println!("threads available: {}", rayon::current_num_threads());
+            println!("\nexplosive presets (charges.explosive):");
+            for p in brisance::case::presets::EXPLOSIVES {
+                println!(
+                    "  {:<4} density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}, detonation_velocity {} m/s, co_volume {}",
+                    p.name, p.density, p.energy_density, p.gamma, p.detonation_velocity, p.co_volume
+                );
+                println!("       source: {}", p.source);
+            }
+            let a = &brisance::case::presets::AIR;
+            println!("\nair preset (air.preset = \"air\"):");
+            println!(
+                "  density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}",
+                a.density, a.energy_density, a.gamma
+            );
+            println!("  source: {}", a.source);
             Ok(())
         }
         Command::Bench { which } => bench::run(which).context("benchmark"),

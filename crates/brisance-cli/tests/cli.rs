@@ -273,3 +273,18 @@ fn validate_prints_the_resolved_case_and_runs_nothing() {
     assert!(text.contains("# derived: particle mass"), "{text}");
     assert!(text.contains("valid"), "{text}");
 }
+
+#[test]
+fn info_lists_presets_with_sources() {
+    let text = run_ok(&["info"]);
+    for needle in [
+        "TNT",
+        "C4",
+        "M46",
+        "Teng 2016, Table 3",
+        "Dobratz",
+        "air preset",
+    ] {
+        assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
+    }
+}
