@@ -40,7 +40,8 @@ impl SensorDef {
 /// partial pressure is the kinetic estimator `sum m |v - u_r r_hat|^2 / (3 V)`, relative to
 /// the shell's mean radial air velocity `u_r` (air is ideal here, so there is no virial
 /// term). The front is the largest shell radius where that pressure is at least
-/// `threshold` times ambient. Shell volumes are those of the shell parts inside the domain,
+/// `threshold` times ambient, among the shells large enough to measure it
+/// (`MIN_SHELL_PARTICLES`); radius 0 means no front found. Shell volumes are those of the shell parts inside the domain,
 /// measured once with a fixed set of directions; shells reaching beyond the nearest face
 /// that is not a mirror through the centre are ignored.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -51,7 +52,17 @@ pub struct FrontTracker {
     pub ambient_pressure: f64,
     pub air_species: u8,
     pub shell_volume: Vec<f64>,
+    /// Whether a shell holds at least `MIN_SHELL_PARTICLES` air particles at ambient density.
+    pub measurable: Vec<bool>,
 }
+
+/// Shells that hold fewer air particles than this at ambient density are too small (near the
+/// centre) or too sparse (a coarse run) to measure: they neither mark the front nor give the
+/// peak density. A shell's pressure estimate from n ambient particles varies by
+/// sqrt(5/(3n)) (count and speeds together), so at n = 42 an excess of one ambient pressure
+/// (the default threshold of 2) is 5 standard deviations. Production runs hold thousands of
+/// particles per shell at the front.
+pub const MIN_SHELL_PARTICLES: f64 = 42.0;
 
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct FrontReading {
@@ -70,6 +81,7 @@ impl FrontTracker {
         threshold: f64,
         p0: f64,
         air: u8,
+        air_number_density: f64,
         lo: Vec3,
         hi: Vec3,
         faces: &[FaceCondition; 6],
@@ -97,7 +109,7 @@ impl FrontTracker {
                 [r * phi.cos(), r * phi.sin(), z]
             })
             .collect();
-        let shell_volume = (0..nshell)
+        let shell_volume: Vec<f64> = (0..nshell)
             .map(|s| {
                 let (r0, r1) = (s as f64 * w, (s + 1) as f64 * w);
                 let rm = 0.5 * (r0 + r1);
@@ -115,6 +127,10 @@ impl FrontTracker {
                     * (r1.powi(3) - r0.powi(3))
             })
             .collect();
+        let measurable = shell_volume
+            .iter()
+            .map(|v| v * air_number_density >= MIN_SHELL_PARTICLES)
+            .collect();
         FrontTracker {
             center,
             shell_width: w,
@@ -122,6 +138,7 @@ impl FrontTracker {
             ambient_pressure: p0,
             air_species: air,
             shell_volume,
+            measurable,
         }
     }
 
@@ -175,13 +192,13 @@ impl FrontTracker {
                 let thermal = sum_v2[b] - mom_r[b] * mom_r[b] / mass[b];
                 pressure[b] = thermal / (3.0 * self.shell_volume[b]);
             }
-            if pressure[b] >= self.threshold * self.ambient_pressure {
+            if self.measurable[b] && pressure[b] >= self.threshold * self.ambient_pressure {
                 front_bin = Some(b);
             }
         }
         if let Some(fb) = front_bin {
             reading.radius = (fb as f64 + 0.5) * self.shell_width;
-            for b in 0..=fb {
+            for b in (0..=fb).filter(|&b| self.measurable[b]) {
                 let rho = mass[b] / self.shell_volume[b];
                 if rho > reading.peak_air_density {
                     reading.peak_air_density = rho;

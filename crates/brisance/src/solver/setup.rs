@@ -271,6 +271,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             f.threshold,
             derived.air_pressure,
             air,
+            derived.n_air as f64 / derived.air_volume_m3,
             d.min,
             d.max,
             &faces,
