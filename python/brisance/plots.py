@@ -45,6 +45,16 @@ def _save(fig: Figure, out_png: Optional[Union[str, "os.PathLike[str]"]]) -> Fig
     return fig
 
 
+def _finish(fig: Figure, ax, ylabel: str, title: str, out_png) -> Figure:
+    ax.set_xlabel("time (µs)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return _save(fig, out_png)
+
+
 def plot_energy(
     runs: Union[RunLike, Sequence[RunLike]],
     labels: Optional[Sequence[str]] = None,
@@ -66,13 +76,7 @@ def plot_energy(
         c = f"C{k % 10}"
         ax.plot(t_us, e["translational_J"], color=c, lw=1.5, label=f"{name}: translational")
         ax.plot(t_us, e["total_J"], color=c, lw=1.0, ls="--", label=f"{name}: total")
-    ax.set_xlabel("time (µs)")
-    ax.set_ylabel("gas energy (J)")
-    ax.set_title(title or "Gas energy")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    fig.tight_layout()
-    return _save(fig, out_png)
+    return _finish(fig, ax, "gas energy (J)", title or "Gas energy", out_png)
 
 
 def plot_front(
@@ -92,13 +96,7 @@ def plot_front(
         if "radius_m" not in f:
             raise ValueError(f"{name}: no front history (the case has no [front] table)")
         ax.plot(f["time_s"] * 1e6, f["radius_m"], color=f"C{k % 10}", lw=1.5, label=name)
-    ax.set_xlabel("time (µs)")
-    ax.set_ylabel("front radius (m)")
-    ax.set_title(title or "Shock front")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
-    fig.tight_layout()
-    return _save(fig, out_png)
+    return _finish(fig, ax, "front radius (m)", title or "Shock front", out_png)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

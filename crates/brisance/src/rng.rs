@@ -14,7 +14,6 @@ pub enum Stream {
     ChargeSeeding = 2,
     Detonation = 3,
     Collisions = 4,
-    Injection = 5,
 }
 
 #[inline]

@@ -1,5 +1,5 @@
 //! SI values in case files, given as plain numbers or as strings with a unit
-//! (`"150 mm"`, `"0.4 ms"`, `"6.93 km/s"`). Everything inside the engine is SI.
+//! (`"150 mm"`, `"0.4 ms"`, `"6.93 km/s"`, `"1.275 kg/m3"`). Everything inside the engine is SI.
 
 use serde::{Deserialize, Deserializer};
 
@@ -40,11 +40,9 @@ impl<'de> Deserialize<'de> for NumOrStr {
 pub enum Kind {
     Length,
     Time,
-    Mass,
     Density,
     EnergyDensity,
     Velocity,
-    Pressure,
 }
 
 impl Kind {
@@ -64,7 +62,6 @@ impl Kind {
                 ("µs", 1e-6),
                 ("ns", 1e-9),
             ],
-            Kind::Mass => &[("kg", 1.0), ("g", 1e-3), ("mg", 1e-6)],
             Kind::Density => &[
                 ("kg/m3", 1.0),
                 ("kg/m^3", 1.0),
@@ -82,13 +79,6 @@ impl Kind {
                 ("GJ/m^3", 1e9),
             ],
             Kind::Velocity => &[("m/s", 1.0), ("km/s", 1e3), ("mm/us", 1e3)],
-            Kind::Pressure => &[
-                ("Pa", 1.0),
-                ("kPa", 1e3),
-                ("MPa", 1e6),
-                ("GPa", 1e9),
-                ("bar", 1e5),
-            ],
         }
     }
 }
@@ -128,25 +118,20 @@ fn value<'de, D: Deserializer<'de>>(d: D, kind: Kind) -> Result<f64, D::Error> {
     }
 }
 
-macro_rules! unit_fns {
-    ($($scalar:ident, $opt:ident, $kind:expr;)*) => {$(
-        pub fn $scalar<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-            value(d, $kind)
-        }
-        pub fn $opt<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
-            value(d, $kind).map(Some)
-        }
-    )*};
+pub fn de_length<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    value(d, Kind::Length)
 }
-
-unit_fns! {
-    de_length, de_opt_length, Kind::Length;
-    de_time, de_opt_time, Kind::Time;
-    de_mass, de_opt_mass, Kind::Mass;
-    de_density, de_opt_density, Kind::Density;
-    de_energy_density, de_opt_energy_density, Kind::EnergyDensity;
-    de_velocity, de_opt_velocity, Kind::Velocity;
-    de_pressure, de_opt_pressure, Kind::Pressure;
+pub fn de_time<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    value(d, Kind::Time)
+}
+pub fn de_opt_density<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    value(d, Kind::Density).map(Some)
+}
+pub fn de_opt_energy_density<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    value(d, Kind::EnergyDensity).map(Some)
+}
+pub fn de_opt_velocity<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    value(d, Kind::Velocity).map(Some)
 }
 
 /// A point or vector whose components may carry length units.

@@ -99,21 +99,17 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
     }
     fill_defaults(&mut case);
     if let Err((path, message)) = validate(&case) {
-        let line = if ov
-            .set
-            .iter()
-            .any(|s| s.split('=').next().map(str::trim) == Some(path.as_str()))
-        {
-            None
-        } else {
-            locate(&edited, &path)
-        };
-        let message = if line.is_none() && ov.set.iter().any(|s| s.starts_with(&path)) {
-            format!("{message} (value set on the command line)")
-        } else {
-            message
-        };
-        return Err(err(line, &path, message));
+        // a value given with --set has no line in the file
+        let from_command_line = ov.set.iter().any(|s| {
+            s.split('=')
+                .next()
+                .is_some_and(|k| path.starts_with(k.trim()))
+        });
+        if from_command_line {
+            let message = format!("{message} (value set on the command line)");
+            return Err(err(None, &path, message));
+        }
+        return Err(err(locate(&edited, &path), &path, message));
     }
     Ok(case)
 }

@@ -61,6 +61,12 @@ impl Species {
         }
     }
 
+    /// Speed of an explosive particle at activation: its translational share xi of the
+    /// activation energy (physics.md section 4).
+    pub fn activation_speed(&self) -> f64 {
+        (2.0 * self.xi * self.activation_energy / self.mass).sqrt()
+    }
+
     /// Enskog factor that makes the collisional virial give the Noble-Abel equation of state
     /// p = n k T / (1 - b rho/rho0) exactly at the local density `rho` of this species.
     #[inline]

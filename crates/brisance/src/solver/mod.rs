@@ -164,7 +164,7 @@ impl Simulation {
             .species
             .iter()
             .filter(|s| s.activation_energy > 0.0)
-            .map(|s| (2.0 * s.xi * s.activation_energy / s.mass).sqrt())
+            .map(|s| s.activation_speed())
             .fold(0.0, f64::max);
         state.v_max = vmax_air.max(vmax_he);
         let mut sim = Simulation {
@@ -294,7 +294,7 @@ impl Simulation {
             }
             let sp = &self.model.species[a.species as usize];
             let e = sp.activation_energy;
-            let speed = (2.0 * sp.xi * e / sp.mass).sqrt();
+            let speed = sp.activation_speed();
             let mut rng = stream(seed, Stream::Detonation, (k / 2) as u64, 0);
             let z: f64 = 2.0 * rng.gen::<f64>() - 1.0;
             let phi: f64 = std::f64::consts::TAU * rng.gen::<f64>();
@@ -369,10 +369,7 @@ impl Simulation {
         if self.state.next_pending < self.state.pending.len() {
             let s =
                 &self.model.species[self.state.pending[self.state.next_pending].species as usize];
-            self.state.v_max = self
-                .state
-                .v_max
-                .max((2.0 * s.xi * s.activation_energy / s.mass).sqrt());
+            self.state.v_max = self.state.v_max.max(s.activation_speed());
         }
         self.state.particle_steps += self.state.particles.len() as u64;
         self.state.t = t1;
@@ -591,28 +588,31 @@ impl Simulation {
 
     /// Histories, snapshots and the energy check at the event times that `t` has reached.
     fn events(&mut self) -> Result<(), RunError> {
-        let o = self.model.case.output.clone();
+        let o = &self.model.case.output;
+        let (history_interval, snapshot_interval, vtk) =
+            (o.history_interval, o.snapshot_interval, o.vtk);
         let t = self.state.t;
         let reached = |e: f64| t >= e - 1e-12 * e.abs();
         let clock = Instant::now();
         let last_row = self.state.energy_rows.last().map(|r| r[0]);
-        let due = reached(self.state.next_history as f64 * o.history_interval);
+        let due = reached(self.state.next_history as f64 * history_interval);
         if due || (reached(self.end_time()) && last_row.is_none_or(|r| r < t * (1.0 - 1e-12))) {
-            while reached(self.state.next_history as f64 * o.history_interval) {
+            while reached(self.state.next_history as f64 * history_interval) {
                 self.state.next_history += 1;
             }
             self.history()?;
         }
         self.state.timing.sense += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
-        if o.vtk {
+        if vtk {
             let mut snap = false;
-            while reached(self.state.next_snapshot as f64 * o.snapshot_interval) {
+            while reached(self.state.next_snapshot as f64 * snapshot_interval) {
                 self.state.next_snapshot += 1;
                 snap = true;
             }
-            while let Some(ts) = o.snapshot_times.get(self.state.snapshot_times_done) {
-                if !reached(*ts) {
+            let times = &self.model.case.output.snapshot_times;
+            while let Some(&ts) = times.get(self.state.snapshot_times_done) {
+                if !reached(ts) {
                     break;
                 }
                 self.state.snapshot_times_done += 1;
