@@ -2,7 +2,7 @@
 //! chosen size, for several thread counts in one run (side by side on the same machine).
 
 use anyhow::{anyhow, Result};
-use brisance::{load_str, Overrides, Simulation};
+use brisance::{load_str, Driver, Overrides, Sim};
 use clap::Subcommand;
 use std::time::Instant;
 
@@ -35,7 +35,7 @@ pub fn run(w: Which) -> Result<()> {
     } = w;
     let base = load_str(FREE_AIR, "free_air_tnt_15kg.toml", &Overrides::default())
         .map_err(|e| anyhow!("{e}"))?;
-    let sim0 = Simulation::new(&base).map_err(|e| anyhow!("{e}"))?;
+    let sim0 = Sim::new(&base).map_err(|e| anyhow!("{e}"))?;
     let n0 = sim0.model.derived.n_explosive + sim0.model.derived.n_air;
     let f = particles as f64 / n0 as f64;
     let ov = Overrides {
@@ -47,36 +47,37 @@ pub fn run(w: Which) -> Result<()> {
         .num_threads(*threads.iter().max().unwrap_or(&2))
         .build()?;
     let mut sim = pool
-        .install(|| Simulation::new(&case))
+        .install(|| Driver::new(&case))
         .map_err(|e| anyhow!("{e}"))?;
-    let n = sim.model.derived.n_explosive + sim.model.derived.n_air;
+    let n = sim.sim.model.derived.n_explosive + sim.sim.model.derived.n_air;
     println!("bench gas: free-air 15 kg TNT octant, {n} gas particles, warm-up to {warmup:.2e} s");
     let t = Instant::now();
     pool.install(|| -> Result<()> {
         sim.start().map_err(|e| anyhow!("{e}"))?;
-        while sim.state.t < warmup {
+        while sim.sim.t < warmup {
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
         Ok(())
     })?;
     println!(
         "  warm-up: {} steps in {:.1} s, {} particles active",
-        sim.state.step,
+        sim.sim.step,
         t.elapsed().as_secs_f64(),
-        sim.state.particles.len()
+        sim.sim.gas.state.particles.len()
     );
     println!(
         "  {:>7} {:>8} {:>14} {:>14} {:>10}",
         "threads", "steps", "particle-st/s", "collisions/s", "s/step"
     );
-    let saved = sim.state.clone();
+    let saved = sim.sim.state();
+    let hist = sim.hist.clone();
     for &nt in &threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build()?;
         let mut s = pool
-            .install(|| Simulation::from_checkpoint(&case, saved.clone()))
+            .install(|| Driver::from_checkpoint(&case, saved.clone(), hist.clone()))
             .map_err(|e| anyhow!("{e}"))?;
-        s.state.timing = Default::default();
-        let (ps0, c0) = (s.state.particle_steps, s.state.collisions);
+        s.sim.timing = Default::default();
+        let (ps0, c0) = (s.sim.gas.state.particle_steps, s.sim.gas.state.collisions);
         let t = Instant::now();
         pool.install(|| -> Result<()> {
             for _ in 0..steps {
@@ -85,15 +86,15 @@ pub fn run(w: Which) -> Result<()> {
             Ok(())
         })?;
         let el = t.elapsed().as_secs_f64();
-        let ps = (s.state.particle_steps - ps0) as f64;
-        let cs = (s.state.collisions - c0) as f64;
+        let ps = (s.sim.gas.state.particle_steps - ps0) as f64;
+        let cs = (s.sim.gas.state.collisions - c0) as f64;
         println!(
             "  {nt:>7} {steps:>8} {:>14.3e} {:>14.3e} {:>10.4}",
             ps / el,
             cs / el,
             el / steps as f64
         );
-        let tm = &s.state.timing;
+        let tm = &s.sim.timing;
         let tot = tm.total();
         let parts: Vec<String> = tm
             .phases()

@@ -1,9 +1,9 @@
 //! `brisance`: run, resume, validate and benchmark blast cases.
 
 use anyhow::{anyhow, Context, Result};
+use brisance::driver::Progress;
 use brisance::output::{self, Writer};
-use brisance::solver::Progress;
-use brisance::{Overrides, Simulation};
+use brisance::{Driver, Overrides};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -102,7 +102,7 @@ fn progress_bar(quiet: bool, end: f64) -> ProgressBar {
     pb
 }
 
-fn drive(sim: &mut Simulation, quiet: bool) -> Result<()> {
+fn drive(sim: &mut Driver, quiet: bool) -> Result<()> {
     let pb = progress_bar(quiet, sim.end_time());
     let mut last = Instant::now();
     let mut cb = |p: &Progress| {
@@ -118,10 +118,10 @@ fn drive(sim: &mut Simulation, quiet: bool) -> Result<()> {
     let r = sim.run(&mut cb);
     pb.finish_and_clear();
     r.map_err(|e| anyhow!("{e}"))?;
-    if sim.state.t < sim.end_time() {
+    if sim.sim.t < sim.end_time() {
         println!(
             "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume`",
-            sim.state.t
+            sim.sim.t
         );
         return Ok(());
     }
@@ -131,19 +131,19 @@ fn drive(sim: &mut Simulation, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-fn print_end(sim: &Simulation) {
-    let s = &sim.state;
-    if let Some(f) = s.last_front {
+fn print_end(d: &Driver) {
+    let h = &d.hist;
+    if let Some(f) = h.last_front {
         println!(
             "front at t = {:.4e} s: radius {:.3} m, peak air density {:.3} kg/m^3 at {:.3} m, 99% explosive mass within {:.3} m",
-            s.t, f.radius, f.peak_air_density, f.peak_air_density_radius, f.he_99_radius
+            d.sim.t, f.radius, f.peak_air_density, f.peak_air_density_radius, f.he_99_radius
         );
     }
     println!(
         "energy ledger: largest relative residual {:.2e}",
-        s.max_ledger_residual
+        h.max_ledger_residual
     );
-    print!("{}", output::timing_report(s));
+    print!("{}", output::timing_report(&d.sim));
 }
 
 fn main() -> Result<()> {
@@ -170,15 +170,16 @@ fn main() -> Result<()> {
             };
             let pool = threads(nt)?;
             pool.install(|| -> Result<()> {
-                let mut sim = Simulation::new(&c).map_err(|e| anyhow!("{e}"))?;
+                let mut sim = Driver::new(&c).map_err(|e| anyhow!("{e}"))?;
                 if !quiet {
                     print!(
                         "{}",
-                        output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
+                        output::resolved_toml(&sim.sim.model).map_err(|e| anyhow!(e))?
                     );
                     println!("# running on {} threads", rayon::current_num_threads());
                 }
-                sim.writer = Some(Writer::create(&out, &sim.model, force).map_err(|e| anyhow!(e))?);
+                sim.writer =
+                    Some(Writer::create(&out, &sim.sim, &sim.hist, force).map_err(|e| anyhow!(e))?);
                 sim.checkpoint_every = checkpoint_every;
                 sim.stop_at = stop_at;
                 drive(&mut sim, quiet)
@@ -190,20 +191,20 @@ fn main() -> Result<()> {
             quiet,
             checkpoint_every,
         } => {
-            let (case, state) = output::read_checkpoint(&dir).map_err(|e| anyhow!(e))?;
+            let (case, state, hist) = output::read_checkpoint(&dir).map_err(|e| anyhow!(e))?;
             let pool = threads(nt)?;
             pool.install(|| -> Result<()> {
                 let mut sim =
-                    Simulation::from_checkpoint(&case, state).map_err(|e| anyhow!("{e}"))?;
+                    Driver::from_checkpoint(&case, state, hist).map_err(|e| anyhow!("{e}"))?;
                 sim.writer =
-                    Some(Writer::reopen(&dir, &sim.model, &sim.state).map_err(|e| anyhow!(e))?);
+                    Some(Writer::reopen(&dir, &sim.sim, &sim.hist).map_err(|e| anyhow!(e))?);
                 sim.checkpoint_every = checkpoint_every;
                 if !quiet {
                     println!(
                         "# resuming {} at t = {:.6e} s, step {}",
                         dir.display(),
-                        sim.state.t,
-                        sim.state.step
+                        sim.sim.t,
+                        sim.sim.step
                     );
                 }
                 drive(&mut sim, quiet)
@@ -221,7 +222,7 @@ fn main() -> Result<()> {
                     std::process::exit(2);
                 }
             };
-            let sim = Simulation::new(&c).map_err(|e| anyhow!("{e}"))?;
+            let sim = brisance::Sim::new(&c).map_err(|e| anyhow!("{e}"))?;
             print!(
                 "{}",
                 output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?

@@ -5,7 +5,7 @@
 #![allow(clippy::useless_conversion)]
 
 use brisance::output::{self, Writer};
-use brisance::{CaseError, Overrides, Simulation};
+use brisance::{CaseError, Driver, Overrides};
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -116,24 +116,24 @@ fn dict_case_text(json: &str) -> Result<String, Failure> {
     toml::to_string(&t).map_err(|e| Failure::Case(format!("<dict>: {e}")))
 }
 
-fn collect(sim: &Simulation, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
-    let m = &sim.model;
-    let s = &sim.state;
+fn collect(d: &Driver, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
+    let m = &d.sim.model;
+    let s = &d.hist;
     Ok(Outcome {
-        energy: (output::energy_columns(m), s.energy_rows.clone()),
+        energy: (output::energy_columns(s), s.energy_rows.clone()),
         sensors: (output::sensor_columns(m), s.sensor_rows.clone()),
         front: m
             .front
             .as_ref()
             .map(|_| (output::front_columns(), s.front_rows.clone())),
-        summary: serde_json::to_string(&output::summary(m, s))
+        summary: serde_json::to_string(&output::summary(&d.sim, s))
             .map_err(|e| Failure::Run(e.to_string()))?,
         resolved_case: output::resolved_toml(m).map_err(Failure::Run)?,
         dir,
     })
 }
 
-fn drive(sim: &mut Simulation) -> Result<(), Failure> {
+fn drive(sim: &mut Driver) -> Result<(), Failure> {
     sim.run(&mut |_| {}).map_err(|e| match e {
         brisance::RunError::Io(_) => Failure::Io(e.to_string()),
         _ => Failure::Run(e.to_string()),
@@ -215,9 +215,10 @@ fn run(
             }
         }
         pool(threads)?.install(|| {
-            let mut sim = Simulation::new(&case).map_err(|e| Failure::Run(e.to_string()))?;
+            let mut sim = Driver::new(&case).map_err(|e| Failure::Run(e.to_string()))?;
             if let Some(dir) = &out {
-                sim.writer = Some(Writer::create(dir, &sim.model, force).map_err(Failure::Io)?);
+                sim.writer =
+                    Some(Writer::create(dir, &sim.sim, &sim.hist, force).map_err(Failure::Io)?);
             }
             sim.checkpoint_every = checkpoint_every;
             drive(&mut sim)?;
@@ -237,11 +238,11 @@ fn resume(
     checkpoint_every: Option<f64>,
 ) -> PyResult<PyObject> {
     let outcome = py.allow_threads(move || -> Result<Outcome, Failure> {
-        let (case, state) = output::read_checkpoint(Path::new(&dir)).map_err(Failure::Io)?;
+        let (case, state, hist) = output::read_checkpoint(Path::new(&dir)).map_err(Failure::Io)?;
         pool(threads)?.install(|| {
-            let mut sim = Simulation::from_checkpoint(&case, state)
+            let mut sim = Driver::from_checkpoint(&case, state, hist)
                 .map_err(|e| Failure::Run(e.to_string()))?;
-            sim.writer = Some(Writer::reopen(&dir, &sim.model, &sim.state).map_err(Failure::Io)?);
+            sim.writer = Some(Writer::reopen(&dir, &sim.sim, &sim.hist).map_err(Failure::Io)?);
             sim.checkpoint_every = checkpoint_every;
             drive(&mut sim)?;
             collect(&sim, Some(dir.clone()))

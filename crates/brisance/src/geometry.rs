@@ -25,6 +25,14 @@ pub fn scale(a: Vec3, s: f64) -> Vec3 {
 pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
+#[inline]
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
 pub fn normalized(a: Vec3) -> Vec3 {
     let n = norm(a);
     scale(a, 1.0 / n)

@@ -3,14 +3,17 @@
 //! package are thin layers over it.
 
 pub mod case;
+pub mod couple;
+pub mod driver;
 pub mod gas;
 pub mod geometry;
 pub mod grid;
 pub mod output;
 pub mod rng;
 pub mod sense;
-pub mod solver;
+pub mod sim;
 pub mod units;
 
 pub use case::{load_file, load_str, Case, CaseError, Overrides};
-pub use solver::{RunError, Simulation};
+pub use driver::Driver;
+pub use sim::{RunError, Sim};

@@ -14,6 +14,7 @@ pub enum Stream {
     ChargeSeeding = 2,
     Detonation = 3,
     Collisions = 4,
+    Injection = 5,
 }
 
 #[inline]

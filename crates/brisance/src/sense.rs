@@ -12,6 +12,8 @@ pub enum SensorTarget {
     Face(usize),
     /// Index into the model's walls.
     Wall(usize),
+    /// Index into the model's shell parts.
+    Part(usize),
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -91,7 +93,7 @@ impl FrontTracker {
         for k in 0..3 {
             for (side, b) in [(0, lo[k]), (1, hi[k])] {
                 let dist = (center[k] - b).abs();
-                let mirror = faces[2 * k + side] != FaceCondition::Free && dist < 1e-12;
+                let mirror = faces[2 * k + side].reflects() && dist < 1e-12;
                 if !mirror {
                     rmax = rmax.min(dist);
                 }

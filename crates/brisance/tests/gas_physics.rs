@@ -2,7 +2,7 @@
 //! and the tolerance with its reason.
 
 use brisance::case::{load_file, load_str, Case, Overrides};
-use brisance::Simulation;
+use brisance::Driver as Simulation;
 use std::path::PathBuf;
 
 fn example(name: &str) -> PathBuf {
@@ -28,14 +28,14 @@ fn run(case: &Case) -> Simulation {
 fn column(sim: &Simulation, history: &str, name: &str) -> Vec<f64> {
     let (cols, rows) = match history {
         "energy" => (
-            brisance::output::energy_columns(&sim.model),
-            &sim.state.energy_rows,
+            brisance::output::energy_columns(&sim.hist),
+            &sim.hist.energy_rows,
         ),
         "sensors" => (
-            brisance::output::sensor_columns(&sim.model),
-            &sim.state.sensor_rows,
+            brisance::output::sensor_columns(&sim.sim.model),
+            &sim.hist.sensor_rows,
         ),
-        _ => (brisance::output::front_columns(), &sim.state.front_rows),
+        _ => (brisance::output::front_columns(), &sim.hist.front_rows),
     };
     let k = cols
         .iter()
@@ -104,23 +104,25 @@ fn air_at_rest_in_closed_box() {
     let case = load_str(AIR_BOX, "air_box.toml", &Overrides::default()).unwrap();
     let sim = run(&case);
     let p0 = 0.4 * 0.25e6;
-    let t_end = sim.state.t;
-    let impulse: f64 = sim.state.sensor_impulse.iter().sum();
-    let area: f64 = sim.model.sensors.iter().map(|s| s.area).sum();
+    let t_end = sim.sim.t;
+    let impulse: f64 = sim.sim.sensor_impulse.iter().sum();
+    let area: f64 = sim.sim.model.sensors.iter().map(|s| s.area).sum();
     let p = impulse / (area * t_end);
     assert!(
         (p / p0 - 1.0).abs() < 0.02,
         "wall pressure {p:.5e} Pa against {p0:.5e} Pa"
     );
 
-    let (et, es) = sim.energies();
+    let (et, es) = sim.sim.gas.energies(&sim.sim.model.species);
     let xi = et[0] / (et[0] + es[0]);
     assert!((xi / 0.6 - 1.0).abs() < 0.01, "translational fraction {xi}");
 
-    let m = sim.model.species[0].mass;
-    let n = sim.state.particles.len() as f64;
+    let m = sim.sim.model.species[0].mass;
+    let n = sim.sim.gas.state.particles.len() as f64;
     let sigma2 = 2.0 * et[0] / (3.0 * n * m);
     let mut comps: Vec<f64> = sim
+        .sim
+        .gas
         .state
         .particles
         .vel
@@ -143,17 +145,17 @@ fn air_at_rest_in_closed_box() {
     );
 
     // kinetic-theory collision rate of the air's hard-sphere cross-section
-    let dia = sim.model.species[0].diameter;
+    let dia = sim.sim.model.species[0].diameter;
     let vol = 1e-3;
     let kt = m * sigma2;
     let g_mean = 4.0 * (kt / (std::f64::consts::PI * m)).sqrt();
     let rate = 0.5 * (n / vol).powi(2) * std::f64::consts::PI * dia * dia * g_mean * vol;
-    let measured = sim.state.collisions as f64 / t_end;
+    let measured = sim.sim.gas.state.collisions as f64 / t_end;
     eprintln!(
         "closed box: p/p0 = {:.4}, xi = {xi:.5}, KS D = {d:.2e} (critical {critical:.2e}), collision rate / theory = {:.4}, steps {}",
         p / p0,
         measured / rate,
-        sim.state.step
+        sim.sim.step
     );
     assert!(
         (measured / rate - 1.0).abs() < 0.02,
@@ -170,14 +172,17 @@ fn collision_count_independent_of_step() {
         .replace("end_time = \"0.3 ms\"", "end_time = \"0.2 ms\"");
     let a = run(&load_str(&small, "a.toml", &overrides(&["run.cell_courant=0.5"])).unwrap());
     let b = run(&load_str(&small, "b.toml", &overrides(&["run.cell_courant=0.2"])).unwrap());
-    assert!(b.state.step > 2 * a.state.step);
-    let (ca, cb) = (a.state.collisions as f64, b.state.collisions as f64);
+    assert!(b.sim.step > 2 * a.sim.step);
+    let (ca, cb) = (
+        a.sim.gas.state.collisions as f64,
+        b.sim.gas.state.collisions as f64,
+    );
     let sigma = ca.sqrt() + cb.sqrt();
     assert!(
         (ca - cb).abs() < 4.0 * sigma,
         "collisions {ca} ({} steps) vs {cb} ({} steps)",
-        a.state.step,
-        b.state.step
+        a.sim.step,
+        b.sim.step
     );
 }
 
@@ -215,9 +220,9 @@ fn closed_vessel_cpm_constant_pbm_rises_and_returns() {
             );
         }
         assert!(
-            sim.state.max_ledger_residual < 1e-10,
+            sim.hist.max_ledger_residual < 1e-10,
             "ledger residual {}",
-            sim.state.max_ledger_residual
+            sim.hist.max_ledger_residual
         );
     }
     let series = |sim: &Simulation| -> Vec<(f64, f64)> {
@@ -271,7 +276,7 @@ fn closed_vessel_cpm_constant_pbm_rises_and_returns() {
 #[test]
 fn free_air_front_at_shipped_resolution() {
     let at = |sim: &Simulation, t: f64| -> Vec<f64> {
-        sim.state
+        sim.hist
             .front_rows
             .iter()
             .find(|r| (r[0] - t).abs() < 1e-12)
@@ -363,12 +368,14 @@ vtk = false
         let i5 = t.iter().position(|&x| x >= 5e-6 - 1e-12).unwrap();
         let at_5us = column(&sim, "sensors", "x_min_impulse_Ns")[i5]
             + column(&sim, "sensors", "y_max_impulse_Ns")[i5];
-        let imp: f64 = sim.state.sensor_impulse.iter().sum::<f64>() - at_5us;
-        let area: f64 = sim.model.sensors.iter().map(|s| s.area).sum();
-        let p = imp / (area * (sim.state.t - t[i5]));
+        let imp: f64 = sim.sim.sensor_impulse.iter().sum::<f64>() - at_5us;
+        let area: f64 = sim.sim.model.sensors.iter().map(|s| s.area).sum();
+        let p = imp / (area * (sim.sim.t - t[i5]));
         // bulk density: particles in the central eighth of the box
-        let m = sim.model.species[0].mass;
+        let m = sim.sim.model.species[0].mass;
         let inner = sim
+            .sim
+            .gas
             .state
             .particles
             .pos
@@ -376,8 +383,8 @@ vtk = false
             .filter(|x| x.iter().all(|&c| c > 0.25 * l && c < 0.75 * l))
             .count();
         let rho = inner as f64 * m / (0.125 * l * l * l);
-        let (et, es) = sim.energies();
-        let e_mass = (et[0] + es[0]) / (sim.state.particles.len() as f64 * m);
+        let (et, es) = sim.sim.gas.energies(&sim.sim.model.species);
+        let e_mass = (et[0] + es[0]) / (sim.sim.gas.state.particles.len() as f64 * m);
         let rho0_ref = 1630.0 * ratio;
         let na = 0.3 * rho * e_mass / (1.0 - 0.6 * ratio * rho / rho0_ref);
         eprintln!(
@@ -405,7 +412,7 @@ fn identical_results_with_any_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| run(&case).state.energy_rows)
+        pool.install(|| run(&case).hist.energy_rows)
     };
     let (a, b) = (rows(1), rows(2));
     assert_eq!(a.len(), b.len());
@@ -428,7 +435,7 @@ fn non_finite_state_stops_the_run_with_a_diagnosis() {
     let mut sim = Simulation::new(&case).unwrap();
     sim.start().unwrap();
     sim.step().unwrap();
-    sim.state.particles.vel[0] = [f64::NAN, 0.0, 0.0];
+    sim.sim.gas.state.particles.vel[0] = [f64::NAN, 0.0, 0.0];
     let err = sim.step().unwrap_err().to_string();
     assert!(
         err.contains("unstable") && err.contains("non-finite") && err.contains("step 2"),
@@ -454,21 +461,22 @@ fn plane_wall_with_patch_sensor_reads_ambient_pressure() {
     .unwrap();
     let sim = run(&case);
     assert!(
-        sim.state.particles.pos.iter().all(|x| x[0] <= 0.07),
+        sim.sim.gas.state.particles.pos.iter().all(|x| x[0] <= 0.07),
         "air behind the plate"
     );
-    let vol = sim.model.derived.air_volume_m3;
+    let vol = sim.sim.model.derived.air_volume_m3;
     assert!(
         (vol / 0.7e-3 - 1.0).abs() < 2e-3,
         "air volume {vol} m^3 against 0.7e-3"
     );
     let k = sim
+        .sim
         .model
         .sensors
         .iter()
         .position(|s| s.name == "plate")
         .unwrap();
-    let p = sim.state.sensor_impulse[k] / (sim.model.sensors[k].area * sim.state.t);
+    let p = sim.sim.sensor_impulse[k] / (sim.sim.model.sensors[k].area * sim.sim.t);
     eprintln!("plate patch pressure {p:.5e} Pa");
     assert!(
         (p / 1e5 - 1.0).abs() < 0.03,
@@ -497,7 +505,7 @@ vtk = false
 "#;
     let case = load_str(text, "cylinder.toml", &Overrides::default()).unwrap();
     let sim = Simulation::new(&case).unwrap();
-    let pend = &sim.state.pending;
+    let pend = &sim.sim.gas.state.pending;
     assert_eq!(pend.len(), 5002, "odd count rounded up to an even one");
     let shape = &case.charges[0].geometry;
     let pts = [[0.0, 0.0, 0.0207], [0.0, 0.0, -0.0207]];
@@ -512,7 +520,7 @@ vtk = false
             .fold(f64::INFINITY, f64::min);
         assert!((q.activation_time - (1e-6 + d / 7680.0)).abs() < 1e-15);
     }
-    let m = sim.model.species[0].mass * pend.len() as f64;
+    let m = sim.sim.model.species[0].mass * pend.len() as f64;
     let expected = 1500.0 * std::f64::consts::PI * 0.062f64.powi(2) * 0.0414;
     assert!(
         (m / expected - 1.0).abs() < 1e-12,

@@ -234,7 +234,7 @@ pub fn fraction_in_domain(s: &Shape, d: &Domain) -> Result<f64, String> {
                 continue;
             }
             let face = 2 * k + side;
-            let mirror = d.faces.get(face) != FaceCondition::Free;
+            let mirror = d.faces.get(face).reflects();
             if mirror && (c[k] - bound).abs() <= tol && s.mirror_symmetric(k) {
                 frac *= 0.5;
             } else {
@@ -513,7 +513,7 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         snames.push(&s.name);
         let ok = if let Some(face) = s.wall.strip_prefix("domain.") {
             match FACE_NAMES.iter().position(|f| *f == face) {
-                Some(k) => d.faces.get(k) != FaceCondition::Free,
+                Some(k) => d.faces.get(k).reflects(),
                 None => false,
             }
         } else {

@@ -55,6 +55,9 @@ pub enum FaceCondition {
     Reflect,
     /// Same physics as `reflect`: a mirror plane.
     Symmetry,
+    /// Free outflow, and ambient air flowing in as through an open boundary to still air
+    /// (the Maxwellian inflow flux of the air's ambient state).
+    Ambient,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -84,6 +87,13 @@ impl Default for Faces {
             z_min: FaceCondition::Free,
             z_max: FaceCondition::Free,
         }
+    }
+}
+
+impl FaceCondition {
+    /// Whether the face reflects particles (a wall or a mirror plane).
+    pub fn reflects(self) -> bool {
+        matches!(self, FaceCondition::Reflect | FaceCondition::Symmetry)
     }
 }
 

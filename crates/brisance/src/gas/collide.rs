@@ -130,8 +130,8 @@ fn random_unit(rng: &mut Rng) -> Vec3 {
 
 /// Collide the particles of one cell with lower corner `origin`. `chi` is the cell's Enskog
 /// factor for same-species pairs with co-volume (from the smoothed local excluded fraction,
-/// see `excluded_fraction`). `admissible` says whether a displaced position is still inside
-/// the gas (the displacement is skipped otherwise).
+/// see `excluded_fraction`). `admissible(from, to)` says whether a displaced position is still
+/// inside the gas and reached without crossing a surface (the displacement is skipped otherwise).
 #[allow(clippy::too_many_arguments)]
 pub fn collide_cell(
     rules: &CollisionRules,
@@ -140,7 +140,7 @@ pub fn collide_cell(
     chi: f64,
     rng: &mut Rng,
     scratch: &mut Scratch,
-    admissible: &dyn Fn(Vec3) -> bool,
+    admissible: &dyn Fn(Vec3, Vec3) -> bool,
 ) -> CellTally {
     let n = p.pos.len();
     let mut tally = CellTally::default();
@@ -221,7 +221,7 @@ fn collide_group(
     volume: f64,
     chi: f64,
     rng: &mut Rng,
-    admissible: &dyn Fn(Vec3) -> bool,
+    admissible: &dyn Fn(Vec3, Vec3) -> bool,
 ) -> CellTally {
     let n = idx.len();
     // Upper bound of sigma * g * chi over the pairs present. The bound on g must not depend
@@ -438,7 +438,7 @@ fn displace(
     i: usize,
     j: usize,
     g_before: Vec3,
-    admissible: &dyn Fn(Vec3) -> bool,
+    admissible: &dyn Fn(Vec3, Vec3) -> bool,
 ) {
     let vi = p.vel[i];
     let vj = p.vel[j];
@@ -460,7 +460,7 @@ fn displace(
     let xj = p.pos[j];
     let ni = [xi[0] + fi * dg[0], xi[1] + fi * dg[1], xi[2] + fi * dg[2]];
     let nj = [xj[0] - fj * dg[0], xj[1] - fj * dg[1], xj[2] - fj * dg[2]];
-    if admissible(ni) && admissible(nj) {
+    if admissible(xi, ni) && admissible(xj, nj) {
         p.pos[i] = ni;
         p.pos[j] = nj;
     }

@@ -2,6 +2,7 @@
 //! translational and spin energy and collide elastically (docs/gas-model.md).
 
 pub mod collide;
+pub mod part;
 pub mod seed;
 
 use crate::geometry::Vec3;

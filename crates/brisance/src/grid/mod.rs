@@ -48,6 +48,35 @@ impl Grid {
         (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
     }
 
+    /// Cell coordinates of the cells a box `lo..hi` touches (clamped to the grid).
+    #[inline]
+    pub fn cell_range(&self, lo: Vec3, hi: Vec3) -> ([usize; 3], [usize; 3]) {
+        let mut a = [0usize; 3];
+        let mut b = [0usize; 3];
+        for k in 0..3 {
+            let last = self.n[k] as isize - 1;
+            let f = ((lo[k] - self.origin[k]) / self.h[k]).floor();
+            let g = ((hi[k] - self.origin[k]) / self.h[k]).floor();
+            a[k] = (f.max(-1.0) as isize).clamp(0, last) as usize;
+            b[k] = (g.min(self.n[k] as f64) as isize).clamp(0, last) as usize;
+        }
+        (a, b)
+    }
+
+    /// Box of cell `c`, padded by a millionth of a cell so that a surface on a cell
+    /// boundary is listed in both cells.
+    pub fn cell_box(&self, c: usize) -> (Vec3, Vec3) {
+        let lo = self.corner(c);
+        let mut a = lo;
+        let mut b = lo;
+        for k in 0..3 {
+            let pad = 1e-6 * self.h[k];
+            a[k] -= pad;
+            b[k] += self.h[k] + pad;
+        }
+        (a, b)
+    }
+
     /// Lower corner of cell `c`.
     pub fn corner(&self, c: usize) -> Vec3 {
         let i = c % self.n[0];

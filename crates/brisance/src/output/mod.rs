@@ -4,21 +4,23 @@
 pub mod vtk;
 
 use crate::case::Case;
-use crate::solver::{Model, State};
+use crate::driver::Histories;
+use crate::sim::{Model, Sim, SimState};
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 pub const CHECKPOINT: &str = "checkpoint.bin";
-const CHECKPOINT_VERSION: u32 = 1;
+const CHECKPOINT_VERSION: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 pub struct Checkpoint {
     pub version: u32,
     /// The resolved case, as TOML (floats round-trip exactly).
     pub case_toml: String,
-    pub state: State,
+    pub sim: SimState,
+    pub histories: Histories,
 }
 
 pub struct Writer {
@@ -30,20 +32,11 @@ fn io<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> String + '_ {
     move |e| format!("{}: {e}", path.display())
 }
 
-pub fn energy_columns(model: &Model) -> Vec<String> {
-    let mut c: Vec<String> = ["time_s", "translational_J", "spin_J", "total_J"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    for s in &model.species {
-        c.push(format!("{}_translational_J", s.name));
-        c.push(format!("{}_spin_J", s.name));
-    }
-    c.extend(
-        ["outflow_J", "released_J", "ledger_residual"]
-            .iter()
-            .map(|s| s.to_string()),
-    );
+/// Columns of energy.csv: time, the parts' energy terms, the ledger residual.
+pub fn energy_columns(hist: &Histories) -> Vec<String> {
+    let mut c = vec!["time_s".to_string()];
+    c.extend(hist.energy_columns.iter().cloned());
+    c.push("ledger_residual".into());
     c
 }
 
@@ -111,7 +104,7 @@ fn csv_line(row: &[f64]) -> String {
 
 impl Writer {
     /// A new results folder. An existing non-empty folder is refused unless `force`.
-    pub fn create(dir: &Path, model: &Model, force: bool) -> Result<Writer, String> {
+    pub fn create(dir: &Path, sim: &Sim, hist: &Histories, force: bool) -> Result<Writer, String> {
         if dir.exists() && fs::read_dir(dir).map_err(io(dir))?.next().is_some() && !force {
             return Err(format!(
                 "{} exists and is not empty: results are never overwritten silently (use --force)",
@@ -124,25 +117,25 @@ impl Writer {
             written: [0; 3],
         };
         let p = dir.join("case.resolved.toml");
-        fs::write(&p, resolved_toml(model)?).map_err(io(&p))?;
-        w.write_headers(model)?;
+        fs::write(&p, resolved_toml(&sim.model)?).map_err(io(&p))?;
+        w.write_headers(&sim.model, hist)?;
         Ok(w)
     }
 
     /// Reopen a results folder for a resumed run: histories are rewritten from the state.
-    pub fn reopen(dir: &Path, model: &Model, state: &State) -> Result<Writer, String> {
+    pub fn reopen(dir: &Path, sim: &Sim, hist: &Histories) -> Result<Writer, String> {
         let mut w = Writer {
             dir: dir.to_path_buf(),
             written: [0; 3],
         };
-        w.write_headers(model)?;
-        w.append_histories(model, state)?;
+        w.write_headers(&sim.model, hist)?;
+        w.append_histories(sim, hist)?;
         Ok(w)
     }
 
-    fn write_headers(&self, model: &Model) -> Result<(), String> {
+    fn write_headers(&self, model: &Model, hist: &Histories) -> Result<(), String> {
         let mut files = vec![
-            ("energy.csv", energy_columns(model)),
+            ("energy.csv", energy_columns(hist)),
             ("sensors.csv", sensor_columns(model)),
         ];
         if model.front.is_some() {
@@ -156,11 +149,12 @@ impl Writer {
     }
 
     /// Append the history rows not yet written (and flush: a crash keeps them).
-    pub fn append_histories(&mut self, model: &Model, state: &State) -> Result<(), String> {
+    pub fn append_histories(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
+        let model = &sim.model;
         let sets: [(&str, &Vec<Vec<f64>>); 3] = [
-            ("energy.csv", &state.energy_rows),
-            ("sensors.csv", &state.sensor_rows),
-            ("front.csv", &state.front_rows),
+            ("energy.csv", &hist.energy_rows),
+            ("sensors.csv", &hist.sensor_rows),
+            ("front.csv", &hist.front_rows),
         ];
         for (k, (name, rows)) in sets.iter().enumerate() {
             if k == 2 && model.front.is_none() {
@@ -183,11 +177,12 @@ impl Writer {
         Ok(())
     }
 
-    pub fn snapshot(&self, model: &Model, state: &State) -> Result<String, String> {
-        let name = format!("snapshots/particles_{:05}.vtu", state.snapshots.len());
+    pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<String, String> {
+        let name = format!("snapshots/particles_{index:05}.vtu");
         let p = self.dir.join(&name);
         let f = File::create(&p).map_err(io(&p))?;
-        vtk::write_particles(BufWriter::new(f), model, state).map_err(io(&p))?;
+        vtk::write_particles(BufWriter::new(f), &sim.model.species, &sim.gas.state, sim.t)
+            .map_err(io(&p))?;
         Ok(name)
     }
 
@@ -203,11 +198,12 @@ impl Writer {
         fs::write(&p, s).map_err(io(&p))
     }
 
-    pub fn checkpoint(&self, model: &Model, state: &State) -> Result<(), String> {
+    pub fn checkpoint(&self, sim: &Sim, hist: &Histories) -> Result<(), String> {
         let cp = Checkpoint {
             version: CHECKPOINT_VERSION,
-            case_toml: toml::to_string(&model.case).map_err(|e| e.to_string())?,
-            state: state.clone(),
+            case_toml: toml::to_string(&sim.model.case).map_err(|e| e.to_string())?,
+            sim: sim.state(),
+            histories: hist.clone(),
         };
         let tmp = self.dir.join("checkpoint.bin.tmp");
         let f = File::create(&tmp).map_err(io(&tmp))?;
@@ -216,15 +212,15 @@ impl Writer {
         fs::rename(&tmp, &p).map_err(io(&p))
     }
 
-    pub fn finish(&mut self, model: &Model, state: &State) -> Result<(), String> {
-        self.append_histories(model, state)?;
+    pub fn finish(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
+        self.append_histories(sim, hist)?;
         let p = self.dir.join("summary.json");
-        let s = serde_json::to_string_pretty(&summary(model, state)).map_err(|e| e.to_string())?;
+        let s = serde_json::to_string_pretty(&summary(sim, hist)).map_err(|e| e.to_string())?;
         fs::write(&p, s + "\n").map_err(io(&p))
     }
 }
 
-pub fn read_checkpoint(dir: &Path) -> Result<(Case, State), String> {
+pub fn read_checkpoint(dir: &Path) -> Result<(Case, SimState, Histories), String> {
     let p = dir.join(CHECKPOINT);
     let f = File::open(&p).map_err(io(&p))?;
     let cp: Checkpoint = bincode::deserialize_from(std::io::BufReader::new(f)).map_err(io(&p))?;
@@ -237,13 +233,15 @@ pub fn read_checkpoint(dir: &Path) -> Result<(Case, State), String> {
     }
     let case: Case =
         toml::from_str(&cp.case_toml).map_err(|e| format!("{}: stored case: {e}", p.display()))?;
-    Ok((case, cp.state))
+    Ok((case, cp.sim, cp.histories))
 }
 
 /// Headline numbers of a run.
-pub fn summary(model: &Model, state: &State) -> serde_json::Value {
-    let wall = state.timing.total();
-    let front = state.last_front.map(|f| {
+pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
+    let model = &sim.model;
+    let state = &sim.gas.state;
+    let wall = sim.timing.total();
+    let front = hist.last_front.map(|f| {
         serde_json::json!({
             "radius_m": f.radius,
             "peak_air_density_kg_m3": f.peak_air_density,
@@ -252,7 +250,7 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
             "he_99_radius_m": if f.he_99_radius.is_finite() { serde_json::json!(f.he_99_radius) } else { serde_json::Value::Null },
         })
     });
-    let phases: serde_json::Map<String, serde_json::Value> = state
+    let phases: serde_json::Map<String, serde_json::Value> = sim
         .timing
         .phases()
         .iter()
@@ -265,8 +263,8 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
             crate::case::ExchangeModel::Pbm => "pbm".to_string(),
             crate::case::ExchangeModel::Cpm => format!("cpm-{:?}", model.case.gas.cpm_frame).to_lowercase(),
         },
-        "end_time_s": state.t,
-        "steps": state.step,
+        "end_time_s": sim.t,
+        "steps": sim.step,
         "wall_time_s": wall,
         "particle_steps": state.particle_steps,
         "particle_steps_per_s": per_second(state.particle_steps, wall),
@@ -281,7 +279,8 @@ pub fn summary(model: &Model, state: &State) -> serde_json::Value {
         "air_particles": model.derived.n_air,
         "particle_mass_kg": model.derived.particle_mass_kg,
         "cell_size_m": model.derived.cell_size_m,
-        "energy_drift": state.max_ledger_residual,
+        "particles_injected": state.injected,
+        "energy_drift": hist.max_ledger_residual,
         "front": front,
         "timing_s": phases,
         "threads": rayon::current_num_threads(),
@@ -297,11 +296,12 @@ fn per_second(count: u64, wall: f64) -> f64 {
 }
 
 /// The timing block printed at the end of a run.
-pub fn timing_report(state: &State) -> String {
-    let wall = state.timing.total();
+pub fn timing_report(sim: &Sim) -> String {
+    let state = &sim.gas.state;
+    let wall = sim.timing.total();
     let mut s = String::from("timing\n");
     s += &format!("  wall time         {wall:>10.2} s\n");
-    s += &format!("  steps             {:>10}\n", state.step);
+    s += &format!("  steps             {:>10}\n", sim.step);
     s += &format!(
         "  particle-steps/s  {:>10.3e}\n",
         per_second(state.particle_steps, wall)
@@ -310,7 +310,7 @@ pub fn timing_report(state: &State) -> String {
         "  collisions/s      {:>10.3e}\n",
         per_second(state.collisions, wall)
     );
-    for (n, t) in state.timing.phases() {
+    for (n, t) in sim.timing.phases() {
         s += &format!(
             "  {n:<18}{:>9.1} %\n",
             if wall > 0.0 { 100.0 * t / wall } else { 0.0 }

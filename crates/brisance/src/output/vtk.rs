@@ -1,8 +1,9 @@
 //! ParaView-readable VTK XML unstructured grids of the gas particles (one vertex cell per
 //! particle), with inline base64 binary arrays and a UInt64 byte-count header.
 
+use crate::gas::part::GasState;
+use crate::gas::Species;
 use crate::geometry::dot;
-use crate::solver::{Model, State};
 use base64::Engine;
 use std::io::Write;
 
@@ -31,7 +32,12 @@ fn f64s(v: impl Iterator<Item = f64>) -> Vec<u8> {
 
 /// Active particles, then explosive still waiting for the burn front (velocity zero,
 /// `active` = 0).
-pub fn write_particles<W: Write>(mut w: W, model: &Model, state: &State) -> std::io::Result<()> {
+pub fn write_particles<W: Write>(
+    mut w: W,
+    species: &[Species],
+    state: &GasState,
+    t: f64,
+) -> std::io::Result<()> {
     let p = &state.particles;
     let waiting = &state.pending[state.next_pending..];
     let n = p.len() + waiting.len();
@@ -51,7 +57,7 @@ pub fn write_particles<W: Write>(mut w: W, model: &Model, state: &State) -> std:
         p.vel
             .iter()
             .zip(&p.species)
-            .map(|(v, &s)| 0.5 * model.species[s as usize].mass * dot(*v, *v))
+            .map(|(v, &s)| 0.5 * species[s as usize].mass * dot(*v, *v))
             .chain(std::iter::repeat_n(0.0, waiting.len())),
     );
     let es = f64s(
@@ -83,7 +89,7 @@ pub fn write_particles<W: Write>(mut w: W, model: &Model, state: &State) -> std:
     writeln!(w, "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">")?;
     writeln!(w, "  <UnstructuredGrid>")?;
     writeln!(w, "    <FieldData>")?;
-    array(&mut w, "Float64", "TimeValue", 1, &state.t.to_le_bytes())?;
+    array(&mut w, "Float64", "TimeValue", 1, &t.to_le_bytes())?;
     writeln!(w, "    </FieldData>")?;
     writeln!(
         w,

@@ -1,20 +1,15 @@
 //! From a validated case to the model: species, particles, walls, sensors, grid.
 
 use crate::case::{fraction_in_domain, Auto, Case, Count, FaceCondition, FACE_NAMES};
+use crate::couple::{wall_touches, CellLists, RigidWall};
 use crate::gas::collide::Exchange;
+use crate::gas::part::Inflow;
 use crate::gas::seed::{seed_air, seed_charge};
 use crate::gas::{Particles, Pending, Species};
-use crate::geometry::{on_gas_side, GasSide, Shape, Vec3};
+use crate::geometry::{on_gas_side, Shape, Vec3};
 use crate::grid::Grid;
 use crate::sense::{FrontTracker, SensorDef, SensorTarget};
 use serde::{Deserialize, Serialize};
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RigidWall {
-    pub name: String,
-    pub shape: Shape,
-    pub gas_side: GasSide,
-}
 
 /// Everything fixed for the run; rebuilt from the resolved case on resume.
 #[derive(Debug, Clone)]
@@ -26,6 +21,10 @@ pub struct Model {
     pub domain_hi: Vec3,
     pub faces: [FaceCondition; 6],
     pub walls: Vec<RigidWall>,
+    /// The walls listed by the cells their surfaces cross.
+    pub wall_lists: CellLists,
+    /// The `ambient` faces with the state of the air they let in.
+    pub inflows: Vec<Inflow>,
     pub sensors: Vec<SensorDef>,
     pub grid: Grid,
     pub front: Option<FrontTracker>,
@@ -53,16 +52,8 @@ pub struct Initial {
     pub particles: Particles,
     pub pending: Vec<Pending>,
     pub air_energy: f64,
-}
-
-impl Model {
-    pub fn admissible(&self, x: Vec3) -> bool {
-        (0..3).all(|k| x[k] >= self.domain_lo[k] && x[k] <= self.domain_hi[k])
-            && self
-                .walls
-                .iter()
-                .all(|w| on_gas_side(&w.shape, w.gas_side, x))
-    }
+    /// The first particle id not used by the seeding.
+    pub next_id: u32,
 }
 
 pub fn build(case: &Case) -> Result<(Model, Initial), String> {
@@ -142,6 +133,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
 
     let mut particles = Particles::default();
     let mut air_energy = 0.0;
+    let mut inflows = vec![];
     if let Some(a) = &case.air {
         let rho = a.density.unwrap();
         let e0 = a.energy_density.unwrap();
@@ -205,7 +197,21 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             &accept,
             next_id,
         )?;
+        next_id += n as u32;
+        for (f, cond) in faces.iter().enumerate() {
+            if *cond == FaceCondition::Ambient {
+                inflows.push(Inflow {
+                    face: f,
+                    species: si,
+                    number_density: n0,
+                    thermal_speed: ((sp.gamma - 1.0) * e0 / rho).sqrt(),
+                });
+            }
+        }
         species.push(sp);
+    }
+    if faces.contains(&FaceCondition::Ambient) && inflows.is_empty() {
+        return Err("an `ambient` face needs an [air] table: it lets in the ambient air".into());
     }
     if species.len() > 8 {
         return Err("at most 7 charges and air are supported in one case".into());
@@ -222,6 +228,10 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         Auto::Word(_) => case.gas.cell_factor * (vdom / total as f64).cbrt(),
     };
     let grid = Grid::new(d.min, d.max, h);
+    let mut wall_lists = CellLists::default();
+    wall_lists.build(&grid, walls.iter().map(|_| (d.min, d.max)), &|w, lo, hi| {
+        wall_touches(&walls[w as usize], lo, hi)
+    });
     derived.cell_size_m = grid.min_edge();
     derived.cells = grid.n;
     derived.species = species
@@ -246,6 +256,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
                     .product()
             }
             (None, SensorTarget::Wall(w)) => walls[w].shape.surface_area(),
+            (None, SensorTarget::Part(_)) => unreachable!("parts are added with shells"),
         };
         if !area.is_finite() {
             return Err(format!(
@@ -290,6 +301,8 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         domain_hi: d.max,
         faces,
         walls,
+        wall_lists,
+        inflows,
         sensors,
         grid,
         front,
@@ -301,6 +314,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             particles,
             pending,
             air_energy,
+            next_id,
         },
     ))
 }

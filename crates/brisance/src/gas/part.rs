@@ -1,0 +1,481 @@
+//! The gas as a part of the time loop: its state (particles, explosive still waiting, the
+//! tallies of what crossed its boundaries) and its stages, detonate, drift, inject, sort,
+//! collide, each called by the schedule in `sim`.
+
+use super::collide::{
+    collide_cell, excluded_fraction, CellParticles, CellTally, CollisionRules, Scratch,
+};
+use super::{Particles, Pending, Species, MAX_EXCLUDED_FRACTION, REMOVED};
+use crate::couple::{DriftTally, Surfaces};
+use crate::geometry::{dot, Vec3};
+use crate::grid::{CellSort, Grid};
+use crate::rng::{stream, Stream};
+use rand::Rng as _;
+use rand_distr::{Distribution, Gamma, StandardNormal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Particles per drift chunk; fixed so that reductions do not depend on the thread count.
+pub const CHUNK: usize = 8192;
+/// Particles per collision block (a block is a run of whole cells).
+const BLOCK: usize = 4096;
+
+/// Everything of the gas that changes during a run (part of a checkpoint).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct GasState {
+    pub particles: Particles,
+    pub pending: Vec<Pending>,
+    pub next_pending: usize,
+    /// Fastest particle speed after the last step, m/s (sets the next step).
+    pub v_max: f64,
+    /// Energy and explosive mass that left through free faces.
+    pub outflow_energy: f64,
+    pub outflow_explosive_mass: f64,
+    pub removed: u64,
+    /// Energy of the ambient particles injected through `ambient` faces, J, and their count.
+    pub inflow_energy: f64,
+    pub injected: u64,
+    /// Fractional particle counts carried to the next step, per face.
+    pub injection_carry: [f64; 6],
+    /// Next free particle id (injected particles get new ones).
+    pub next_id: u32,
+    pub released_energy: f64,
+    pub initial_energy: f64,
+    /// Energy of the particles dropped at the end of the blast phase, J.
+    pub dropped_energy: f64,
+    /// Energy the gas gave to shell parts by its impacts, J (their work on the gas, negated).
+    pub work_on_shells: f64,
+    pub collisions: u64,
+    pub candidates: u64,
+    /// Mean collision frequency of co-volume particles in the last step, 1/s.
+    pub dense_collision_frequency: f64,
+    /// Candidate pairs faster than their group's selection bound (see `collide_group`).
+    pub saturated: u64,
+    /// Cumulative collisional virial, J (see `CellTally::virial`).
+    pub collision_virial: f64,
+    pub particle_steps: u64,
+}
+
+/// An ambient inflow boundary: the air's ambient state, injected through a face.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Inflow {
+    pub face: usize,
+    pub species: u8,
+    /// Number density, 1/m^3, and thermal speed sqrt(kT/m), m/s.
+    pub number_density: f64,
+    pub thermal_speed: f64,
+}
+
+/// The gas part: its state and the scratch buffers its stages reuse every step.
+#[derive(Default)]
+pub struct GasPart {
+    pub state: GasState,
+    sort: CellSort,
+    taus: Vec<f64>,
+    eta: Vec<f64>,
+    eta_tmp: Vec<f64>,
+}
+
+impl GasPart {
+    pub fn new(state: GasState) -> GasPart {
+        GasPart {
+            state,
+            ..Default::default()
+        }
+    }
+
+    /// The fastest speed the next step has to resolve: the particles', or the activation
+    /// speed of explosive still waiting for the burn.
+    pub fn initial_v_max(&mut self, species: &[Species]) {
+        let vmax_air = self
+            .state
+            .particles
+            .vel
+            .iter()
+            .map(|v| dot(*v, *v))
+            .fold(0.0, f64::max)
+            .sqrt();
+        let vmax_he = species
+            .iter()
+            .filter(|s| s.activation_energy > 0.0)
+            .map(|s| s.activation_speed())
+            .fold(0.0, f64::max);
+        self.state.v_max = vmax_air.max(vmax_he);
+    }
+
+    /// Largest step the gas allows: the fastest particle crosses `cell_courant` of a cell,
+    /// and the co-volume particles make at most `collision_courant` collisions.
+    pub fn stable_dt(&self, grid: &Grid, run: &crate::case::Run) -> f64 {
+        let mut dt = run.cell_courant * grid.min_edge() / self.state.v_max.max(1e-300);
+        if run.max_dt > 0.0 {
+            dt = dt.min(run.max_dt);
+        }
+        if run.collision_courant > 0.0 && self.state.dense_collision_frequency > 0.0 {
+            dt = dt.min(run.collision_courant / self.state.dense_collision_frequency);
+        }
+        dt
+    }
+
+    pub fn sort(&mut self, grid: &Grid) {
+        self.sort.sort(grid, &mut self.state.particles);
+    }
+
+    /// Activate the antiparallel pairs whose later member the burn has reached by `t1`.
+    /// Returns the index of the first new particle; each new particle drifts only for the
+    /// time since its activation.
+    pub fn detonate(&mut self, species: &[Species], seed: u64, t1: f64) -> usize {
+        let s = &mut self.state;
+        let first_new = s.particles.len();
+        self.taus.clear();
+        while s.next_pending + 1 < s.pending.len() {
+            let k = s.next_pending;
+            let (a, b) = (s.pending[k], s.pending[k + 1]);
+            if b.activation_time > t1 {
+                break;
+            }
+            let sp = &species[a.species as usize];
+            let e = sp.activation_energy;
+            let speed = sp.activation_speed();
+            let mut rng = stream(seed, Stream::Detonation, (k / 2) as u64, 0);
+            let z: f64 = 2.0 * rng.gen::<f64>() - 1.0;
+            let phi: f64 = std::f64::consts::TAU * rng.gen::<f64>();
+            let r = (1.0 - z * z).sqrt();
+            let v = [speed * r * phi.cos(), speed * r * phi.sin(), speed * z];
+            let spin = (1.0 - sp.xi) * e;
+            let p = &mut s.particles;
+            p.push(a.pos, v, spin, a.species, a.id);
+            p.push(b.pos, [-v[0], -v[1], -v[2]], spin, b.species, b.id);
+            let tau = t1 - b.activation_time;
+            self.taus.push(tau);
+            self.taus.push(tau);
+            s.released_energy += 2.0 * e;
+            s.next_pending += 2;
+        }
+        first_new
+    }
+
+    /// Move every particle for the step `dt` (new ones for their time since activation),
+    /// reflecting off every surface on the way; particles leaving through free faces are
+    /// marked for removal and their energy logged.
+    pub fn drift(
+        &mut self,
+        species: &[Species],
+        surfaces: &Surfaces,
+        dt: f64,
+        first_new: usize,
+    ) -> DriftTally {
+        let taus = &self.taus;
+        let p = &mut self.state.particles;
+        let tallies: Vec<DriftTally> = p
+            .pos
+            .par_chunks_mut(CHUNK)
+            .zip(p.vel.par_chunks_mut(CHUNK))
+            .zip(p.species.par_chunks_mut(CHUNK))
+            .zip(p.spin.par_chunks(CHUNK))
+            .enumerate()
+            .map(|(c, (((pos, vel), spec), spin))| {
+                let mut t = surfaces.tally();
+                let mut scratch = vec![];
+                for i in 0..pos.len() {
+                    let gi = c * CHUNK + i;
+                    let tau = if gi >= first_new {
+                        taus[gi - first_new]
+                    } else {
+                        dt
+                    };
+                    let s = spec[i] as usize;
+                    let m = species[s].mass;
+                    if !surfaces.move_particle(
+                        &mut pos[i],
+                        &mut vel[i],
+                        dt,
+                        tau,
+                        m,
+                        &mut t,
+                        &mut scratch,
+                    ) {
+                        let v = vel[i];
+                        t.outflow_energy += 0.5 * m * dot(v, v) + spin[i];
+                        if !species[s].is_air {
+                            t.outflow_explosive_mass += m;
+                        }
+                        t.removed += 1;
+                        spec[i] = REMOVED;
+                    }
+                }
+                t
+            })
+            .collect();
+        let mut total = surfaces.tally();
+        for t in &tallies {
+            total.add(t);
+        }
+        let s = &mut self.state;
+        s.outflow_energy += total.outflow_energy;
+        s.outflow_explosive_mass += total.outflow_explosive_mass;
+        s.removed += total.removed;
+        s.work_on_shells += total.work_on_shells;
+        total
+    }
+
+    /// Ambient particles that entered through the inflow faces during the step `dt`
+    /// (DSMC inflow): the count follows the one-sided Maxwellian flux `n sigma / sqrt(2 pi)`
+    /// per unit area (fractions carried to the next step, so no extra noise), the normal
+    /// speed is Rayleigh-distributed `sigma sqrt(-2 ln U)`, the tangential components normal
+    /// with variance sigma^2, the spin Gamma(f_s/2) as at seeding, and each particle starts
+    /// at a random depth along its path of the step.
+    #[allow(clippy::too_many_arguments)]
+    pub fn inject(
+        &mut self,
+        species: &[Species],
+        inflows: &[Inflow],
+        lo: Vec3,
+        hi: Vec3,
+        seed: u64,
+        step: u64,
+        dt: f64,
+        admissible: &dyn Fn(Vec3) -> bool,
+    ) {
+        let s = &mut self.state;
+        for f in inflows {
+            let k = f.face / 2;
+            let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+            let area = (hi[a] - lo[a]) * (hi[b] - lo[b]);
+            let rate = f.number_density * f.thermal_speed / (2.0 * std::f64::consts::PI).sqrt();
+            let expected = rate * area * dt + s.injection_carry[f.face];
+            let n = expected.floor();
+            s.injection_carry[f.face] = expected - n;
+            let sp = &species[f.species as usize];
+            let sigma = f.thermal_speed;
+            let gamma = (sp.spin_dof > 0.0)
+                .then(|| Gamma::new(0.5 * sp.spin_dof, sp.mass * sigma * sigma).unwrap());
+            let inward = if f.face % 2 == 0 { 1.0 } else { -1.0 };
+            let mut rng = stream(seed, Stream::Injection, step, f.face as u64);
+            for _ in 0..n as u64 {
+                let u: f64 = rng.gen();
+                let vn = sigma * (-2.0 * (1.0 - u).ln()).sqrt();
+                let mut v = [0.0; 3];
+                v[k] = inward * vn;
+                v[a] = sigma
+                    * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut rng);
+                v[b] = sigma
+                    * <StandardNormal as Distribution<f64>>::sample(&StandardNormal, &mut rng);
+                let mut x = [0.0; 3];
+                x[k] = if f.face % 2 == 0 { lo[k] } else { hi[k] };
+                x[a] = lo[a] + rng.gen::<f64>() * (hi[a] - lo[a]);
+                x[b] = lo[b] + rng.gen::<f64>() * (hi[b] - lo[b]);
+                let depth: f64 = rng.gen::<f64>() * dt;
+                for j in 0..3 {
+                    x[j] = (x[j] + v[j] * depth).clamp(lo[j], hi[j]);
+                }
+                let spin = gamma.map_or(0.0, |g| g.sample(&mut rng));
+                if !admissible(x) {
+                    continue;
+                }
+                s.inflow_energy += 0.5 * sp.mass * dot(v, v) + spin;
+                s.injected += 1;
+                s.particles.push(x, v, spin, f.species, s.next_id);
+                s.next_id = s.next_id.wrapping_add(1);
+            }
+        }
+    }
+
+    /// Collisions in every cell, in blocks of whole cells run in parallel; tallies are
+    /// summed in block order, so that the float sums do not depend on the thread count.
+    #[allow(clippy::too_many_arguments)]
+    pub fn collide(
+        &mut self,
+        rules: &CollisionRules,
+        grid: &Grid,
+        seed: u64,
+        step: u64,
+        admissible: &(dyn Fn(Vec3, Vec3) -> bool + Sync),
+    ) -> CellTally {
+        let start = &self.sort.start;
+        // blocks of whole cells holding about BLOCK particles each
+        let mut blocks: Vec<(usize, usize)> = vec![];
+        let nc = grid.cell_count();
+        let mut c0 = 0;
+        for c in 0..nc {
+            if (start[c + 1] - start[c0]) as usize >= BLOCK {
+                blocks.push((c0, c + 1));
+                c0 = c + 1;
+            }
+        }
+        if c0 < nc {
+            blocks.push((c0, nc));
+        }
+        let species = rules.species;
+        let dense = species.iter().any(|s| s.co_volume > 0.0) && self.state.next_pending > 0;
+        if dense {
+            excluded_fraction(
+                species,
+                &self.state.particles.species,
+                start,
+                grid.n,
+                grid.cell_volume(),
+                &mut self.eta,
+                &mut self.eta_tmp,
+            );
+        }
+        let eta = &self.eta;
+        let p = &mut self.state.particles;
+        let mut views: Vec<(usize, usize, CellParticles)> = Vec::with_capacity(blocks.len());
+        {
+            let (mut pos, mut vel, mut spin, mut spec) = (
+                &mut p.pos[..],
+                &mut p.vel[..],
+                &mut p.spin[..],
+                &p.species[..],
+            );
+            for &(a, b) in &blocks {
+                let len = (start[b] - start[a]) as usize;
+                let (p1, p2) = std::mem::take(&mut pos).split_at_mut(len);
+                let (v1, v2) = std::mem::take(&mut vel).split_at_mut(len);
+                let (s1, s2) = std::mem::take(&mut spin).split_at_mut(len);
+                let (k1, k2) = spec.split_at(len);
+                pos = p2;
+                vel = v2;
+                spin = s2;
+                spec = k1;
+                views.push((
+                    a,
+                    b,
+                    CellParticles {
+                        pos: p1,
+                        vel: v1,
+                        spin: s1,
+                        species: spec,
+                    },
+                ));
+                spec = k2;
+            }
+        }
+        let tallies: Vec<CellTally> = views
+            .par_iter_mut()
+            .map_init(Scratch::default, |scratch, (a, b, view)| {
+                let mut t = CellTally::default();
+                let base = start[*a] as usize;
+                for c in *a..*b {
+                    let (i0, i1) = (start[c] as usize - base, start[c + 1] as usize - base);
+                    if i1 - i0 < 2 {
+                        continue;
+                    }
+                    let mut cell = CellParticles {
+                        pos: &mut view.pos[i0..i1],
+                        vel: &mut view.vel[i0..i1],
+                        spin: &mut view.spin[i0..i1],
+                        species: &view.species[i0..i1],
+                    };
+                    let mut rng = stream(seed, Stream::Collisions, step, c as u64);
+                    let chi = if dense {
+                        1.0 / (1.0 - eta[c].min(MAX_EXCLUDED_FRACTION))
+                    } else {
+                        1.0
+                    };
+                    let ct = collide_cell(
+                        rules,
+                        &mut cell,
+                        grid.corner(c),
+                        chi,
+                        &mut rng,
+                        scratch,
+                        admissible,
+                    );
+                    t.add(&ct);
+                }
+                t
+            })
+            .collect();
+        let mut total = CellTally::default();
+        for t in &tallies {
+            total.add(t);
+        }
+        let s = &mut self.state;
+        s.collisions += total.collisions;
+        s.candidates += total.candidates;
+        s.collision_virial += total.virial;
+        s.saturated += total.saturated;
+        s.dense_collision_frequency = if total.dense_particles > 0 {
+            total.dense_collision_sum / total.dense_particles as f64
+        } else {
+            0.0
+        };
+        total
+    }
+
+    /// The fastest speed after the step (it sets the next step); false if some velocity
+    /// is not finite.
+    pub fn update_v_max(&mut self, species: &[Species]) -> bool {
+        let s = &mut self.state;
+        s.v_max = s
+            .particles
+            .vel
+            .par_iter()
+            .map(|v| dot(*v, *v))
+            // f64::max would drop a NaN; a non-finite speed must reach the check below
+            .reduce(
+                || 0.0,
+                |a, b| {
+                    if a.is_finite() && b.is_finite() {
+                        a.max(b)
+                    } else {
+                        f64::NAN
+                    }
+                },
+            )
+            .sqrt();
+        if !s.v_max.is_finite() {
+            return false;
+        }
+        // explosive still waiting keeps the step bounded by its activation speed
+        if s.next_pending < s.pending.len() {
+            let sp = &species[s.pending[s.next_pending].species as usize];
+            s.v_max = s.v_max.max(sp.activation_speed());
+        }
+        s.particle_steps += s.particles.len() as u64;
+        true
+    }
+
+    /// Per-species laboratory translational and spin energy, in a fixed reduction order.
+    pub fn energies(&self, species: &[Species]) -> (Vec<f64>, Vec<f64>) {
+        let ns = species.len();
+        let p = &self.state.particles;
+        let parts: Vec<(Vec<f64>, Vec<f64>)> = p
+            .vel
+            .par_chunks(CHUNK)
+            .zip(p.spin.par_chunks(CHUNK))
+            .zip(p.species.par_chunks(CHUNK))
+            .map(|((v, s), k)| {
+                let mut et = vec![0.0; ns];
+                let mut es = vec![0.0; ns];
+                for i in 0..v.len() {
+                    let sp = k[i] as usize;
+                    et[sp] += 0.5 * species[sp].mass * dot(v[i], v[i]);
+                    es[sp] += s[i];
+                }
+                (et, es)
+            })
+            .collect();
+        let mut et = vec![0.0; ns];
+        let mut es = vec![0.0; ns];
+        for (a, b) in parts {
+            for k in 0..ns {
+                et[k] += a[k];
+                es[k] += b[k];
+            }
+        }
+        (et, es)
+    }
+
+    /// Remove every particle and the explosive still waiting (the end of the blast phase).
+    pub fn clear(&mut self, species: &[Species]) {
+        let (et, es) = self.energies(species);
+        let s = &mut self.state;
+        s.dropped_energy += et.iter().sum::<f64>() + es.iter().sum::<f64>();
+        s.particles = Particles::default();
+        s.next_pending = s.pending.len();
+        s.v_max = 0.0;
+        s.dense_collision_frequency = 0.0;
+    }
+}
