@@ -9,6 +9,7 @@ pub mod grid;
 pub mod output;
 pub mod rng;
 pub mod sense;
+pub mod shell;
 pub mod solver;
 pub mod units;
 

@@ -1,0 +1,548 @@
+//! Explicit shell finite elements: 4-node Belytschko-Lin-Tsay shells with elastic or modified
+//! Johnson-Cook material, central-difference time integration, lumped mass.
+//! See docs/shell-model.md for the formulation and the tests that check it.
+//!
+//! Determinism: element forces are computed in parallel into per-element arrays and then
+//! gathered per node in a fixed order (node -> element adjacency built once), and every sum
+//! over elements or nodes is taken serially in index order, so results are bitwise the same
+//! with any number of rayon threads.
+
+pub mod element;
+pub mod keyword;
+pub mod material;
+pub mod mesh;
+
+pub use element::ElementState;
+pub use keyword::{parse_keyword, read_keyword};
+pub use material::{preset, Material, PointState};
+pub use mesh::{generate_plate, generate_plate_rect, ShellMesh};
+
+use crate::geometry::{add, dot, norm, scale, sub, Vec3};
+use element::Context;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Safety factor on the Courant step of [`ShellPart::stable_dt`].
+pub const COURANT_SAFETY: f64 = 0.9;
+
+/// Energy account of a shell part, J.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct ShellEnergies {
+    /// Translational plus rotational kinetic energy at the last half step.
+    pub kinetic: f64,
+    /// Stress work (elastic plus plastic), transverse shear included.
+    pub internal: f64,
+    /// Plastic part of `internal`.
+    pub plastic_work: f64,
+    /// Work of the hourglass resistance.
+    pub hourglass: f64,
+    /// Dissipated by mass-proportional damping.
+    pub damping: f64,
+    /// Accumulated work of the external forces, sum f_ext . dx.
+    pub external_work: f64,
+}
+
+impl ShellEnergies {
+    /// kinetic + internal + hourglass + damping - external work: constant (the initial kinetic
+    /// energy) when the energy balance holds.
+    pub fn balance(&self) -> f64 {
+        self.kinetic + self.internal + self.hourglass + self.damping - self.external_work
+    }
+}
+
+/// A deformable shell part and its whole state (serializable, for checkpoints).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ShellPart {
+    /// Reference configuration.
+    pub mesh: ShellMesh,
+    /// Current nodal positions.
+    pub x: Vec<Vec3>,
+    /// Nodal velocities (central difference: at the half step).
+    pub v: Vec<Vec3>,
+    /// Nodal angular velocities (global frame, at the half step).
+    pub omega: Vec<Vec3>,
+    /// Lumped translational nodal mass.
+    pub mass: Vec<f64>,
+    /// Lumped rotational inertia per node (scalar, scaled: see `new`).
+    pub inertia: Vec<f64>,
+    /// Per node: ux uy uz rx ry rz fixed. A fixed degree of freedom keeps its velocity (zero
+    /// unless the caller sets one: that prescribes a motion).
+    pub fixed: Vec<[bool; 6]>,
+    /// Mass-proportional damping coefficient, 1/s (0 = off): f = -damping * M v, on the
+    /// translations and the rotations.
+    pub damping: f64,
+    pub material: Material,
+    /// Through-thickness Gauss points and weights on [-1, 1].
+    pub zeta: Vec<f64>,
+    pub weight: Vec<f64>,
+    /// Hourglass coefficient.
+    pub hourglass: f64,
+    pub elements: Vec<ElementState>,
+    /// Integration points, `zeta.len()` per element, element by element.
+    pub points: Vec<PointState>,
+    /// Node -> (element, corner) adjacency in CSR form, in element order.
+    pub adj_start: Vec<u32>,
+    pub adj: Vec<(u32, u8)>,
+    pub time: f64,
+    pub steps: u64,
+    pub damping_energy: f64,
+    pub external_work: f64,
+    /// Scratch: element forces of the last step (rebuilt when empty).
+    #[serde(skip)]
+    forces: Vec<[[f64; 6]; 4]>,
+}
+
+impl ShellPart {
+    /// Builds a part at rest in its reference configuration. `integration_points`: Gauss
+    /// points through the thickness (1..=10; 5 is usual, 1 gives a membrane). `hourglass`:
+    /// stiffness-form hourglass coefficient (0.1 is usual, 0 = none). Refuses degenerate
+    /// elements (zero or negative area, twisted or non-convex, aspect ratio over 50, warp
+    /// over 20 degrees), naming the element index.
+    pub fn new(
+        mesh: ShellMesh,
+        material: Material,
+        integration_points: usize,
+        hourglass: f64,
+    ) -> Result<ShellPart, String> {
+        mesh.validate()?;
+        material.validate()?;
+        if !(1..=10).contains(&integration_points) {
+            return Err(format!(
+                "shell: integration_points must be 1 to 10, got {integration_points}"
+            ));
+        }
+        if !(hourglass >= 0.0 && hourglass.is_finite()) {
+            return Err(format!(
+                "shell: hourglass coefficient must be >= 0, got {hourglass}"
+            ));
+        }
+        let nn = mesh.nodes.len();
+        let rho = material.density();
+        let mut mass = vec![0.0; nn];
+        let mut inertia = vec![0.0; nn];
+        let mut elements = Vec::with_capacity(mesh.quads.len());
+        for (e, q) in mesh.quads.iter().enumerate() {
+            let xs = q.map(|n| mesh.nodes[n as usize]);
+            element::check_quality(&xs).map_err(|m| format!("shell: element {e}: {m}"))?;
+            let (xref, bref, area) = element::reference(&xs);
+            let h = mesh.thickness[e];
+            let me = rho * area * h;
+            for &n in q {
+                mass[n as usize] += 0.25 * me;
+                // Rotary inertia scaled up from m h^2/12 so that the rotations (stiffened
+                // by transverse shear) never limit the Courant step.
+                inertia[n as usize] += 0.25 * me * (h * h / 12.0 + area / 8.0);
+            }
+            elements.push(ElementState {
+                nodes: *q,
+                xref,
+                bref,
+                thickness: h,
+                mass: me,
+                shear: [0.0; 2],
+                hourglass: [0.0; 5],
+                internal_energy: 0.0,
+                plastic_work: 0.0,
+                hourglass_energy: 0.0,
+                rigid: false,
+            });
+        }
+        // Adjacency in element order.
+        let mut count = vec![0u32; nn + 1];
+        for q in &mesh.quads {
+            for &n in q {
+                count[n as usize + 1] += 1;
+            }
+        }
+        for i in 0..nn {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut adj = vec![(0u32, 0u8); count[nn] as usize];
+        for (e, q) in mesh.quads.iter().enumerate() {
+            for (c, &n) in q.iter().enumerate() {
+                adj[fill[n as usize] as usize] = (e as u32, c as u8);
+                fill[n as usize] += 1;
+            }
+        }
+        // Nodes that no element uses carry no mass: they are fixed.
+        let fixed: Vec<[bool; 6]> = mass.iter().map(|&m| [m == 0.0; 6]).collect();
+        let (zeta, weight) = element::gauss_legendre(integration_points);
+        let t0 = material.initial_temperature();
+        let points = vec![
+            PointState {
+                temperature: t0,
+                ..Default::default()
+            };
+            elements.len() * integration_points
+        ];
+        Ok(ShellPart {
+            x: mesh.nodes.clone(),
+            v: vec![[0.0; 3]; nn],
+            omega: vec![[0.0; 3]; nn],
+            mass,
+            inertia,
+            fixed,
+            damping: 0.0,
+            material,
+            zeta,
+            weight,
+            hourglass,
+            elements,
+            points,
+            adj_start: count,
+            adj,
+            time: 0.0,
+            steps: 0,
+            damping_energy: 0.0,
+            external_work: 0.0,
+            forces: Vec::new(),
+            mesh,
+        })
+    }
+
+    pub fn nodes(&self) -> usize {
+        self.x.len()
+    }
+    pub fn integration_points(&self) -> usize {
+        self.zeta.len()
+    }
+
+    /// Fixes degrees of freedom (ux uy uz rx ry rz) of a node and zeroes their velocity.
+    pub fn fix(&mut self, node: usize, dofs: [bool; 6]) {
+        for (i, &d) in dofs.iter().enumerate() {
+            if d {
+                self.fixed[node][i] = true;
+                if i < 3 {
+                    self.v[node][i] = 0.0;
+                } else {
+                    self.omega[node][i - 3] = 0.0;
+                }
+            }
+        }
+        self.mark_rigid();
+    }
+
+    /// Symmetry plane x[axis] = coord (nodes within `tol` of it): fixes the translation
+    /// along `axis` and the rotations about the two other axes. Returns the node count.
+    pub fn symmetry_plane(&mut self, axis: usize, coord: f64, tol: f64) -> usize {
+        let mut d = [false; 6];
+        d[axis] = true;
+        d[3 + (axis + 1) % 3] = true;
+        d[3 + (axis + 2) % 3] = true;
+        let ns = self.nodes_where(|p| (p[axis] - coord).abs() <= tol);
+        for &n in &ns {
+            self.fix(n, d);
+        }
+        ns.len()
+    }
+
+    fn mark_rigid(&mut self) {
+        for el in &mut self.elements {
+            el.rigid = el
+                .nodes
+                .iter()
+                .all(|&n| self.fixed[n as usize].iter().all(|f| *f));
+        }
+    }
+
+    /// Nodes whose current position satisfies `f`, in index order.
+    pub fn nodes_where(&self, f: impl Fn(Vec3) -> bool) -> Vec<usize> {
+        (0..self.x.len()).filter(|&i| f(self.x[i])).collect()
+    }
+
+    /// Courant step: 0.9 (COURANT_SAFETY) times the smallest characteristic length over the
+    /// plate wave speed sqrt(E / (rho (1 - nu^2))). The characteristic length of an element
+    /// is its area over its longest side (LS-DYNA's default for quads), divided by
+    /// sqrt(1 + nu): on a square mesh the highest mode of the one-point quad (dilatation
+    /// alternating node by node) has omega = 2 c sqrt(1 + nu) / L, so area / longest side
+    /// alone would put 0.9 of it above the stability limit. Rigid elements are skipped.
+    pub fn stable_dt(&self) -> f64 {
+        let c = self.material.plate_wave_speed() * (1.0 + self.material.poisson_ratio()).sqrt();
+        let mut lmin = f64::INFINITY;
+        for el in &self.elements {
+            if el.rigid {
+                continue;
+            }
+            let xs = el.nodes.map(|n| self.x[n as usize]);
+            let g = element::geometry(&xs, &el.bref);
+            let mut smax: f64 = 0.0;
+            for k in 0..4 {
+                smax = smax.max(norm(sub(xs[(k + 1) % 4], xs[k])));
+            }
+            lmin = lmin.min(g.area / smax);
+        }
+        COURANT_SAFETY * lmin / c
+    }
+
+    fn ctx(&self) -> Context<'_> {
+        Context {
+            material: &self.material,
+            zeta: &self.zeta,
+            weight: &self.weight,
+            hourglass: self.hourglass,
+        }
+    }
+
+    /// Element forces of the current configuration and stress state, into `forces`. With
+    /// `all == false`, rigid elements (every node fully fixed) are skipped: their forces
+    /// act on fixed nodes only.
+    fn element_forces(&mut self, all: bool) {
+        let ne = self.elements.len();
+        let nip = self.zeta.len();
+        let mut forces = std::mem::take(&mut self.forces);
+        forces.resize(ne, [[0.0; 6]; 4]);
+        {
+            let ctx = self.ctx();
+            let x = &self.x;
+            forces
+                .par_iter_mut()
+                .zip(self.elements.par_iter())
+                .zip(self.points.par_chunks(nip))
+                .for_each(|((f, el), ips)| {
+                    if el.rigid && !all {
+                        *f = [[0.0; 6]; 4];
+                    } else {
+                        let xs = el.nodes.map(|n| x[n as usize]);
+                        *f = element::internal_force(&ctx, el, ips, &xs);
+                    }
+                });
+        }
+        self.forces = forces;
+    }
+
+    /// Internal nodal forces and moments [fx fy fz mx my mz] of the current configuration
+    /// (global frame), gathered per node, every element included.
+    pub fn internal_forces(&mut self) -> Vec<[f64; 6]> {
+        self.element_forces(true);
+        (0..self.x.len()).map(|a| self.gather(a)).collect()
+    }
+
+    #[inline]
+    fn gather(&self, a: usize) -> [f64; 6] {
+        let mut s = [0.0; 6];
+        for &(e, c) in &self.adj[self.adj_start[a] as usize..self.adj_start[a + 1] as usize] {
+            let f = &self.forces[e as usize][c as usize];
+            for i in 0..6 {
+                s[i] += f[i];
+            }
+        }
+        s
+    }
+
+    /// Advances one central-difference step of size `dt`. `f_ext[a]` is the external force on
+    /// node a during the step (translations only; empty = none). Internal forces from the
+    /// current configuration; mass damping (semi-implicit, unconditionally stable);
+    /// constraints; then positions; then the stress update on the midpoint configuration with
+    /// the new velocities.
+    pub fn step(&mut self, dt: f64, f_ext: &[Vec3]) {
+        let nn = self.x.len();
+        assert!(
+            f_ext.is_empty() || f_ext.len() == nn,
+            "shell step: f_ext has {} entries for {nn} nodes",
+            f_ext.len()
+        );
+        self.element_forces(false);
+        let c = 0.5 * self.damping * dt;
+        let (d1, d2) = ((1.0 - c) / (1.0 + c), 1.0 / (1.0 + c));
+        let damping = self.damping;
+        // Node update: velocities, positions; per-node energy terms summed serially after.
+        let mut xold = std::mem::take(&mut self.x);
+        let mut xnew = xold.clone();
+        let mut acc: Vec<[f64; 2]> = vec![[0.0; 2]; nn];
+        {
+            let this = &*self;
+            let (v, om) = (&this.v, &this.omega);
+            let res: Vec<(Vec3, Vec3, [f64; 2])> = (0..nn)
+                .into_par_iter()
+                .map(|a| {
+                    let f = this.gather(a);
+                    let fe = if f_ext.is_empty() { [0.0; 3] } else { f_ext[a] };
+                    let (m, j) = (this.mass[a], this.inertia[a]);
+                    let fx = this.fixed[a];
+                    let mut vn = v[a];
+                    let mut wn = om[a];
+                    let mut ed = 0.0;
+                    let mut ew = 0.0;
+                    for i in 0..3 {
+                        if !fx[i] {
+                            let v0 = vn[i];
+                            vn[i] = d1 * v0 + d2 * dt * (fe[i] - f[i]) / m;
+                            let va = 0.5 * (v0 + vn[i]);
+                            ed += damping * m * va * va * dt;
+                        }
+                        ew += fe[i] * vn[i] * dt;
+                        if !fx[3 + i] {
+                            let w0 = wn[i];
+                            wn[i] = d1 * w0 - d2 * dt * f[3 + i] / j;
+                            let wa = 0.5 * (w0 + wn[i]);
+                            ed += damping * j * wa * wa * dt;
+                        }
+                    }
+                    (vn, wn, [ed, ew])
+                })
+                .collect();
+            for (a, (vn, wn, e)) in res.into_iter().enumerate() {
+                self.v[a] = vn;
+                self.omega[a] = wn;
+                acc[a] = e;
+            }
+        }
+        for a in 0..nn {
+            xnew[a] = add(xold[a], scale(self.v[a], dt));
+            self.damping_energy += acc[a][0];
+            self.external_work += acc[a][1];
+        }
+        // Midpoint configuration for the stress update.
+        for a in 0..nn {
+            xold[a] = scale(add(xold[a], xnew[a]), 0.5);
+        }
+        self.x = xnew;
+        if dt > 0.0 {
+            let nip = self.zeta.len();
+            let ctx = Context {
+                material: &self.material,
+                zeta: &self.zeta,
+                weight: &self.weight,
+                hourglass: self.hourglass,
+            };
+            let (v, w) = (&self.v, &self.omega);
+            let xm = &xold;
+            self.elements
+                .par_iter_mut()
+                .zip(self.points.par_chunks_mut(nip))
+                .for_each(|(el, ips)| {
+                    let vs = el.nodes.map(|n| v[n as usize]);
+                    let ws = el.nodes.map(|n| w[n as usize]);
+                    // A rigid element deforms only under a prescribed motion.
+                    if el.rigid && vs.iter().chain(&ws).all(|u| *u == [0.0; 3]) {
+                        return;
+                    }
+                    let xs = el.nodes.map(|n| xm[n as usize]);
+                    element::update_stress(&ctx, el, ips, &xs, &vs, &ws, dt);
+                });
+        }
+        self.time += dt;
+        self.steps += 1;
+    }
+
+    /// Adds to `f` the nodal forces of a uniform pressure `p` on every deformable element, on
+    /// the current configuration, along +n (right-hand rule of the node order): A/4 per node,
+    /// with A n = (x3 - x1) x (x4 - x2) / 2.
+    pub fn add_pressure(&self, p: f64, f: &mut [Vec3]) {
+        assert_eq!(f.len(), self.x.len(), "add_pressure: force array length");
+        for el in &self.elements {
+            if el.rigid {
+                continue;
+            }
+            let [a, b, c, d] = el.nodes.map(|n| self.x[n as usize]);
+            let an = element_area_normal(a, b, c, d);
+            let fq = scale(an, 0.25 * p);
+            for &n in &el.nodes {
+                f[n as usize] = add(f[n as usize], fq);
+            }
+        }
+    }
+
+    pub fn energies(&self) -> ShellEnergies {
+        let mut e = ShellEnergies {
+            damping: self.damping_energy,
+            external_work: self.external_work,
+            ..Default::default()
+        };
+        for a in 0..self.x.len() {
+            e.kinetic += 0.5 * self.mass[a] * dot(self.v[a], self.v[a])
+                + 0.5 * self.inertia[a] * dot(self.omega[a], self.omega[a]);
+        }
+        for el in &self.elements {
+            e.internal += el.internal_energy;
+            e.plastic_work += el.plastic_work;
+            e.hourglass += el.hourglass_energy;
+        }
+        e
+    }
+
+    /// Plastic work per element, J.
+    pub fn element_plastic_work(&self) -> Vec<f64> {
+        self.elements.iter().map(|e| e.plastic_work).collect()
+    }
+
+    /// Equivalent plastic strain per element: the largest over the thickness points.
+    pub fn element_plastic_strain(&self) -> Vec<f64> {
+        self.points
+            .chunks(self.zeta.len())
+            .map(|c| c.iter().map(|p| p.plastic_strain).fold(0.0, f64::max))
+            .collect()
+    }
+
+    /// Temperature per element: the largest over the thickness points, K.
+    pub fn element_temperature(&self) -> Vec<f64> {
+        self.points
+            .chunks(self.zeta.len())
+            .map(|c| {
+                c.iter()
+                    .map(|p| p.temperature)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            })
+            .collect()
+    }
+
+    /// Current thickness per element.
+    pub fn element_thickness(&self) -> Vec<f64> {
+        self.elements.iter().map(|e| e.thickness).collect()
+    }
+
+    /// Current area normal (area times unit normal) per element.
+    pub fn element_area_normals(&self) -> Vec<Vec3> {
+        self.elements
+            .iter()
+            .map(|el| {
+                let [a, b, c, d] = el.nodes.map(|n| self.x[n as usize]);
+                element_area_normal(a, b, c, d)
+            })
+            .collect()
+    }
+
+    /// Corotational frame [e1, e2, n] of element `e` in the current configuration (the
+    /// frame of the stored stresses).
+    pub fn element_frame(&self, e: usize) -> [Vec3; 3] {
+        let el = &self.elements[e];
+        element::geometry(&el.nodes.map(|n| self.x[n as usize]), &el.bref).e
+    }
+
+    /// Stress of integration point `k` of element `e` in the global frame (3x3, Pa).
+    pub fn point_stress_global(&self, e: usize, k: usize) -> [[f64; 3]; 3] {
+        let f = self.element_frame(e);
+        let s = self.points[e * self.zeta.len() + k].stress;
+        let mut out = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                out[i][j] = s[0] * f[0][i] * f[0][j]
+                    + s[1] * f[1][i] * f[1][j]
+                    + s[2] * (f[0][i] * f[1][j] + f[1][i] * f[0][j]);
+            }
+        }
+        out
+    }
+
+    /// Linear momentum sum m v.
+    pub fn momentum(&self) -> Vec3 {
+        let mut p = [0.0; 3];
+        for a in 0..self.x.len() {
+            p = add(p, scale(self.v[a], self.mass[a]));
+        }
+        p
+    }
+}
+
+fn element_area_normal(a: Vec3, b: Vec3, c: Vec3, d: Vec3) -> Vec3 {
+    let (u, w) = (sub(c, a), sub(d, b));
+    scale(
+        [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ],
+        0.5,
+    )
+}
