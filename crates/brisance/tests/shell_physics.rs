@@ -1,0 +1,766 @@
+//! Physics checks of the explicit shell module (docs/shell-model.md reports the numbers).
+//! Each test states its tolerance and why. Run with `cargo test --release --test shell_physics`.
+
+use brisance::geometry::{add, dot, norm, scale, sub, Vec3};
+use brisance::shell::*;
+
+fn steel() -> Material {
+    Material::Elastic {
+        density: 7850.0,
+        youngs_modulus: 210e9,
+        poisson_ratio: 0.3,
+    }
+}
+
+/// Irregular 4-element patch on [0,1]^2 with a free interior node, mapped into 3D by `map`.
+fn patch(map: impl Fn([f64; 2]) -> Vec3) -> ShellMesh {
+    let p2 = [
+        [0.0, 0.0],
+        [0.45, 0.0],
+        [1.0, 0.0],
+        [0.0, 0.4],
+        [0.57, 0.43],
+        [1.0, 0.55],
+        [0.0, 1.0],
+        [0.6, 1.0],
+        [1.0, 1.0],
+    ];
+    ShellMesh {
+        nodes: p2.iter().map(|p| map(*p)).collect(),
+        quads: vec![[0, 1, 4, 3], [1, 2, 5, 4], [3, 4, 7, 6], [4, 5, 8, 7]],
+        thickness: vec![0.01; 4],
+    }
+}
+
+/// A fixed rotation (unit axis n, angle t) as a matrix.
+fn rot(n: Vec3, t: f64) -> [[f64; 3]; 3] {
+    let (c, s) = (t.cos(), t.sin());
+    let mut r = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            r[i][j] = c * if i == j { 1.0 } else { 0.0 } + (1.0 - c) * n[i] * n[j];
+        }
+    }
+    r[0][1] -= s * n[2];
+    r[0][2] += s * n[1];
+    r[1][0] += s * n[2];
+    r[1][2] -= s * n[0];
+    r[2][0] -= s * n[1];
+    r[2][1] += s * n[0];
+    r
+}
+
+fn mul(r: &[[f64; 3]; 3], v: Vec3) -> Vec3 {
+    [dot(r[0], v), dot(r[1], v), dot(r[2], v)]
+}
+
+fn max_stress(part: &ShellPart) -> f64 {
+    part.points
+        .iter()
+        .flat_map(|p| p.stress)
+        .fold(0.0, |a: f64, s| a.max(s.abs()))
+}
+
+/// Drives every node with a rigid rotation increment about `axis` through `c` per step
+/// (positions then land exactly on the rotated ones; the angular velocity is the one that
+/// makes the chord velocity a rigid field on the midpoint configuration: 2 tan(dt/2) n / dt).
+fn rotate_rigidly(part: &mut ShellPart, axis: Vec3, c: Vec3, total: f64, steps: usize, dt: f64) {
+    let dth = total / steps as f64;
+    let r = rot(axis, dth);
+    let w = scale(axis, 2.0 * (0.5 * dth).tan() / dt);
+    for a in 0..part.nodes() {
+        part.fix(a, [true; 6]);
+    }
+    for _ in 0..steps {
+        for a in 0..part.nodes() {
+            let d = sub(part.x[a], c);
+            part.v[a] = scale(sub(mul(&r, d), d), 1.0 / dt);
+            part.omega[a] = w;
+        }
+        part.step(dt, &[]);
+    }
+}
+
+/// Test 1a: a rigid translation gives no stress. Tolerance 1e-3 Pa, 5e-15 E: the strain of
+/// a translation is a sum of terms that cancel up to the rounding of the positions (1e-16
+/// relative per step, 200 steps).
+#[test]
+fn patch_rigid_translation() {
+    let r0 = rot(normalized_([1.0, 2.0, 0.5]), 0.7);
+    let mut part = ShellPart::new(patch(|p| mul(&r0, [p[0], p[1], 0.0])), steel(), 3, 0.1).unwrap();
+    for a in 0..part.nodes() {
+        part.v[a] = [30.0, -20.0, 50.0];
+    }
+    let dt = part.stable_dt();
+    for _ in 0..200 {
+        part.step(dt, &[]);
+    }
+    let s = max_stress(&part);
+    println!("rigid translation: max |stress| {s:.3e} Pa");
+    assert!(s < 1e-3, "{s}");
+    let p = part.momentum();
+    let m: f64 = part.mass.iter().sum();
+    assert!(norm(sub(p, scale([30.0, -20.0, 50.0], m))) < 1e-12 * norm(p));
+}
+
+fn normalized_(v: Vec3) -> Vec3 {
+    scale(v, 1.0 / norm(v))
+}
+
+/// Test 1b: a rigid rotation of 90 degrees in 300 increments about a skew axis gives no
+/// stress from an unstressed state (tolerance 2e-2 Pa, 1e-13 E: the rounding of the
+/// increments, ~1e-16 of the coordinates per step; an error of first order in the increment
+/// would show as ~(pi/600)^2 E = 5e6 Pa), and leaves a membrane prestress
+/// unchanged in the corotational frame (1e-9 relative) while the internal forces turn with
+/// the body (1e-9 relative): the frame is objective.
+#[test]
+fn patch_rigid_rotation() {
+    let axis = normalized_([1.0, -2.0, 3.0]);
+    let c = [0.3, 0.2, -0.1];
+    let mut part = ShellPart::new(patch(|p| [p[0], p[1], 0.0]), steel(), 3, 0.1).unwrap();
+    let dt = 1e-6;
+    rotate_rigidly(&mut part, axis, c, std::f64::consts::FRAC_PI_2, 300, dt);
+    let s = max_stress(&part);
+    println!("rigid rotation 90 deg, unstressed: max |stress| {s:.3e} Pa");
+    assert!(s < 2e-2, "{s}");
+    // Prestress: stretch every node with a homogeneous strain (1e-4), then rotate.
+    let mut part = ShellPart::new(patch(|p| [p[0], p[1], 0.0]), steel(), 3, 0.1).unwrap();
+    for a in 0..part.nodes() {
+        part.fix(a, [true; 6]);
+        let x = part.x[a];
+        part.v[a] = [1e-4 * x[0] + 0.5e-4 * x[1], -0.3e-4 * x[1], 0.0];
+    }
+    part.step(1.0, &[]);
+    let s0: Vec<[f64; 3]> = part.points.iter().map(|p| p.stress).collect();
+    let f0 = part.internal_forces();
+    let fmax = f0
+        .iter()
+        .flat_map(|f| f[..3].to_vec())
+        .fold(0.0, |a: f64, v| a.max(v.abs()));
+    assert!(max_stress(&part) > 1e6);
+    rotate_rigidly(&mut part, axis, c, std::f64::consts::FRAC_PI_2, 300, dt);
+    let r = rot(axis, std::f64::consts::FRAC_PI_2);
+    let mut ds: f64 = 0.0;
+    for (p, q) in part.points.iter().zip(&s0) {
+        for (a, b) in p.stress.iter().zip(q) {
+            ds = ds.max((a - b).abs());
+        }
+    }
+    let f1 = part.internal_forces();
+    let mut df: f64 = 0.0;
+    for (a, b) in f1.iter().zip(&f0) {
+        let fr = mul(&r, [b[0], b[1], b[2]]);
+        df = df.max(norm(sub([a[0], a[1], a[2]], fr)));
+    }
+    let smax = max_stress(&part);
+    println!(
+        "rigid rotation 90 deg, prestressed: stress change {:.3e} relative, force mismatch {:.3e} relative",
+        ds / smax,
+        df / fmax
+    );
+    assert!(ds < 1e-9 * smax && df < 1e-9 * fmax);
+}
+
+/// Test 1c: constant-strain membrane patch in a skew plane. The eight boundary nodes follow a
+/// homogeneous in-plane deformation (strain ~1e-7, with some rotation); the interior node is
+/// free and relaxes under mass damping. Every integration point must hold the exact
+/// plane-stress stress C eps to 1e-6 relative (geometric nonlinearity is O(strain) = 1e-7
+/// relative; the relaxation is run until its residual is below 1e-9).
+#[test]
+fn patch_constant_strain() {
+    let r0 = rot(normalized_([0.3, -1.0, 0.4]), 0.9);
+    let map = |p: [f64; 2]| mul(&r0, [p[0], p[1], 0.0]);
+    let mesh = patch(map);
+    let (e, nu) = (210e9, 0.3);
+    let mut part = ShellPart::new(mesh, steel(), 2, 0.1).unwrap();
+    // Displacement gradient in the patch plane: eps_xx 1e-7, eps_yy -0.4e-7, gamma 1.5e-7.
+    let hgrad = [[1e-7, 1.5e-7], [0.0, -0.4e-7]];
+    let t_ramp = 2e-4;
+    let dt = part.stable_dt();
+    let nramp = (t_ramp / dt).ceil() as usize;
+    let dt = t_ramp / nramp as f64;
+    for a in 0..part.nodes() {
+        part.fix(a, [false, false, false, true, true, true]);
+        if a != 4 {
+            part.fix(a, [true; 6]);
+        }
+    }
+    // Local plane coordinates of the reference nodes.
+    let ex = mul(&r0, [1.0, 0.0, 0.0]);
+    let ey = mul(&r0, [0.0, 1.0, 0.0]);
+    let ez = mul(&r0, [0.0, 0.0, 1.0]);
+    let x0 = part.x.clone();
+    for (a, xa) in x0.iter().enumerate() {
+        if a == 4 {
+            continue;
+        }
+        let (x, y) = (dot(*xa, ex), dot(*xa, ey));
+        let u = [
+            hgrad[0][0] * x + hgrad[0][1] * y,
+            hgrad[1][0] * x + hgrad[1][1] * y,
+        ];
+        part.v[a] = scale(add(scale(ex, u[0]), scale(ey, u[1])), 1.0 / t_ramp);
+    }
+    // The interior node moves only in the plane (its normal velocity is removed each step).
+    part.damping = 2e4;
+    for _ in 0..nramp {
+        part.step(dt, &[]);
+        part.v[4] = sub(part.v[4], scale(ez, dot(part.v[4], ez)));
+    }
+    for a in 0..part.nodes() {
+        if a != 4 {
+            part.v[a] = [0.0; 3];
+        }
+    }
+    for _ in 0..4000 {
+        part.step(dt, &[]);
+        part.v[4] = sub(part.v[4], scale(ez, dot(part.v[4], ez)));
+    }
+    let eps = [hgrad[0][0], hgrad[1][1], hgrad[0][1] + hgrad[1][0]];
+    let ep = e / (1.0 - nu * nu);
+    let sl = [
+        ep * (eps[0] + nu * eps[1]),
+        ep * (nu * eps[0] + eps[1]),
+        e / (2.0 * (1.0 + nu)) * eps[2],
+    ];
+    // Expected global stress R0 s R0^T (in-plane tensor).
+    let mut sg = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            sg[i][j] = sl[0] * ex[i] * ex[j]
+                + sl[1] * ey[i] * ey[j]
+                + sl[2] * (ex[i] * ey[j] + ey[i] * ex[j]);
+        }
+    }
+    let smag = sl.iter().fold(0.0, |a: f64, s| a.max(s.abs()));
+    let mut err: f64 = 0.0;
+    for el in 0..4 {
+        for k in 0..2 {
+            let s = part.point_stress_global(el, k);
+            for i in 0..3 {
+                for j in 0..3 {
+                    err = err.max((s[i][j] - sg[i][j]).abs());
+                }
+            }
+        }
+    }
+    println!(
+        "constant-strain patch: max stress error {:.3e} relative",
+        err / smag
+    );
+    assert!(err < 1e-6 * smag, "{}", err / smag);
+}
+
+/// Flow stress of the modified Johnson-Cook law, written out again for the reference curve.
+fn mjc_flow(m: &Material, ep: f64, rate: f64, t: f64) -> f64 {
+    let Material::ModifiedJohnsonCook {
+        yield_stress: a,
+        hardening_modulus: b,
+        hardening_exponent: n,
+        rate_coefficient: c,
+        reference_strain_rate: r0,
+        thermal_exponent: mm,
+        room_temperature: tr,
+        melting_temperature: tm,
+        ..
+    } = *m
+    else {
+        unreachable!()
+    };
+    let ts = ((t - tr) / (tm - tr)).clamp(0.0, 1.0);
+    (a + b * ep.powf(n)) * (1.0 + rate / r0).powf(c) * (1.0 - ts.powf(mm))
+}
+
+/// Reference uniaxial curve at constant true strain rate: sigma = sigma_y(eps_p, epsdot_p, T)
+/// with eps_p = eps - sigma/E, dT = chi sigma deps_p / (rho Cp); implicit Euler on fine steps
+/// with bisection for the plastic increment. Returns (stress, temperature) at each `eps`.
+fn reference_curve(m: &Material, rate: f64, eps_out: &[f64]) -> Vec<(f64, f64)> {
+    let Material::ModifiedJohnsonCook {
+        youngs_modulus: e,
+        density: rho,
+        taylor_quinney: chi,
+        heat_capacity: cp,
+        room_temperature: tr,
+        adiabatic,
+        ..
+    } = *m
+    else {
+        unreachable!()
+    };
+    let n = 400_000;
+    let emax = eps_out.iter().cloned().fold(0.0, f64::max);
+    let dt = emax / rate / n as f64;
+    let (mut ep, mut t) = (0.0f64, tr);
+    let mut out = Vec::new();
+    let mut k_out = 0;
+    for k in 1..=n {
+        let eps = rate * dt * k as f64;
+        let trial = e * (eps - ep);
+        let mut dep = 0.0;
+        if trial > mjc_flow(m, ep, 0.0, t) {
+            let (mut lo, mut hi) = (0.0, eps - ep);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if e * (eps - ep - mid) > mjc_flow(m, ep + mid, mid / dt, t) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            dep = 0.5 * (lo + hi);
+        }
+        ep += dep;
+        let s = e * (eps - ep);
+        if adiabatic {
+            t += chi * s * dep / (rho * cp);
+        }
+        while k_out < eps_out.len() && eps >= eps_out[k_out] - 1e-12 {
+            out.push((s, t));
+            k_out += 1;
+        }
+    }
+    out
+}
+
+/// Runs one element in uniaxial stress at constant true strain rate; returns (stress_xx,
+/// stress_yy, temperature) when the true strain passes each of `eps_out`.
+fn uniaxial_element(m: &Material, rate: f64, eps_out: &[f64]) -> Vec<(f64, f64, f64)> {
+    let l = 0.01;
+    let mesh = ShellMesh {
+        nodes: vec![[0.0, 0.0, 0.0], [l, 0.0, 0.0], [l, l, 0.0], [0.0, l, 0.0]],
+        quads: vec![[0, 1, 2, 3]],
+        thickness: vec![1e-3],
+    };
+    let mut part = ShellPart::new(mesh, m.clone(), 3, 0.1).unwrap();
+    // x prescribed on all nodes (0 on the left, eps_dot * length on the right), y fixed on
+    // the bottom, z and rotations fixed. Lateral nodal mass scaled down 1000 times (the
+    // lateral contraction then follows quasi-statically) with light damping.
+    let fx = [true, false, true, true, true, true];
+    part.fix(0, [true; 6]);
+    part.fix(1, [true; 6]);
+    part.fix(2, fx);
+    part.fix(3, fx);
+    for a in 0..4 {
+        part.mass[a] *= 1e-3;
+    }
+    part.damping = 1e6;
+    let emax = eps_out.iter().cloned().fold(0.0, f64::max);
+    let n = 20_000;
+    let dt = emax / rate / n as f64;
+    assert!(dt < 0.5 * part.stable_dt() / 1e-3f64.sqrt());
+    let mut out = Vec::new();
+    let mut k_out = 0;
+    for _ in 0..n + 1 {
+        let len = part.x[1][0] - part.x[0][0];
+        // The velocity that gives `rate` on the midpoint configuration.
+        let v = rate * len / (1.0 - 0.5 * rate * dt);
+        part.v[1][0] = v;
+        part.v[2][0] = v;
+        part.step(dt, &[]);
+        let eps = ((part.x[1][0] - part.x[0][0]) / l).ln();
+        while k_out < eps_out.len() && eps >= eps_out[k_out] - 1e-9 {
+            let p = part.points[1];
+            out.push((p.stress[0], p.stress[1], p.temperature));
+            k_out += 1;
+        }
+    }
+    assert_eq!(out.len(), eps_out.len());
+    out
+}
+
+/// Test 2: one element in uniaxial stress at 1000 1/s to 20 % true strain (AL-6XN), with and
+/// without adiabatic heating, against the independently integrated curve: 1 % (the element
+/// integrates with 20,000 steps, the reference with 400,000; both are first-order accurate
+/// in the plastic rate, and the lateral inertia is made negligible by mass scaling).
+#[test]
+fn mjc_uniaxial_stress() {
+    let eps_out = [0.005, 0.02, 0.05, 0.1, 0.15, 0.2];
+    let rate = 1000.0;
+    let (base, _) = preset("AL-6XN").unwrap();
+    let mut last = Vec::new();
+    for adiabatic in [true, false] {
+        let mut m = base.clone();
+        if let Material::ModifiedJohnsonCook { adiabatic: a, .. } = &mut m {
+            *a = adiabatic;
+        }
+        let fe = uniaxial_element(&m, rate, &eps_out);
+        let rf = reference_curve(&m, rate, &eps_out);
+        for (k, eps) in eps_out.iter().enumerate() {
+            let (s, syy, t) = fe[k];
+            let (sr, tr) = rf[k];
+            println!(
+                "adiabatic {adiabatic}: eps {eps:.3} element {:.2} MPa (syy {:.2e}), reference {:.2} MPa, \
+                 rel {:+.2e}; T {:.2} / {:.2} K",
+                s / 1e6,
+                syy / 1e6,
+                sr / 1e6,
+                s / sr - 1.0,
+                t,
+                tr
+            );
+            assert!(
+                (s / sr - 1.0).abs() < 0.01,
+                "{adiabatic} eps {eps}: {s} vs {sr}"
+            );
+            assert!(syy.abs() < 1e-3 * s.abs());
+            assert!((t - tr).abs() <= 0.01 * (tr - 296.0) + 1e-9);
+        }
+        last.push(fe[eps_out.len() - 1].0);
+    }
+    // Heating matters more than the tolerance: the test can tell the two apart.
+    assert!(last[1] / last[0] - 1.0 > 0.02, "{last:?}");
+}
+
+/// Clamped square plate (side a, quarter model with two symmetry planes) under slowly
+/// ramped uniform pressure q with mass damping; returns the centre deflection.
+fn clamped_plate_deflection(n_quarter: usize, a: f64, h: f64, q: f64) -> f64 {
+    let half = 0.5 * a;
+    let border = 2.0 * half / n_quarter as f64;
+    let (mesh, clamped) = generate_plate_rect(
+        [0.0, 0.0],
+        [half + border, half + border],
+        0.0,
+        2,
+        Some(([0.0, 0.0], [half, half])),
+        [n_quarter, n_quarter],
+        h,
+    )
+    .unwrap();
+    let mut part = ShellPart::new(mesh, steel(), 3, 0.1).unwrap();
+    for (i, c) in clamped.iter().enumerate() {
+        if *c {
+            part.fix(i, [true; 6]);
+        }
+    }
+    let tol = 1e-9;
+    part.symmetry_plane(0, 0.0, tol);
+    part.symmetry_plane(1, 0.0, tol);
+    // Lowest mode of the clamped plate: omega = 35.99 / a^2 sqrt(D / (rho h)).
+    let d = 210e9 * h.powi(3) / (12.0 * (1.0 - 0.09));
+    let w1 = 35.99 / (a * a) * (d / (7850.0 * h)).sqrt();
+    part.damping = 1.4 * w1; // 70 % of critical for the lowest mode
+    let period = 2.0 * std::f64::consts::PI / w1;
+    let (t_ramp, t_end) = (1.5 * period, 4.0 * period);
+    let dt = part.stable_dt();
+    let centre = part.nodes_where(|p| norm(p) < tol)[0];
+    let mut f = vec![[0.0; 3]; part.nodes()];
+    while part.time < t_end {
+        let s = (part.time / t_ramp).min(1.0);
+        let ramp = 0.5 - 0.5 * (std::f64::consts::PI * s).cos();
+        f.iter_mut().for_each(|v| *v = [0.0; 3]);
+        part.add_pressure(q * ramp, &mut f);
+        part.step(dt, &f);
+    }
+    let ke = part.energies().kinetic;
+    let ie = part.energies().internal;
+    assert!(ke < 1e-6 * ie, "not at rest: KE {ke} IE {ie}");
+    part.x[centre][2]
+}
+
+/// Test 3: clamped square plate, a/h = 100, w/h ~ 0.03 (linear), against the Kirchhoff
+/// value w = 0.00126 q a^4 / D (Timoshenko & Woinowsky-Krieger, Table 35): within 3 % on the
+/// 32x32 mesh (whole-plate counts; transverse shear adds ~0.15 % at a/h = 100 and the
+/// coefficient is rounded to three digits, 0.0012653 unrounded), and the meshes converge:
+/// the change from 16x16 to 32x32 is below 0.5 % and smaller than from 8x8 to 16x16.
+#[test]
+fn clamped_plate_under_pressure() {
+    let (a, h, q): (f64, f64, f64) = (1.0, 0.01, 5000.0);
+    let d = 210e9 * h.powi(3) / (12.0 * (1.0 - 0.09));
+    let w_ref = 0.00126 * q * a.powi(4) / d;
+    let mut ws = Vec::new();
+    for n in [4, 8, 16] {
+        let w = clamped_plate_deflection(n, a, h, q);
+        println!(
+            "clamped plate {}x{}: w = {:.5e} m, reference {:.5e} m, error {:+.2}%, w/h {:.3}",
+            2 * n,
+            2 * n,
+            w,
+            w_ref,
+            100.0 * (w / w_ref - 1.0),
+            w / h
+        );
+        ws.push(w);
+    }
+    assert!((ws[2] / w_ref - 1.0).abs() < 0.03, "{ws:?}");
+    let (d1, d2) = ((ws[1] / ws[0] - 1.0).abs(), (ws[2] / ws[1] - 1.0).abs());
+    assert!(d2 < 0.005 && d2 < d1, "{ws:?}");
+}
+
+const DECK: &str = "\
+*KEYWORD
+*TITLE
+two shells, fixed and comma forms
+$ a comment
+*PART
+plate part
+$#     pid     secid       mid
+         7         3         1
+*SECTION_SHELL
+$#   secid    elform      shrf       nip
+         3         2    0.8333         5
+$#      t1        t2        t3        t4
+     0.005     0.005     0.005     0.007
+*NODE
+$#   nid               x               y               z
+      10             0.0             0.0             0.0
+      11             1.0             0.0             0.0
+      12             1.0             1.0             0.0
+      13             0.0             1.0             0.0
+14,2.0,0.0,0.0
+15,2.0,1.0,0.0
+      99            50.0            50.0            50.0
+*ELEMENT_SHELL
+$#   eid     pid      n1      n2      n3      n4
+       1       7      10      11      12      13
+2,7,11,14,15,12
+*MAT_ELASTIC
+         1    7850.0     2.1e11       0.3
+*END
+ignored after *END
+";
+
+/// Test 4: a small keyword deck (fixed-width and comma cards, comments, a skipped keyword,
+/// an unused node) is read exactly; bad decks give errors that name the file and line.
+#[test]
+fn keyword_reader() {
+    let d = keyword::parse_keyword_deck(DECK, "deck.k").unwrap();
+    let m = &d.mesh;
+    assert_eq!(d.node_ids, vec![10, 11, 12, 13, 14, 15]);
+    assert_eq!(d.element_ids, vec![1, 2]);
+    assert_eq!(m.nodes[4], [2.0, 0.0, 0.0]);
+    assert_eq!(m.quads, vec![[0, 1, 2, 3], [1, 4, 5, 2]]);
+    assert!(m.thickness.iter().all(|t| (t - 0.0055).abs() < 1e-15));
+    assert!(ShellPart::new(m.clone(), steel(), 5, 0.1).is_ok());
+    let bad = DECK.replace("2,7,11,14,15,12", "2,7,11,14,16,12");
+    let e = parse_keyword(&bad, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(
+        e.starts_with("deck.k:26:") && e.contains("unknown node id 16"),
+        "{e}"
+    );
+    let tri = DECK.replace("2,7,11,14,15,12", "2,7,11,14,15,15");
+    let e = parse_keyword(&tri, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(e.starts_with("deck.k:26:") && e.contains("triangle"), "{e}");
+    let twisted = DECK.replace("2,7,11,14,15,12", "2,7,11,15,14,12");
+    let e = parse_keyword(&twisted, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(
+        e.starts_with("deck.k:26:") && e.contains("degenerate"),
+        "{e}"
+    );
+    let nosec = DECK.replace(
+        "         7         3         1",
+        "         7         4         1",
+    );
+    let e = parse_keyword(&nosec, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(e.starts_with("deck.k:8:") && e.contains("section 4"), "{e}");
+    let badnum = DECK.replace("      12             1.0", "      12             1.x");
+    let e = parse_keyword(&badnum, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(e.starts_with("deck.k:18:"), "{e}");
+}
+
+/// Test 5: a free plate under external forces for some steps: the momentum change equals
+/// sum F dt to 1e-12 relative (internal forces of each element sum to zero up to rounding).
+#[test]
+fn momentum_balance() {
+    let (mesh, _) = generate_plate([0.1, 0.2, 0.3], 1, [0.4, 0.3], None, [8, 6], 0.004);
+    let (mat, _) = preset("Weldox-700E").unwrap();
+    let mut part = ShellPart::new(mesh, mat, 5, 0.1).unwrap();
+    let dt = part.stable_dt();
+    let nn = part.nodes();
+    let mut impulse = [0.0; 3];
+    let mut f = vec![[0.0; 3]; nn];
+    for k in 0..400 {
+        f.iter_mut().for_each(|v| *v = [0.0; 3]);
+        if k < 200 {
+            // Strong enough to yield the plate near the loaded nodes.
+            f[3] = [2e4, -1e4, 3e4];
+            f[nn / 2] = [-5e3, 4e4, 1e4];
+            part.add_pressure(5e5, &mut f);
+        }
+        for v in &f {
+            impulse = add(impulse, scale(*v, dt));
+        }
+        part.step(dt, &f);
+    }
+    let p = part.momentum();
+    let err = norm(sub(p, impulse)) / norm(impulse);
+    println!(
+        "momentum: |p - sum F dt| / |sum F dt| = {err:.2e}, max plastic strain {:.3}",
+        part.element_plastic_strain()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+    );
+    assert!(err < 1e-12, "{err}");
+    assert!(part.element_plastic_strain().iter().any(|e| *e > 0.0));
+    // Energy balance of the same plastic run: 1 % of the external work (the kinetic energy
+    // is at the half step; hourglass and plastic work included).
+    let e = part.energies();
+    println!(
+        "energy balance: external {:.4e} J, kinetic {:.4e}, internal {:.4e} (plastic {:.4e}), \
+         hourglass {:.3e}: imbalance {:.2e} relative",
+        e.external_work,
+        e.kinetic,
+        e.internal,
+        e.plastic_work,
+        e.hourglass,
+        e.balance() / e.external_work
+    );
+    assert!(e.balance().abs() < 0.01 * e.external_work);
+}
+
+/// Largest deviation of the energy at full steps: after a step the internal and hourglass
+/// energies are at t_n+1 and the kinetic energy at t_n+1/2, so the energy at t_n is the
+/// internal energy of the previous step plus the mean of the kinetic energies at
+/// t_n-1/2 and t_n+1/2 (error O(dt^2) instead of O(dt)).
+fn vibrate(part: &mut ShellPart, steps: usize) -> (f64, f64) {
+    let dt = part.stable_dt();
+    let e0 = part.energies();
+    let mut ke_prev = e0.kinetic;
+    let mut ie_prev = e0.internal + e0.hourglass;
+    let mut dev: f64 = 0.0;
+    for _ in 0..steps {
+        part.step(dt, &[]);
+        let e = part.energies();
+        let tot = 0.5 * (ke_prev + e.kinetic) + ie_prev;
+        ke_prev = e.kinetic;
+        ie_prev = e.internal + e.hourglass;
+        dev = dev.max((tot - e0.kinetic).abs());
+    }
+    (dev / e0.kinetic, part.time)
+}
+
+/// Test 6: a free elastic plate (a/h = 50) vibrating with a smooth initial velocity field
+/// (saddle and twist shapes, consistent rotations) keeps kinetic + internal + hourglass
+/// energy within 0.1 % over about 19 periods of its lowest mode (335 Hz; measured 3e-5,
+/// tighter than the 1 % asked for); so does a plate spinning about its normal through 60
+/// degrees while it vibrates (objectivity).
+#[test]
+fn energy_conservation() {
+    let a = 0.2;
+    let (mesh, _) = generate_plate([0.0; 3], 2, [a, a], None, [10, 10], 0.004);
+    let mut part = ShellPart::new(mesh, steel(), 5, 0.1).unwrap();
+    let s = 2.0 / a;
+    let v0 = 1.0;
+    for i in 0..part.nodes() {
+        let [x, y, _] = part.x[i];
+        let (u, w) = (x * s, y * s);
+        part.v[i] = [0.0, 0.0, v0 * (u * u - w * w + 0.5 * u * w)];
+        // theta_x = d vz / dy, theta_y = -d vz / dx
+        part.omega[i] = [
+            v0 * s * (-2.0 * w + 0.5 * u),
+            -v0 * s * (2.0 * u + 0.5 * w),
+            0.0,
+        ];
+    }
+    let (dev, t) = vibrate(&mut part, 20_000);
+    println!(
+        "vibrating free plate: max energy deviation {:.3e} relative over {:.2} ms",
+        dev,
+        t * 1e3
+    );
+    assert!(dev < 1e-3, "{dev}");
+    // Spinning: rigid rotation about z at 60 rad/s (about 60 degrees here) plus vibration.
+    let (mesh, _) = generate_plate([0.0; 3], 2, [a, a], None, [10, 10], 0.004);
+    let mut part = ShellPart::new(mesh, steel(), 5, 0.1).unwrap();
+    let spin = 60.0;
+    for i in 0..part.nodes() {
+        let [x, y, _] = part.x[i];
+        let (u, w) = (x * s, y * s);
+        part.v[i] = [-spin * y, spin * x, v0 * (u * u - w * w)];
+        part.omega[i] = [-v0 * s * 2.0 * w, -v0 * s * 2.0 * u, spin];
+    }
+    let (dev, t) = vibrate(&mut part, 6_000);
+    let c = part.x[part.nodes() - 1];
+    let turned = c[1].atan2(c[0]) - std::f64::consts::FRAC_PI_4;
+    println!(
+        "spinning plate: max energy deviation {:.3e} relative over {:.2} ms, turned {:.1} deg",
+        dev,
+        t * 1e3,
+        turned.to_degrees()
+    );
+    assert!(dev < 1e-3, "{dev}");
+    assert!(turned.to_degrees() > 45.0);
+}
+
+fn determinism_run(threads: usize) -> ShellPart {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let (mesh, clamped) =
+            generate_plate([0.0; 3], 2, [0.5, 0.5], Some([0.4, 0.4]), [24, 24], 0.005);
+        let (mat, _) = preset("Weldox-700E").unwrap();
+        let mut part = ShellPart::new(mesh, mat, 5, 0.1).unwrap();
+        for (i, c) in clamped.iter().enumerate() {
+            if *c {
+                part.fix(i, [true; 6]);
+            }
+        }
+        part.damping = 50.0;
+        let dt = part.stable_dt();
+        let mut f = vec![[0.0; 3]; part.nodes()];
+        for _ in 0..300 {
+            f.iter_mut().for_each(|v| *v = [0.0; 3]);
+            part.add_pressure(3e7, &mut f);
+            part.step(dt, &f);
+        }
+        part
+    })
+}
+
+/// Test 7: positions, velocities, stresses and internal forces are bitwise identical after
+/// 300 plastic steps with rayon pools of 1 and 2 threads; a checkpoint (bincode) round trip
+/// continues bitwise identically too.
+#[test]
+fn determinism_and_checkpoint() {
+    let mut a = determinism_run(1);
+    let mut b = determinism_run(2);
+    assert!(
+        a.element_plastic_strain()
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+            > 0.01
+    );
+    let bits = |p: &mut ShellPart| -> Vec<u64> {
+        let mut v: Vec<u64> = Vec::new();
+        for x in p.x.iter().chain(&p.v).chain(&p.omega) {
+            v.extend(x.iter().map(|c| c.to_bits()));
+        }
+        for q in &p.points {
+            v.extend(q.stress.iter().map(|c| c.to_bits()));
+            v.push(q.temperature.to_bits());
+        }
+        for f in p.internal_forces() {
+            v.extend(f.iter().map(|c| c.to_bits()));
+        }
+        v.push(p.energies().internal.to_bits());
+        v
+    };
+    let (ba, bb) = (bits(&mut a), bits(&mut b));
+    assert_eq!(ba.len(), bb.len());
+    let differ = ba.iter().zip(&bb).filter(|(x, y)| x != y).count();
+    println!(
+        "determinism: {differ} of {} values differ between 1 and 2 threads",
+        ba.len()
+    );
+    assert_eq!(differ, 0);
+    // Checkpoint round trip.
+    let bytes = bincode::serialize(&a).unwrap();
+    let mut c: ShellPart = bincode::deserialize(&bytes).unwrap();
+    let dt = a.stable_dt();
+    for p in [&mut a, &mut c] {
+        for _ in 0..20 {
+            let mut f = vec![[0.0; 3]; p.nodes()];
+            p.add_pressure(3e7, &mut f);
+            p.step(dt, &f);
+        }
+    }
+    assert_eq!(bits(&mut a), bits(&mut c));
+}
