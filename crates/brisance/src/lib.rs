@@ -11,6 +11,7 @@ pub mod grid;
 pub mod output;
 pub mod rng;
 pub mod sense;
+pub mod shell;
 pub mod sim;
 pub mod units;
 
