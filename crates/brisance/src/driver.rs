@@ -24,6 +24,7 @@ pub struct Histories {
     pub energy_rows: Vec<Vec<f64>>,
     pub sensor_rows: Vec<Vec<f64>>,
     pub front_rows: Vec<Vec<f64>>,
+    pub node_rows: Vec<Vec<f64>>,
     pub next_history: u64,
     pub next_snapshot: u64,
     pub snapshot_times_done: usize,
@@ -83,6 +84,9 @@ impl Driver {
         let end = self.end_time();
         let mut e = end;
         e = e.min(self.hist.next_history as f64 * o.history_interval);
+        if let Some(t) = self.sim.blast_end() {
+            e = e.min(t);
+        }
         if o.vtk {
             e = e.min(self.hist.next_snapshot as f64 * o.snapshot_interval);
             if let Some(t) = o.snapshot_times.get(self.hist.snapshot_times_done) {
@@ -111,7 +115,7 @@ impl Driver {
     /// Run to the end time, calling `progress` after every step.
     pub fn run(&mut self, progress: &mut dyn FnMut(&Progress)) -> Result<(), RunError> {
         self.start()?;
-        while self.sim.t < self.end_time() {
+        while !self.finished() {
             self.step()?;
             progress(&Progress {
                 t: self.sim.t,
@@ -119,7 +123,7 @@ impl Driver {
                 step: self.sim.step,
                 particles: self.sim.gas.state.particles.len(),
             });
-            if self.stop_at.is_some_and(|t| self.sim.t >= t) && self.sim.t < self.end_time() {
+            if self.stop_at.is_some_and(|t| self.sim.t >= t) && !self.finished() {
                 return self.write_checkpoint();
             }
             if self.sim.t >= self.next_checkpoint {
@@ -134,6 +138,11 @@ impl Driver {
             self.sim.timing.output += t0.elapsed().as_secs_f64();
         }
         Ok(())
+    }
+
+    /// Whether the run is complete: at its end time, or the shells have rung down.
+    pub fn finished(&self) -> bool {
+        self.sim.t >= self.end_time() || self.sim.done
     }
 
     /// One step of the simulation up to the next event, then the events it reached.
@@ -169,10 +178,11 @@ impl Driver {
         let t = self.sim.t;
         let end = self.end_time();
         let reached = |e: f64| t >= e - 1e-12 * e.abs();
+        let at_end = reached(end) || self.sim.done;
         let clock = Instant::now();
         let last_row = self.hist.energy_rows.last().map(|r| r[0]);
         let due = reached(self.hist.next_history as f64 * history_interval);
-        if due || (reached(end) && last_row.is_none_or(|r| r < t * (1.0 - 1e-12))) {
+        if due || (at_end && last_row.is_none_or(|r| r < t * (1.0 - 1e-12))) {
             while reached(self.hist.next_history as f64 * history_interval) {
                 self.hist.next_history += 1;
             }
@@ -194,7 +204,7 @@ impl Driver {
                 self.hist.snapshot_times_done += 1;
                 snap = true;
             }
-            if snap || (reached(end) && self.hist.snapshots.last().is_none_or(|s| s.0 < t)) {
+            if snap || (at_end && self.hist.snapshots.last().is_none_or(|s| s.0 < t)) {
                 if let Some(w) = self.writer.as_mut() {
                     let name = w
                         .snapshot(&self.sim, self.hist.snapshots.len())
@@ -254,6 +264,18 @@ impl Driver {
                 r.peak_air_pressure,
             ]);
             self.hist.last_front = Some(r);
+        }
+        if !sim.shells.is_empty() {
+            let mut nrow = vec![t];
+            for b in &sim.shells {
+                for (_, i) in &b.points {
+                    let u = crate::geometry::sub(b.part.x[*i], b.part.mesh.nodes[*i]);
+                    nrow.extend(u);
+                }
+                nrow.push(b.deflection());
+                nrow.extend(b.impulse);
+            }
+            self.hist.node_rows.push(nrow);
         }
         if let Some(w) = self.writer.as_mut() {
             w.append_histories(&self.sim, &self.hist)

@@ -43,6 +43,7 @@ pub enum Kind {
     Density,
     EnergyDensity,
     Velocity,
+    Pressure,
 }
 
 impl Kind {
@@ -79,6 +80,13 @@ impl Kind {
                 ("GJ/m^3", 1e9),
             ],
             Kind::Velocity => &[("m/s", 1.0), ("km/s", 1e3), ("mm/us", 1e3)],
+            Kind::Pressure => &[
+                ("Pa", 1.0),
+                ("kPa", 1e3),
+                ("MPa", 1e6),
+                ("GPa", 1e9),
+                ("bar", 1e5),
+            ],
         }
     }
 }
@@ -134,24 +142,54 @@ pub fn de_opt_velocity<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D
     value(d, Kind::Velocity).map(Some)
 }
 
-/// A point or vector whose components may carry length units.
-pub fn de_length3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+pub fn de_pressure<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    value(d, Kind::Pressure)
+}
+pub fn de_opt_pressure<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    value(d, Kind::Pressure).map(Some)
+}
+
+/// A vector of `N` components, each a number in SI units or a string with a unit of `kind`.
+fn vector<'de, D: Deserializer<'de>, const N: usize>(
+    d: D,
+    kind: Kind,
+) -> Result<[f64; N], D::Error> {
     let v: Vec<NumOrStr> = Vec::deserialize(d)?;
-    if v.len() != 3 {
+    if v.len() != N {
         return Err(serde::de::Error::custom(format!(
-            "expected 3 components [x, y, z], found {}",
+            "expected {N} components, found {}",
             v.len()
         )));
     }
-    let mut out = [0.0; 3];
+    let mut out = [0.0; N];
     for (o, c) in out.iter_mut().zip(v) {
         *o = match c {
             NumOrStr::Num(x) => x,
             NumOrStr::Int(i) => i as f64,
-            NumOrStr::Str(s) => parse(&s, Kind::Length).map_err(serde::de::Error::custom)?,
+            NumOrStr::Str(s) => parse(&s, kind).map_err(serde::de::Error::custom)?,
         };
     }
     Ok(out)
+}
+
+/// A point or vector whose components may carry length units.
+pub fn de_length3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    vector(d, Kind::Length)
+}
+/// In-plane coordinates `[u, v]` whose components may carry length units.
+pub fn de_length2<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    vector(d, Kind::Length)
+}
+/// A velocity vector whose components may carry velocity units.
+pub fn de_velocity3<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 3], D::Error> {
+    vector(d, Kind::Velocity)
+}
+pub fn de_opt_length2<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    de_length2(d).map(Some)
+}
+
+pub fn de_opt_length<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    value(d, Kind::Length).map(Some)
 }
 
 #[cfg(test)]

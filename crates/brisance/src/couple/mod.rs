@@ -183,6 +183,8 @@ pub struct Surfaces<'a> {
     /// Facets listed by cell: item = index into `facet_ids`.
     pub facet_lists: &'a CellLists,
     pub facet_ids: &'a [(u32, u32)],
+    /// Box each facet sweeps over the step (same index as `facet_ids`).
+    pub facet_boxes: &'a [(Vec3, Vec3)],
     pub sensors: &'a [SensorDef],
 }
 
@@ -284,6 +286,10 @@ impl Surfaces<'_> {
                 }
                 self.facet_lists.gather(self.grid, blo, bhi, scratch);
                 for &f in scratch.iter() {
+                    let (flo, fhi) = self.facet_boxes[f as usize];
+                    if (0..3).any(|a| fhi[a] < blo[a] || flo[a] > bhi[a]) {
+                        continue;
+                    }
                     let (p, k) = self.facet_ids[f as usize];
                     let part = &self.parts[p as usize];
                     if let Some(h) = part.swept_hit(k as usize, *x, d, dt - tau, tau) {

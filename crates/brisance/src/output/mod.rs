@@ -25,7 +25,7 @@ pub struct Checkpoint {
 
 pub struct Writer {
     pub dir: PathBuf,
-    written: [usize; 3],
+    written: [usize; 4],
 }
 
 fn io<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> String + '_ {
@@ -46,6 +46,25 @@ pub fn sensor_columns(model: &Model) -> Vec<String> {
         c.push(format!("{}_force_N", s.name));
         c.push(format!("{}_pressure_Pa", s.name));
         c.push(format!("{}_impulse_Ns", s.name));
+    }
+    c
+}
+
+/// Columns of nodes.csv: per shell part, the displacement of each named point, the
+/// deflection of its reference point along the part's normal and the impulse the gas gave it.
+pub fn node_columns(model: &Model, sim: &Sim) -> Vec<String> {
+    let _ = model;
+    let mut c = vec!["time_s".to_string()];
+    for b in &sim.shells {
+        for (p, _) in &b.points {
+            for k in ["x", "y", "z"] {
+                c.push(format!("{}_{p}_u{k}_m", b.name));
+            }
+        }
+        c.push(format!("{}_deflection_m", b.name));
+        for k in ["x", "y", "z"] {
+            c.push(format!("{}_impulse_{k}_Ns", b.name));
+        }
     }
     c
 }
@@ -114,11 +133,11 @@ impl Writer {
         fs::create_dir_all(dir.join("snapshots")).map_err(io(dir))?;
         let w = Writer {
             dir: dir.to_path_buf(),
-            written: [0; 3],
+            written: [0; 4],
         };
         let p = dir.join("case.resolved.toml");
         fs::write(&p, resolved_toml(&sim.model)?).map_err(io(&p))?;
-        w.write_headers(&sim.model, hist)?;
+        w.write_headers(sim, hist)?;
         Ok(w)
     }
 
@@ -126,20 +145,24 @@ impl Writer {
     pub fn reopen(dir: &Path, sim: &Sim, hist: &Histories) -> Result<Writer, String> {
         let mut w = Writer {
             dir: dir.to_path_buf(),
-            written: [0; 3],
+            written: [0; 4],
         };
-        w.write_headers(&sim.model, hist)?;
+        w.write_headers(sim, hist)?;
         w.append_histories(sim, hist)?;
         Ok(w)
     }
 
-    fn write_headers(&self, model: &Model, hist: &Histories) -> Result<(), String> {
+    fn write_headers(&self, sim: &Sim, hist: &Histories) -> Result<(), String> {
+        let model = &sim.model;
         let mut files = vec![
             ("energy.csv", energy_columns(hist)),
             ("sensors.csv", sensor_columns(model)),
         ];
         if model.front.is_some() {
             files.push(("front.csv", front_columns()));
+        }
+        if !sim.shells.is_empty() {
+            files.push(("nodes.csv", node_columns(model, sim)));
         }
         for (name, cols) in files {
             let p = self.dir.join(name);
@@ -151,13 +174,14 @@ impl Writer {
     /// Append the history rows not yet written (and flush: a crash keeps them).
     pub fn append_histories(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
         let model = &sim.model;
-        let sets: [(&str, &Vec<Vec<f64>>); 3] = [
+        let sets: [(&str, &Vec<Vec<f64>>); 4] = [
             ("energy.csv", &hist.energy_rows),
             ("sensors.csv", &hist.sensor_rows),
             ("front.csv", &hist.front_rows),
+            ("nodes.csv", &hist.node_rows),
         ];
         for (k, (name, rows)) in sets.iter().enumerate() {
-            if k == 2 && model.front.is_none() {
+            if (k == 2 && model.front.is_none()) || (k == 3 && sim.shells.is_empty()) {
                 continue;
             }
             if rows.len() > self.written[k] {
@@ -250,6 +274,26 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
             "he_99_radius_m": if f.he_99_radius.is_finite() { serde_json::json!(f.he_99_radius) } else { serde_json::Value::Null },
         })
     });
+    let shells: Vec<serde_json::Value> = sim
+        .shells
+        .iter()
+        .map(|b| {
+            let e = b.part.energies();
+            serde_json::json!({
+                "name": b.name,
+                "center_max_deflection_m": b.max_deflection,
+                "center_residual_deflection_m": b.deflection(),
+                "plate_impulse_Ns": crate::geometry::dot(b.impulse, b.normal).abs(),
+                "impulse_Ns": b.impulse,
+                "ring_down_period_s": b.measured_period,
+                "plastic_work_J": e.plastic_work,
+                "max_plastic_strain": b.part.element_plastic_strain().into_iter().fold(0.0, f64::max),
+                "nodes": b.part.x.len(),
+                "elements": b.part.mesh.quads.len(),
+            })
+        })
+        .collect();
+    let first = sim.shells.first();
     let phases: serde_json::Map<String, serde_json::Value> = sim
         .timing
         .phases()
@@ -280,8 +324,15 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
         "particle_mass_kg": model.derived.particle_mass_kg,
         "cell_size_m": model.derived.cell_size_m,
         "particles_injected": state.injected,
+        "shells": shells,
         "energy_drift": hist.max_ledger_residual,
         "front": front,
+        "center_max_deflection_m": first.map(|b| b.max_deflection),
+        "center_residual_deflection_m": first.map(|b| b.deflection()),
+        "plate_impulse_Ns": first.map(|b| crate::geometry::dot(b.impulse, b.normal).abs()),
+        "blast_over": sim.blast_over,
+        "rung_down": sim.done,
+        "shell_substeps": sim.shell_substeps,
         "timing_s": phases,
         "threads": rayon::current_num_threads(),
     })

@@ -4,6 +4,7 @@
 //! Output and checkpoints are the driver's (`crate::driver`), not this module's.
 
 pub mod setup;
+pub mod shells;
 
 use crate::couple::{CellLists, FacetPart, Surfaces};
 use crate::gas::collide::CollisionRules;
@@ -11,12 +12,16 @@ use crate::gas::part::{GasPart, GasState};
 use crate::geometry::Vec3;
 use serde::{Deserialize, Serialize};
 pub use setup::Model;
+use shells::ShellBody;
 use std::time::Instant;
 
 /// Relative energy-ledger residual beyond which a gas-only run is declared unstable. The
 /// exchange rules and rigid rebounds conserve energy exactly, so anything above round-off
 /// is a defect.
 pub const LEDGER_TOLERANCE: f64 = 1e-8;
+/// The same with shell parts, whose explicit integration and whose gas loads (applied one
+/// gas step after the impacts) balance energy only to first order in the step.
+pub const COUPLED_LEDGER_TOLERANCE: f64 = 1e-2;
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Timing {
@@ -87,9 +92,13 @@ pub struct SimState {
     pub t: f64,
     pub step: u64,
     pub gas: GasState,
+    pub shells: Vec<ShellBody>,
     /// Cumulative normal impulse per sensor, N s.
     pub sensor_impulse: Vec<f64>,
     pub timing: Timing,
+    pub blast_over: bool,
+    pub done: bool,
+    pub shell_substeps: u64,
 }
 
 #[derive(Debug)]
@@ -116,6 +125,7 @@ struct FacetScratch {
     parts: Vec<FacetPart>,
     lists: CellLists,
     ids: Vec<(u32, u32)>,
+    boxes: Vec<(Vec3, Vec3)>,
 }
 
 /// The model and its parts on one clock.
@@ -124,8 +134,15 @@ pub struct Sim {
     pub t: f64,
     pub step: u64,
     pub gas: GasPart,
+    pub shells: Vec<ShellBody>,
     pub sensor_impulse: Vec<f64>,
     pub timing: Timing,
+    /// The blast phase is over (particles dropped, shells ringing down).
+    pub blast_over: bool,
+    /// The shells have rung down: the run is complete before its end time.
+    pub done: bool,
+    /// Shell sub-steps taken so far.
+    pub shell_substeps: u64,
     facets: FacetScratch,
 }
 
@@ -142,6 +159,10 @@ impl Sim {
         let mut sim = Sim {
             sensor_impulse: vec![0.0; model.sensors.len()],
             gas: GasPart::new(gas),
+            shells: init.shells,
+            blast_over: false,
+            done: false,
+            shell_substeps: 0,
             model,
             t: 0.0,
             step: 0,
@@ -158,8 +179,12 @@ impl Sim {
             t: self.t,
             step: self.step,
             gas: self.gas.state.clone(),
+            shells: self.shells.clone(),
             sensor_impulse: self.sensor_impulse.clone(),
             timing: self.timing.clone(),
+            blast_over: self.blast_over,
+            done: self.done,
+            shell_substeps: self.shell_substeps,
         }
     }
 
@@ -169,21 +194,69 @@ impl Sim {
         self.t = s.t;
         self.step = s.step;
         self.gas.state = s.gas;
+        self.shells = s.shells;
         self.sensor_impulse = s.sensor_impulse;
         self.timing = s.timing;
+        self.blast_over = s.blast_over;
+        self.done = s.done;
+        self.shell_substeps = s.shell_substeps;
+    }
+
+    /// Whether the gas takes part in the step: not after the blast phase, and only while
+    /// it has particles, explosive waiting or an inflow.
+    pub fn gas_active(&self) -> bool {
+        let g = &self.gas.state;
+        !self.blast_over
+            && (!g.particles.is_empty()
+                || g.next_pending < g.pending.len()
+                || !self.model.inflows.is_empty())
+    }
+
+    /// The shells' sub-step limit: their Courant step times `run.shell_courant`.
+    fn shell_dt(&self) -> f64 {
+        let c = self.model.case.run.shell_courant;
+        self.shells
+            .iter()
+            .map(|b| c * b.stable_dt())
+            .fold(f64::INFINITY, f64::min)
     }
 
     pub fn end_time(&self) -> f64 {
         self.model.case.run.end_time
     }
 
-    /// The largest step every part allows.
+    /// The step of the schedule: the gas step while the gas is active (the shells
+    /// sub-cycle inside it), the shells' own step after.
     pub fn stable_dt(&self) -> f64 {
-        self.gas.stable_dt(&self.model.grid, &self.model.case.run)
+        if self.gas_active() {
+            self.gas.stable_dt(&self.model.grid, &self.model.case.run)
+        } else {
+            self.shell_dt()
+        }
+    }
+
+    /// The time the blast phase ends, if the case has one and it is still ahead.
+    pub fn blast_end(&self) -> Option<f64> {
+        let t = self.model.case.run.particle_end_time;
+        (t > 0.0 && !self.blast_over).then_some(t)
+    }
+
+    fn end_blast(&mut self) {
+        self.gas.clear(&self.model.species);
+        let start = 0.2 * self.model.case.run.particle_end_time;
+        for b in &mut self.shells {
+            b.start_ring_down(start);
+        }
+        self.blast_over = true;
     }
 
     /// One step of the schedule, ending at `event` if the stable step would pass it.
     pub fn advance(&mut self, event: f64) -> Result<(), RunError> {
+        if let Some(te) = self.blast_end() {
+            if self.t >= te * (1.0 - 1e-12) {
+                self.end_blast();
+            }
+        }
         let t0 = self.t;
         let dt = self.stable_dt();
         let t1 = if t0 + dt >= event - 1e-12 * event.abs() {
@@ -192,8 +265,63 @@ impl Sim {
             t0 + dt
         };
         let dt = t1 - t0;
+
+        // shells first: their facets then move from where they were to where they are
+        let clock = Instant::now();
+        let max_sub = self.shell_dt();
+        self.facets.parts.clear();
+        for b in &mut self.shells {
+            let x0 = b.part.x.clone();
+            self.shell_substeps += b.advance(t0, dt, max_sub);
+            self.facets.parts.push(b.facets(x0, dt));
+        }
+        self.timing.shells += clock.elapsed().as_secs_f64();
+        if self.gas_active() {
+            self.gas_step(t0, t1)?;
+        }
+        if self.blast_over
+            && self.shells.iter().all(|b| {
+                b.kinetic_energy() <= self.model.case.run.ring_down_fraction * b.peak_kinetic
+            })
+        {
+            self.done = true;
+        }
+        self.t = t1;
+        self.step += 1;
+        Ok(())
+    }
+
+    /// The gas stages of one step, from `t0` to `t1`.
+    fn gas_step(&mut self, t0: f64, t1: f64) -> Result<(), RunError> {
+        let dt = t1 - t0;
         let seed = self.model.case.run.seed;
         let model = &self.model;
+        if !self.facets.parts.is_empty() {
+            let f = &mut self.facets;
+            f.ids.clear();
+            for (p, part) in f.parts.iter().enumerate() {
+                f.ids
+                    .extend((0..part.tris.len() as u32).map(|k| (p as u32, k)));
+            }
+            let parts = &f.parts;
+            f.boxes.clear();
+            f.boxes.extend(f.ids.iter().map(|&(p, k)| {
+                let part = &parts[p as usize];
+                let mut lo = [f64::INFINITY; 3];
+                let mut hi = [f64::NEG_INFINITY; 3];
+                for &i in &part.tris[k as usize] {
+                    for x in [part.x0[i as usize], part.x1[i as usize]] {
+                        for a in 0..3 {
+                            lo[a] = lo[a].min(x[a]);
+                            hi[a] = hi[a].max(x[a]);
+                        }
+                    }
+                }
+                (lo, hi)
+            }));
+            f.lists
+                .build(&model.grid, f.boxes.iter().copied(), &|_, _, _| true);
+        }
 
         let clock = Instant::now();
         let first_new = self.gas.detonate(&model.species, seed, t1);
@@ -210,11 +338,22 @@ impl Sim {
             parts: &self.facets.parts,
             facet_lists: &self.facets.lists,
             facet_ids: &self.facets.ids,
+            facet_boxes: &self.facets.boxes,
             sensors: &model.sensors,
         };
         let tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
         for (acc, d) in self.sensor_impulse.iter_mut().zip(&tally.sensor) {
             *acc += d;
+        }
+        for &(p, i, j) in &tally.node_impulses {
+            let b = &mut self.shells[p as usize];
+            let q = &mut b.pending_impulse[i as usize];
+            *q = [q[0] + j[0], q[1] + j[1], q[2] + j[2]];
+            b.impulse = [
+                b.impulse[0] + j[0],
+                b.impulse[1] + j[1],
+                b.impulse[2] + j[2],
+            ];
         }
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);
@@ -256,8 +395,6 @@ impl Sim {
                 self.step + 1
             )));
         }
-        self.t = t1;
-        self.step += 1;
         Ok(())
     }
 
@@ -286,6 +423,28 @@ impl Sim {
         if !self.model.inflows.is_empty() {
             v.push(term("inflow_J", g.inflow_energy, Role::Source));
         }
+        if !self.shells.is_empty() {
+            v.push(term("to_shells_J", g.work_on_shells, Role::Detail));
+            v.push(term("dropped_J", g.dropped_energy, Role::Sink));
+        }
+        for b in &self.shells {
+            let e = b.part.energies();
+            let n = &b.name;
+            v.push(term(format!("{n}_kinetic_J"), e.kinetic, Role::Stored));
+            v.push(term(format!("{n}_internal_J"), e.internal, Role::Stored));
+            v.push(term(
+                format!("{n}_plastic_work_J"),
+                e.plastic_work,
+                Role::Detail,
+            ));
+            v.push(term(format!("{n}_hourglass_J"), e.hourglass, Role::Stored));
+            v.push(term(format!("{n}_damping_J"), e.damping, Role::Sink));
+            v.push(term(
+                format!("{n}_load_work_J"),
+                b.prescribed_work,
+                Role::Source,
+            ));
+        }
         v
     }
 
@@ -300,7 +459,11 @@ impl Sim {
         };
         let stored = sum(Role::Stored);
         let sinks = sum(Role::Sink);
-        let reference = self.gas.state.initial_energy + sum(Role::Source);
+        let initial = self
+            .shells
+            .iter()
+            .fold(self.gas.state.initial_energy, |a, b| a + b.initial_energy);
+        let reference = initial + sum(Role::Source);
         if reference > 0.0 {
             (stored + sinks - reference) / reference
         } else {
@@ -309,6 +472,10 @@ impl Sim {
     }
 
     pub fn ledger_tolerance(&self) -> f64 {
-        LEDGER_TOLERANCE
+        if self.shells.is_empty() {
+            LEDGER_TOLERANCE
+        } else {
+            COUPLED_LEDGER_TOLERANCE
+        }
     }
 }

@@ -54,6 +54,7 @@ pub struct Initial {
     pub air_energy: f64,
     /// The first particle id not used by the seeding.
     pub next_id: u32,
+    pub shells: Vec<super::shells::ShellBody>,
 }
 
 pub fn build(case: &Case) -> Result<(Model, Initial), String> {
@@ -219,12 +220,14 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
     derived.particle_mass_kg = if particle_mass > 0.0 {
         particle_mass
     } else {
-        species[0].mass
+        species.first().map_or(0.0, |s| s.mass)
     };
     let total = derived.n_explosive + derived.n_air;
     let vdom: f64 = (0..3).map(|k| d.max[k] - d.min[k]).product();
     let h = match case.gas.cell_size {
         Auto::Value(v) => v,
+        // no gas: one cell for the whole domain
+        Auto::Word(_) if total == 0 => vdom.cbrt(),
         Auto::Word(_) => case.gas.cell_factor * (vdom / total as f64).cbrt(),
     };
     let grid = Grid::new(d.min, d.max, h);
@@ -239,15 +242,38 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         .map(|s| (s.name.clone(), s.mass, s.diameter))
         .collect();
 
+    let shells = case
+        .shells
+        .iter()
+        .map(|s| {
+            super::shells::ShellBody::from_case(s, std::path::Path::new(""))
+                .map_err(|e| format!("shell `{}`: {e}", s.name))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+
     let mut sensors = vec![];
     for s in &case.sensors {
         let target = if let Some(face) = s.wall.strip_prefix("domain.") {
             SensorTarget::Face(FACE_NAMES.iter().position(|f| *f == face).unwrap())
+        } else if let Some(w) = walls.iter().position(|w| w.name == s.wall) {
+            SensorTarget::Wall(w)
         } else {
-            SensorTarget::Wall(walls.iter().position(|w| w.name == s.wall).unwrap())
+            SensorTarget::Part(shells.iter().position(|b| b.name == s.wall).unwrap())
         };
         let area = match (&s.patch, target) {
-            (Some(p), _) => std::f64::consts::PI * p.radius * p.radius,
+            (Some(p), SensorTarget::Part(b)) => shells[b].area_within(p.center, p.radius),
+            (Some(p), SensorTarget::Face(f)) => {
+                let mut n = [0.0; 3];
+                n[f / 2] = 1.0;
+                disc_area_in_domain(p.center, n, p.radius, d.min, d.max)
+            }
+            (Some(p), SensorTarget::Wall(w)) => match walls[w].shape {
+                Shape::Plane { normal, .. } => {
+                    disc_area_in_domain(p.center, normal, p.radius, d.min, d.max)
+                }
+                _ => std::f64::consts::PI * p.radius * p.radius,
+            },
+            (None, SensorTarget::Part(b)) => shells[b].area_within([0.0; 3], f64::INFINITY),
             (None, SensorTarget::Face(f)) => {
                 let k = f / 2;
                 (0..3)
@@ -256,7 +282,6 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
                     .product()
             }
             (None, SensorTarget::Wall(w)) => walls[w].shape.surface_area(),
-            (None, SensorTarget::Part(_)) => unreachable!("parts are added with shells"),
         };
         if !area.is_finite() {
             return Err(format!(
@@ -315,6 +340,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             pending,
             air_energy,
             next_id,
+            shells,
         },
     ))
 }
@@ -382,6 +408,39 @@ fn gas_side_fraction(region: &Shape, lo: Vec3, hi: Vec3, walls: &[RigidWall]) ->
     } else {
         gas as f64 / inside as f64
     }
+}
+
+/// Area of the disc (centre, unit normal direction `n`, radius) inside the domain box,
+/// counted on a fixed polar lattice of 256 x 256 equal-area cells: a patch centred on the
+/// corner of two symmetry planes has a quarter of its area in the model.
+fn disc_area_in_domain(c: Vec3, n: Vec3, r: f64, lo: Vec3, hi: Vec3) -> f64 {
+    use crate::geometry::{cross, normalized, scale};
+    const N: usize = 256;
+    let n = normalized(n);
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let e1 = normalized(cross(n, helper));
+    let e2 = cross(n, e1);
+    let tol = 1e-12 * r;
+    let mut inside = 0usize;
+    for i in 0..N {
+        // equal-area rings
+        let rho = r * ((i as f64 + 0.5) / N as f64).sqrt();
+        for j in 0..N {
+            let phi = std::f64::consts::TAU * (j as f64 + 0.5) / N as f64;
+            let x = crate::geometry::add(
+                c,
+                crate::geometry::add(scale(e1, rho * phi.cos()), scale(e2, rho * phi.sin())),
+            );
+            if (0..3).all(|k| x[k] >= lo[k] - tol && x[k] <= hi[k] + tol) {
+                inside += 1;
+            }
+        }
+    }
+    std::f64::consts::PI * r * r * inside as f64 / (N * N) as f64
 }
 
 fn clip_box((lo, hi): (Vec3, Vec3), dlo: Vec3, dhi: Vec3) -> (Vec3, Vec3) {

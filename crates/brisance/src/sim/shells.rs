@@ -1,0 +1,377 @@
+//! Shell parts in the schedule: each gas step, a part first advances over the step in
+//! sub-steps of its own stable size, loaded by the gas impulses of the previous gas step
+//! (held as a constant force over the step) and by its prescribed pressures; the gas then
+//! drifts against the facets moving from where the part was to where it now is, and the
+//! impulses of that drift wait for the next step. The end of the blast phase drops the
+//! particles and their pending loads and rings the part down with mass-proportional
+//! damping, critical for its fundamental mode.
+
+use crate::case::{Fixity, Shell};
+use crate::couple::FacetPart;
+use crate::geometry::{add, dot, scale, sub, Vec3};
+use crate::shell::{self, Material, ShellPart};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Sampling interval of the reference displacement history used to measure the period.
+const SAMPLE_INTERVAL: f64 = 1e-6;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ShellBody {
+    pub name: String,
+    pub part: ShellPart,
+    /// Gas impulses of the last gas step, per node, applied over the next one, N s.
+    pub pending_impulse: Vec<Vec3>,
+    /// Impulse the gas has given the part so far, N s.
+    pub impulse: Vec3,
+    /// Back pressure now (0 after the blast phase), Pa.
+    pub back_pressure: f64,
+    pub pressure: Option<crate::case::PressureLoad>,
+    /// Work of the prescribed loads (back pressure, pressure), J.
+    pub prescribed_work: f64,
+    /// Kinetic energy at the start (initial velocity), J.
+    pub initial_energy: f64,
+    pub peak_kinetic: f64,
+    /// Named points (name, nearest node).
+    pub points: Vec<(String, usize)>,
+    /// Node whose displacement along `normal` is the part's deflection (the first named
+    /// point, else the node nearest the part's centre).
+    pub reference_node: usize,
+    pub normal: Vec3,
+    pub max_deflection: f64,
+    /// (t, deflection) every SAMPLE_INTERVAL, for the period of the ring-down damping.
+    pub samples: Vec<(f64, f64)>,
+    /// Period measured at the end of the blast phase, s (0 before).
+    pub measured_period: f64,
+    pub tris: Vec<[u32; 3]>,
+}
+
+/// The material of a case's shell, its preset filled in.
+pub fn material(m: &crate::case::MaterialInput) -> Result<Material, String> {
+    let get = |v: Option<f64>, k: &str| -> Result<f64, String> {
+        v.ok_or(format!(
+            "material.{k}: missing (needed by model = {:?})",
+            m.model
+        ))
+    };
+    match m.model.as_deref() {
+        Some("elastic") => Ok(Material::Elastic {
+            density: get(m.density, "density")?,
+            youngs_modulus: get(m.youngs_modulus, "youngs_modulus")?,
+            poisson_ratio: get(m.poisson_ratio, "poisson_ratio")?,
+        }),
+        Some("modified_johnson_cook") => Ok(Material::ModifiedJohnsonCook {
+            density: get(m.density, "density")?,
+            youngs_modulus: get(m.youngs_modulus, "youngs_modulus")?,
+            poisson_ratio: get(m.poisson_ratio, "poisson_ratio")?,
+            yield_stress: get(m.yield_stress, "yield_stress")?,
+            hardening_modulus: get(m.hardening_modulus, "hardening_modulus")?,
+            hardening_exponent: get(m.hardening_exponent, "hardening_exponent")?,
+            rate_coefficient: get(m.rate_coefficient, "rate_coefficient")?,
+            reference_strain_rate: get(m.reference_strain_rate, "reference_strain_rate")?,
+            thermal_exponent: get(m.thermal_exponent, "thermal_exponent")?,
+            room_temperature: get(m.room_temperature, "room_temperature")?,
+            melting_temperature: get(m.melting_temperature, "melting_temperature")?,
+            taylor_quinney: get(m.taylor_quinney, "taylor_quinney")?,
+            heat_capacity: get(m.heat_capacity, "heat_capacity")?,
+            adiabatic: m.adiabatic.unwrap_or(true),
+        }),
+        other => Err(format!(
+            "material.model: {other:?} is not allowed: \"elastic\" or \"modified_johnson_cook\""
+        )),
+    }
+}
+
+impl ShellBody {
+    pub fn from_case(s: &Shell, base: &Path) -> Result<ShellBody, String> {
+        let mut mesh = if let Some(p) = &s.plate {
+            let window = match (p.window_min, p.window_max) {
+                (Some(a), Some(b)) => Some((a, b)),
+                _ => None,
+            };
+            let t = s.thickness.unwrap_or(0.0);
+            shell::generate_plate_rect(
+                p.min,
+                p.max,
+                p.position,
+                p.normal.index(),
+                window,
+                p.elements,
+                t,
+            )?
+            .0
+        } else {
+            let file = s.mesh.as_ref().ok_or("a shell needs `plate` or `mesh`")?;
+            shell::read_keyword(&base.join(file))?
+        };
+        if let Some(t) = s.thickness {
+            mesh.thickness.iter_mut().for_each(|x| *x = t);
+        }
+        let window_clamped = match &s.plate {
+            Some(p) if p.window_min.is_some() => Some(
+                shell::generate_plate_rect(
+                    p.min,
+                    p.max,
+                    p.position,
+                    p.normal.index(),
+                    Some((p.window_min.unwrap(), p.window_max.unwrap())),
+                    p.elements,
+                    mesh.thickness[0],
+                )?
+                .1,
+            ),
+            _ => None,
+        };
+        let tris = mesh
+            .quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        let mut part = ShellPart::new(
+            mesh,
+            material(&s.material)?,
+            s.integration_points as usize,
+            s.hourglass,
+        )?;
+        if let Some(cl) = window_clamped {
+            for (i, c) in cl.iter().enumerate() {
+                if *c {
+                    part.fix(i, Fixity::Clamped.dofs());
+                }
+            }
+        }
+        for c in &s.constraints {
+            for i in part.nodes_where(|x| c.region.contains(x) || on_boundary(&c.region, x)) {
+                let mut f = part.fixed[i];
+                for (k, d) in c.fix.dofs().iter().enumerate() {
+                    f[k] |= d;
+                }
+                part.fix(i, f);
+            }
+        }
+        let n = part.x.len();
+        for i in 0..n {
+            for k in 0..3 {
+                if !part.fixed[i][k] {
+                    part.v[i][k] = s.initial_velocity[k];
+                }
+            }
+        }
+        let initial_energy = part.energies().kinetic;
+        let nearest = |p: Vec3| {
+            (0..n)
+                .min_by(|&a, &b| {
+                    let da = sub(part.mesh.nodes[a], p);
+                    let db = sub(part.mesh.nodes[b], p);
+                    dot(da, da).total_cmp(&dot(db, db))
+                })
+                .unwrap()
+        };
+        let points: Vec<(String, usize)> = s
+            .points
+            .iter()
+            .map(|p| (p.name.clone(), nearest(p.position)))
+            .collect();
+        let centroid = scale(
+            part.mesh.nodes.iter().fold([0.0; 3], |a, &b| add(a, b)),
+            1.0 / n as f64,
+        );
+        let reference_node = points.first().map_or_else(|| nearest(centroid), |p| p.1);
+        let normal = part_normal(&part);
+        Ok(ShellBody {
+            name: s.name.clone(),
+            pending_impulse: vec![[0.0; 3]; n],
+            impulse: [0.0; 3],
+            back_pressure: s.back_pressure,
+            pressure: s.pressure.clone(),
+            prescribed_work: 0.0,
+            initial_energy,
+            peak_kinetic: initial_energy,
+            points,
+            reference_node,
+            normal,
+            max_deflection: 0.0,
+            samples: vec![],
+            measured_period: 0.0,
+            tris,
+            part,
+        })
+    }
+
+    pub fn stable_dt(&self) -> f64 {
+        self.part.stable_dt()
+    }
+
+    /// Displacement of the reference node along the part's normal, m.
+    pub fn deflection(&self) -> f64 {
+        let i = self.reference_node;
+        dot(sub(self.part.x[i], self.part.mesh.nodes[i]), self.normal)
+    }
+
+    /// Advance over `[t0, t0 + dt]` in equal sub-steps no longer than `max_sub`, with the
+    /// pending gas impulses spread evenly over the step.
+    pub fn advance(&mut self, t0: f64, dt: f64, max_sub: f64) -> u64 {
+        let n_sub = (dt / max_sub).ceil().max(1.0) as u64;
+        let h = dt / n_sub as f64;
+        let nn = self.part.x.len();
+        let gas: Vec<Vec3> = self
+            .pending_impulse
+            .iter()
+            .map(|j| scale(*j, 1.0 / dt))
+            .collect();
+        let mut prescribed = vec![[0.0; 3]; nn];
+        let mut f = vec![[0.0; 3]; nn];
+        for k in 0..n_sub {
+            let tm = t0 + (k as f64 + 0.5) * h;
+            prescribed.iter_mut().for_each(|x| *x = [0.0; 3]);
+            if self.back_pressure != 0.0 {
+                // the dry face is the one the normals point to: it pushes against them
+                self.part.add_pressure(-self.back_pressure, &mut prescribed);
+            }
+            if let Some(p) = &self.pressure {
+                self.part.add_pressure(p.at(tm), &mut prescribed);
+            }
+            for i in 0..nn {
+                f[i] = add(gas[i], prescribed[i]);
+            }
+            let before = self.part.x.clone();
+            self.part.step(h, &f);
+            for i in 0..nn {
+                self.prescribed_work += dot(prescribed[i], sub(self.part.x[i], before[i]));
+            }
+        }
+        self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+        let w = self.deflection();
+        if w.abs() > self.max_deflection.abs() {
+            self.max_deflection = w;
+        }
+        let t1 = t0 + dt;
+        if self
+            .samples
+            .last()
+            .is_none_or(|s| t1 - s.0 >= SAMPLE_INTERVAL)
+        {
+            self.samples.push((t1, w));
+        }
+        let ke = self.part.energies().kinetic;
+        self.peak_kinetic = self.peak_kinetic.max(ke);
+        n_sub
+    }
+
+    /// The part's facets over a gas step that moved its nodes from `x0` to where they are.
+    pub fn facets(&self, x0: Vec<Vec3>, dt: f64) -> FacetPart {
+        let x1 = self.part.x.clone();
+        let vel = x0
+            .iter()
+            .zip(&x1)
+            .map(|(a, b)| scale(sub(*b, *a), 1.0 / dt))
+            .collect();
+        let inv_mass = self
+            .part
+            .mass
+            .iter()
+            .zip(&self.part.fixed)
+            .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
+            .collect();
+        FacetPart {
+            tris: self.tris.clone(),
+            quad: (0..self.tris.len() as u32).map(|k| k / 2).collect(),
+            x0,
+            x1,
+            vel,
+            inv_mass,
+        }
+    }
+
+    /// End of the blast phase: no more gas loads or back pressure, and damping `2 omega_1`
+    /// with the fundamental period measured from the deflection history over
+    /// `window_start..` (mean crossings; see `period`).
+    pub fn start_ring_down(&mut self, window_start: f64) {
+        self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+        self.back_pressure = 0.0;
+        let w: Vec<(f64, f64)> = self
+            .samples
+            .iter()
+            .copied()
+            .filter(|s| s.0 >= window_start)
+            .collect();
+        let t = period(&w).unwrap_or_else(|| {
+            // fewer than three crossings: the window is at most half a period
+            2.0 * (w.last().map_or(0.0, |s| s.0) - w.first().map_or(0.0, |s| s.0))
+        });
+        self.measured_period = t;
+        if t > 0.0 {
+            self.part.damping = 2.0 * std::f64::consts::TAU / t;
+        }
+    }
+
+    /// Area of the elements whose centroid (reference configuration) lies within `r` of `c`.
+    pub fn area_within(&self, c: Vec3, r: f64) -> f64 {
+        let m = &self.part.mesh;
+        m.quads
+            .iter()
+            .filter_map(|q| {
+                let x = |i: usize| m.nodes[q[i] as usize];
+                let centroid = scale(add(add(x(0), x(1)), add(x(2), x(3))), 0.25);
+                let d = sub(centroid, c);
+                let a = crate::geometry::cross(sub(x(2), x(0)), sub(x(3), x(1)));
+                (dot(d, d) <= r * r).then(|| 0.5 * dot(a, a).sqrt())
+            })
+            .sum()
+    }
+
+    pub fn kinetic_energy(&self) -> f64 {
+        self.part.energies().kinetic
+    }
+}
+
+/// Period of an oscillation from its mean crossings: twice the mean interval between the
+/// first and last of at least three crossings of the series' mean.
+pub fn period(w: &[(f64, f64)]) -> Option<f64> {
+    if w.len() < 3 {
+        return None;
+    }
+    let mean = w.iter().map(|s| s.1).sum::<f64>() / w.len() as f64;
+    let mut crossings = vec![];
+    for p in w.windows(2) {
+        let (a, b) = (p[0].1 - mean, p[1].1 - mean);
+        if (a < 0.0) != (b < 0.0) {
+            crossings.push(p[0].0 + (p[1].0 - p[0].0) * a / (a - b));
+        }
+    }
+    if crossings.len() < 3 {
+        return None;
+    }
+    let n = crossings.len() - 1;
+    Some(2.0 * (crossings[n] - crossings[0]) / n as f64)
+}
+
+/// Whether `x` lies on the surface of a region (a node set on a plane or box face).
+fn on_boundary(s: &crate::geometry::Shape, x: Vec3) -> bool {
+    use crate::geometry::Shape;
+    let tol = 1e-9;
+    match *s {
+        Shape::Box { min, max } => (0..3).all(|k| x[k] >= min[k] - tol && x[k] <= max[k] + tol),
+        Shape::Sphere { center, radius } => {
+            let d = sub(x, center);
+            dot(d, d).sqrt() <= radius * (1.0 + tol)
+        }
+        Shape::Plane { point, normal } => dot(sub(x, point), normal) <= tol,
+        Shape::Cylinder { .. } => s.contains(x),
+    }
+}
+
+/// Area-weighted mean unit normal of a part's elements (reference configuration).
+fn part_normal(p: &ShellPart) -> Vec3 {
+    let mut n = [0.0; 3];
+    for q in &p.mesh.quads {
+        let x = |i: usize| p.mesh.nodes[q[i] as usize];
+        n = add(n, crate::geometry::cross(sub(x(2), x(0)), sub(x(3), x(1))));
+    }
+    let l = dot(n, n).sqrt();
+    if l > 0.0 {
+        scale(n, 1.0 / l)
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}

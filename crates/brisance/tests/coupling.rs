@@ -1,0 +1,180 @@
+//! Gas on shells: impacts on a facet, the load of gas at rest on a free plate, momentum
+//! balance, and a plate in still air with the ambient balance on. Each test states its
+//! reference value and tolerance.
+
+use brisance::couple::{CellLists, DriftTally, FacetPart, Surfaces};
+use brisance::grid::Grid;
+use brisance::{load_str, Driver, Overrides};
+
+fn run(text: &str, set: &[&str]) -> Driver {
+    let ov = Overrides {
+        set: set.iter().map(|s| s.to_string()).collect(),
+        resolution: None,
+    };
+    let case = load_str(text, "case.toml", &ov).unwrap_or_else(|e| panic!("{e}"));
+    let mut d = Driver::new(&case).expect("setup");
+    d.run(&mut |_| {}).expect("run");
+    d
+}
+
+/// One particle on one triangle: the impulse goes to the three nodes in proportion to the
+/// barycentric weights of the hit (the linear shape functions), the nodes' momentum change
+/// equals the particle's exactly, and the particle's energy loss equals the energy the
+/// nodes gain (momentum-consistent rule: exact for a single hit on nodes at rest).
+#[test]
+fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
+    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
+    let masses = [2.0e-3, 3.0e-3, 5.0e-3];
+    let x0 = vec![[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+    let part = FacetPart {
+        tris: vec![[0, 1, 2]],
+        quad: vec![0],
+        x1: x0.clone(),
+        x0,
+        vel: vec![[0.0; 3]; 3],
+        inv_mass: masses.iter().map(|m| 1.0 / m).collect(),
+    };
+    let ids = vec![(0u32, 0u32)];
+    let boxes = vec![([0.2, 0.2, 0.5], [0.8, 0.9, 0.55])];
+    let mut lists = CellLists::default();
+    lists.build(&grid, boxes.iter().copied(), &|_, _, _| true);
+    let parts = vec![part];
+    let faces = [brisance::case::FaceCondition::Reflect; 6];
+    let no_walls = CellLists::default();
+    let surfaces = Surfaces {
+        grid: &grid,
+        lo: [0.0; 3],
+        hi: [1.0; 3],
+        faces: &faces,
+        walls: &[],
+        wall_lists: &no_walls,
+        parts: &parts,
+        facet_lists: &lists,
+        facet_ids: &ids,
+        facet_boxes: &boxes,
+        sensors: &[],
+    };
+    let m = 1.0e-4;
+    let mut x = [0.4, 0.45, 0.2];
+    let v0 = [30.0, -20.0, 400.0];
+    let mut v = v0;
+    let mut tally = DriftTally::default();
+    let mut scratch = vec![];
+    assert!(surfaces.move_particle(&mut x, &mut v, 1e-3, 1e-3, m, &mut tally, &mut scratch));
+    assert_eq!(tally.node_impulses.len(), 3, "one hit, three nodes");
+    // momentum: nodes gain what the particle lost, to round-off
+    let mut jn = [0.0; 3];
+    for (_, _, j) in &tally.node_impulses {
+        for k in 0..3 {
+            jn[k] += j[k];
+        }
+    }
+    for k in 0..3 {
+        let dp = m * (v0[k] - v[k]);
+        assert!(
+            (jn[k] - dp).abs() <= 1e-12 * (m * 400.0),
+            "axis {k}: {} vs {dp}",
+            jn[k]
+        );
+    }
+    // the split follows the barycentric weights of the hit point, found independently:
+    // the hit point lies on the particle's straight path to the triangle's plane
+    let p = [[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+    let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+    let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+    let n = brisance::geometry::cross(e1, e2);
+    let start = [0.4, 0.45, 0.2];
+    let dot = brisance::geometry::dot;
+    let s = dot(
+        n,
+        [p[0][0] - start[0], p[0][1] - start[1], p[0][2] - start[2]],
+    ) / dot(n, v0);
+    let hit = [
+        start[0] + s * v0[0],
+        start[1] + s * v0[1],
+        start[2] + s * v0[2],
+    ];
+    let area2 = dot(n, n);
+    let sub = brisance::geometry::sub;
+    let w1 = dot(brisance::geometry::cross(sub(hit, p[0]), e2), n) / area2;
+    let w2 = dot(brisance::geometry::cross(e1, sub(hit, p[0])), n) / area2;
+    let w = [1.0 - w1 - w2, w1, w2];
+    let total = dot(jn, jn).sqrt();
+    for (a, (_, node, j)) in tally.node_impulses.iter().enumerate() {
+        assert_eq!(*node as usize, a);
+        let share = dot(*j, *j).sqrt() / total;
+        assert!(
+            (share - w[a]).abs() < 1e-9,
+            "node {a}: share {share} vs weight {}",
+            w[a]
+        );
+    }
+    // energy: particle loss = sum |J_a|^2 / (2 M_a) for nodes at rest
+    let e_particle = 0.5 * m * (dot(v0, v0) - dot(v, v));
+    let e_nodes: f64 = tally
+        .node_impulses
+        .iter()
+        .map(|(_, i, j)| dot(*j, *j) / (2.0 * masses[*i as usize]))
+        .sum();
+    assert!(
+        (e_particle - e_nodes).abs() < 1e-12 * e_particle.abs().max(1e-30),
+        "energy: particle lost {e_particle}, nodes gained {e_nodes}"
+    );
+    assert!((tally.work_on_shells - e_particle).abs() < 1e-12 * e_particle.abs());
+}
+
+/// A free plate closing a box of still air, vacuum behind it. Over 40 us (the plate moves
+/// by well under 1% of a cell and at a few m/s, so the gas pressure against it drops by
+/// rho c v / p0 < 1%), its mean force is the ideal-gas pressure times its area, p0 A,
+/// within 3% (shot noise of about 8,000 impacts: about 1.2%). The impulse the gas gave the
+/// plate equals the plate's momentum change plus the impulse still pending, within 0.5%
+/// (it is exact to round-off: the nodal impulses are summed and applied as they are).
+#[test]
+fn gas_at_rest_accelerates_a_free_plate_by_p0_a() {
+    let text = r#"
+[run]
+end_time = "40 us"
+seed = 7
+[domain]
+min = [0, 0, 0]
+max = [0.1, 0.1, 0.1]
+faces = { x_min = "reflect", x_max = "reflect", y_min = "reflect", y_max = "reflect", z_min = "reflect", z_max = "free" }
+[air]
+density = 1.275
+n_particles = 200000
+region = { shape = "box", min = [0, 0, 0], max = [0.1, 0.1, 0.08] }
+[[shells]]
+name = "lid"
+thickness = "1 mm"
+material = { model = "elastic", density = 2700, youngs_modulus = "70 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0.08, min = [0, 0], max = [0.1, 0.1], elements = [10, 10] }
+[output]
+history_interval = "10 us"
+vtk = false
+"#;
+    let d = run(text, &[]);
+    let b = &d.sim.shells[0];
+    let p = &b.part;
+    let mass: f64 = p.mass.iter().sum();
+    let momentum: f64 = p.v.iter().zip(&p.mass).map(|(v, m)| v[2] * m).sum();
+    let pending: f64 = b.pending_impulse.iter().map(|j| j[2]).sum();
+    let t = d.sim.t;
+    let p0 = d.sim.model.derived.air_pressure;
+    let area = 0.1 * 0.1;
+    let force = (momentum + pending) / t;
+    println!(
+        "plate mass {mass:.4e} kg, mean force {force:.2} N against p0 A = {:.2} N, impulse {:.4e} N s, momentum {momentum:.4e} + pending {pending:.4e}",
+        p0 * area,
+        b.impulse[2]
+    );
+    assert!(
+        (force / (p0 * area) - 1.0).abs() < 0.03,
+        "mean force {force} N against p0 A = {} N",
+        p0 * area
+    );
+    assert!(
+        ((momentum + pending) / b.impulse[2] - 1.0).abs() < 0.005,
+        "impulse {} against momentum change {momentum} + pending {pending}",
+        b.impulse[2]
+    );
+}
