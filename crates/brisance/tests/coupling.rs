@@ -29,6 +29,7 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
     let part = FacetPart {
         tris: vec![[0, 1, 2]],
         quad: vec![0],
+        rigid: vec![false],
         x1: x0.clone(),
         x0,
         vel: vec![[0.0; 3]; 3],
@@ -177,4 +178,50 @@ vtk = false
         "impulse {} against momentum change {momentum} + pending {pending}",
         b.impulse[2]
     );
+}
+
+/// The air-blast example without its charge: still air below the plate. With the ambient
+/// balance (inflow on the open faces, back pressure p0 on the shielded side) the mean centre
+/// displacement over 2-10 ms stays within 1% of the 150 mm case's permanent deflection (test:
+/// 17.0 mm), 0.17 mm, and the air keeps its ambient amount within 3%; without the back
+/// pressure the same plate is bowed by the unbalanced 0.1 MPa of the air by more than 1 mm
+/// (the linear clamped-plate estimate for p0 is 4.9 mm). The instantaneous
+/// displacement also carries the shot noise of the particle impacts, which at this
+/// resolution moves the centre by about a millimetre around its mean (docs/shell-coupling.md).
+#[test]
+fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/airblast_al6xn_150mm.toml"
+    ))
+    .unwrap();
+    let start = text.find("[[charges]]").unwrap();
+    let end = text[start..].find("\n\n").unwrap() + start;
+    let text = format!("{}{}", &text[..start], &text[end..]);
+    let common = [
+        "air.n_particles=60000",
+        "run.end_time=10e-3",
+        "run.particle_end_time=0",
+        "shells.0.plate.elements=[25, 25]",
+        "output.vtk=false",
+        "output.history_interval=0.1e-3",
+    ];
+    let mean_deflection = |d: &Driver| {
+        let rows: Vec<&Vec<f64>> = d.hist.node_rows.iter().filter(|r| r[0] >= 2e-3).collect();
+        rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64
+    };
+    let on = run(&text, &common);
+    let mut off_set = common.to_vec();
+    off_set.push("shells.0.back_pressure=0");
+    let off = run(&text, &off_set);
+    let (w_on, w_off) = (mean_deflection(&on), mean_deflection(&off));
+    let n_end = on.sim.gas.state.particles.len() as f64;
+    let n0 = on.sim.model.derived.n_air as f64;
+    println!(
+        "still air: mean centre displacement over 2-10 ms {w_on:.3e} m with the balance ({:.3e} m largest), {w_off:.3e} m without; air particles {n0} -> {n_end}",
+        on.sim.shells[0].max_deflection
+    );
+    assert!(w_on.abs() < 0.01 * 17.0e-3, "balanced: mean displacement {w_on} m");
+    assert!(w_off > 1.0e-3, "unbalanced: mean displacement only {w_off} m");
+    assert!((n_end / n0 - 1.0).abs() < 0.03, "air particles {n0} -> {n_end}");
 }

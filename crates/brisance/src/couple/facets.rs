@@ -11,6 +11,9 @@ pub struct FacetPart {
     pub tris: Vec<[u32; 3]>,
     /// Which quad each triangle belongs to.
     pub quad: Vec<u32>,
+    /// Whether the triangle is part of a rigid element (all its nodes fixed): it reflects
+    /// the gas but takes no load and is not sensed.
+    pub rigid: Vec<bool>,
     /// Node positions at the start and end of the gas step.
     pub x0: Vec<Vec3>,
     pub x1: Vec<Vec3>,
@@ -101,36 +104,25 @@ pub fn swept_triangle_hit(a: [Vec3; 3], b: [Vec3; 3], x: Vec3, d: Vec3) -> Optio
             }
         }
         cuts[nc] = 1.0;
-        let mut lo = 0.0;
-        let mut flo = k0;
-        // a particle exactly on the plane counts as coming from the side it leaves
-        let start_side = if k0 != 0.0 { k0 } else { -k1 };
-        if start_side == 0.0 {
+        // A particle exactly on the plane (it rebounded off a coincident surface, such as
+        // a rigid wall over a clamped border) leaves to the side it moves to: no crossing
+        // at the start.
+        let mut side = if k0 != 0.0 { k0 } else { k1 };
+        if side == 0.0 {
             return None;
         }
-        let mut side = start_side;
+        let mut lo = 0.0;
         for &hi in &cuts[1..=nc] {
             let fhi = f(hi);
-            let crosses = if lo == 0.0 && k0 == 0.0 {
-                true
-            } else {
-                (fhi < 0.0) != (side < 0.0) || fhi == 0.0
-            };
-            if crosses {
-                let s = if lo == 0.0 && k0 == 0.0 {
-                    0.0
-                } else {
-                    bisect(&f, lo, hi, side)
-                };
+            if fhi == 0.0 || (fhi < 0.0) != (side < 0.0) {
+                let s = bisect(&f, lo, hi, side);
                 if let Some(h) = inside(a0, a1, a2, b0, b1, b2, x, d, s, side) {
                     return Some(h);
                 }
                 side = -side;
             }
             lo = hi;
-            flo = fhi;
         }
-        let _ = flo;
         None
     }
 }
@@ -203,6 +195,7 @@ mod tests {
         FacetPart {
             tris: vec![[0, 1, 2]],
             quad: vec![0],
+            rigid: vec![false],
             x0: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
             x1: vec![],
             vel: vec![vel; 3],

@@ -382,6 +382,15 @@ impl Surfaces<'_> {
         let part = &self.parts[p as usize];
         let nodes = part.tris[k as usize];
         let n = h.normal;
+        if part.rigid[k as usize] {
+            // a fixed surface: the specular rebound, no load on the part
+            *x = add(*x, scale(n, FACET_STANDOFF));
+            let vn = dot(*v, n);
+            if vn < 0.0 {
+                *v = add(*v, scale(n, -2.0 * vn));
+            }
+            return;
+        }
         let mut vs = [0.0; 3];
         let mut inv_ms = 0.0;
         for (a, &i) in nodes.iter().enumerate() {

@@ -276,6 +276,9 @@ impl ShellBody {
         FacetPart {
             tris: self.tris.clone(),
             quad: (0..self.tris.len() as u32).map(|k| k / 2).collect(),
+            rigid: (0..self.tris.len())
+                .map(|k| self.part.elements[k / 2].rigid)
+                .collect(),
             x0,
             x1,
             vel,
@@ -305,12 +308,15 @@ impl ShellBody {
         }
     }
 
-    /// Area of the elements whose centroid (reference configuration) lies within `r` of `c`.
+    /// Area of the deformable elements whose centroid (reference configuration) lies within
+    /// `r` of `c`: the area a sensor on the part sees (rigid elements take no load).
     pub fn area_within(&self, c: Vec3, r: f64) -> f64 {
         let m = &self.part.mesh;
         m.quads
             .iter()
-            .filter_map(|q| {
+            .zip(&self.part.elements)
+            .filter(|(_, e)| !e.rigid)
+            .filter_map(|(q, _)| {
                 let x = |i: usize| m.nodes[q[i] as usize];
                 let centroid = scale(add(add(x(0), x(1)), add(x(2), x(3))), 0.25);
                 let d = sub(centroid, c);
