@@ -5,6 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py
 [ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install --quiet maturin numpy matplotlib pytest meshio
+.venv/bin/pip install --quiet maturin numpy matplotlib pytest vtk
 .venv/bin/maturin develop --release --quiet
 .venv/bin/python -m pytest tests/python -q

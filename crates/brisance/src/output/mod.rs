@@ -1,5 +1,5 @@
 //! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv,
-//! summary.json, VTK snapshots with a .pvd series, checkpoint.bin.
+//! summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
 
 pub mod vtk;
 
@@ -184,7 +184,7 @@ impl Writer {
     }
 
     pub fn snapshot(&self, model: &Model, state: &State) -> Result<String, String> {
-        let name = format!("snapshots/particles_{:05}.vtu", state.snapshots.len());
+        let name = format!("snapshots/particles_{:05}.vtp", state.snapshots.len());
         let p = self.dir.join(&name);
         let f = File::create(&p).map_err(io(&p))?;
         vtk::write_particles(BufWriter::new(f), model, state).map_err(io(&p))?;
