@@ -116,7 +116,7 @@ fn invalid(msg: String) -> io::Error {
 /// `bytes` as VTK's compressed appended block: the UInt64 header, then the zlib streams of
 /// the blocks (compressed in parallel; the output does not depend on the thread count).
 /// zlib's fastest level: on particle data, whose floats barely compress, the default level
-/// made the flagship's snapshots only 0.2% smaller and took a quarter longer (BENCHMARKS.md).
+/// made the flagship's snapshots only 0.1-0.2% smaller and was slower (BENCHMARKS.md).
 pub fn compress_blocks(bytes: &[u8]) -> Vec<u8> {
     let blocks: Vec<Vec<u8>> = bytes
         .par_chunks(BLOCK_SIZE)
