@@ -198,14 +198,13 @@ impl Doc {
     fn cells(&mut self, tag: &str, connectivity: &[u64], offsets: &[u64]) {
         let narrow = offsets.last().copied().unwrap_or(0) <= i32::MAX as u64
             && connectivity.iter().all(|&c| c <= i32::MAX as u64);
-        let (ty, bytes): (&str, fn(&[u64]) -> Vec<u8>) = if narrow {
-            ("Int32", |v| {
+        let ty = if narrow { "Int32" } else { "Int64" };
+        let bytes = |v: &[u64]| -> Vec<u8> {
+            if narrow {
                 v.iter().flat_map(|&x| (x as i32).to_le_bytes()).collect()
-            })
-        } else {
-            ("Int64", |v| {
+            } else {
                 v.iter().flat_map(|&x| (x as i64).to_le_bytes()).collect()
-            })
+            }
         };
         self.xml += &format!("      <{tag}>\n");
         self.array(
@@ -433,7 +432,7 @@ mod tests {
     #[test]
     fn compressed_blocks_inflate_to_the_original_bytes() {
         // 5000 points: the positions (60 kB) span two blocks, the last one partial
-        let n = 5000;
+        let n: usize = 5000;
         let points: Vec<[f64; 3]> = (0..n)
             .map(|i| {
                 let x = i as f64;
@@ -468,7 +467,8 @@ mod tests {
                 "{line}: inflated bytes differ from the original"
             );
         }
-        assert!(arrays[3].1.len() > BLOCK_SIZE && arrays[3].1.len() % BLOCK_SIZE != 0);
+        // 60,000 bytes of positions: one full block and a partial one
+        assert_eq!(arrays[3].1.len(), 60_000);
         let text = String::from_utf8_lossy(&file);
         assert!(text.contains("<VTKFile type=\"PolyData\""));
         assert!(text.contains("NumberOfPoints=\"5000\" NumberOfVerts=\"5000\""));
