@@ -1,5 +1,5 @@
 //! Measurements: sensors (wall patches summing particle impacts) and the free-field
-//! shock-front tracker (validation.md section 3.3).
+//! shock-front tracker (docs/validation/free-air.md section 4).
 
 use crate::case::FaceCondition;
 use crate::gas::{Particles, Pending, Species};

@@ -314,7 +314,7 @@ fn free_air_front_at_shipped_resolution() {
     assert!((0.20..=0.35).contains(&lag), "CPM lag {lag} outside 20-35%");
 }
 
-/// Co-volume of the products (validation.md A0): a closed box of TNT products at rest, all
+/// Co-volume of the products (docs/validation/closed-vessel.md, case A0): a closed box of TNT products at rest, all
 /// detonated at once. The wall pressure must equal Noble-Abel, p = (gamma-1) rho e /
 /// (1 - b rho/rho0), at the density of the bulk (the interior, where the wall layer of
 /// a dense gas, with the contact density p/kT, has no effect): within 3% at rho/rho0 = 0.5,

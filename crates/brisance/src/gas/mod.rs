@@ -8,7 +8,7 @@ pub mod seed;
 use crate::geometry::Vec3;
 use serde::{Deserialize, Serialize};
 
-/// Per-species constants (physics.md section 2.2).
+/// Per-species constants (docs/physics.md section 2.2).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Species {
     pub name: String,
@@ -50,7 +50,7 @@ impl Species {
     }
 
     /// Give the species the co-volume `b` at `rho0`, realised as hard spheres whose second
-    /// virial coefficient equals `b / n0` (physics.md section 5.2): the collision diameter
+    /// virial coefficient equals `b / n0` (docs/physics.md section 5.2): the collision diameter
     /// follows, and the consistent-Boltzmann displacement equals it.
     pub fn set_co_volume(&mut self, b: f64, rho0: f64) {
         self.co_volume = b;
@@ -63,7 +63,7 @@ impl Species {
     }
 
     /// Speed of an explosive particle at activation: its translational share xi of the
-    /// activation energy (physics.md section 4).
+    /// activation energy (docs/physics.md section 4).
     pub fn activation_speed(&self) -> f64 {
         (2.0 * self.xi * self.activation_energy / self.mass).sqrt()
     }

@@ -1,5 +1,5 @@
 //! Initial gas state: air at rest in Maxwell-Boltzmann equilibrium, explosive particles
-//! waiting for the burn front (physics.md sections 3 and 4).
+//! waiting for the burn front (docs/physics.md sections 3 and 4).
 
 use super::{Particles, Pending, Species};
 use crate::geometry::{dot, sub, Shape, Vec3};

@@ -1,5 +1,5 @@
 //! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv,
-//! summary.json, VTK snapshots with a .pvd series, checkpoint.bin.
+//! summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
 
 pub mod vtk;
 
@@ -202,7 +202,7 @@ impl Writer {
     }
 
     pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<String, String> {
-        let name = format!("snapshots/particles_{index:05}.vtu");
+        let name = format!("snapshots/particles_{index:05}.vtp");
         let p = self.dir.join(&name);
         let f = File::create(&p).map_err(io(&p))?;
         vtk::write_particles(BufWriter::new(f), &sim.model.species, &sim.gas.state, sim.t)
