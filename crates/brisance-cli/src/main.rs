@@ -7,6 +7,8 @@ use brisance::{Driver, Overrides};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 mod bench;
@@ -103,6 +105,12 @@ fn progress_bar(quiet: bool, end: f64) -> ProgressBar {
 }
 
 fn drive(sim: &mut Driver, quiet: bool) -> Result<()> {
+    // Ctrl-C or SIGTERM (a cluster's time limit): finish the step, flush, checkpoint
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    ctrlc::set_handler(move || f.store(true, Ordering::Relaxed))
+        .map_err(|e| anyhow!("cannot install the signal handler: {e}"))?;
+    sim.interrupt = Some(flag);
     let pb = progress_bar(quiet, sim.end_time());
     let mut last = Instant::now();
     let mut cb = |p: &Progress| {
@@ -118,7 +126,17 @@ fn drive(sim: &mut Driver, quiet: bool) -> Result<()> {
     let r = sim.run(&mut cb);
     pb.finish_and_clear();
     r.map_err(|e| anyhow!("{e}"))?;
-    if sim.sim.t < sim.end_time() {
+    if sim.interrupted {
+        let dir = sim.writer.as_ref().map(|w| w.dir.display().to_string());
+        eprintln!(
+            "# interrupted at t = {:.6e} s (step {}): histories flushed and a checkpoint written; continue with `brisance resume {}`",
+            sim.sim.t,
+            sim.sim.step,
+            dir.unwrap_or_default()
+        );
+        std::process::exit(130);
+    }
+    if !sim.finished() {
         println!(
             "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume`",
             sim.sim.t
@@ -170,7 +188,13 @@ fn main() -> Result<()> {
             };
             let pool = threads(nt)?;
             pool.install(|| -> Result<()> {
-                let mut sim = Driver::new(&c).map_err(|e| anyhow!("{e}"))?;
+                let mut sim = match Driver::new(&c) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        eprintln!("error: {}: {e}", case.display());
+                        std::process::exit(2);
+                    }
+                };
                 if !quiet {
                     print!(
                         "{}",

@@ -288,3 +288,226 @@ fn info_lists_presets_with_sources() {
         assert!(text.contains(needle), "`{needle}` missing from:\n{text}");
     }
 }
+
+/// The air-blast example, small: 1,250 explosive and about 10,000 air particles in the
+/// quarter, a 10 x 10 window, 0.3 ms.
+const SMALL_PLATE: [&str; 10] = [
+    "--resolution",
+    "0.1",
+    "--set",
+    "shells.0.plate.elements=[10, 10]",
+    "--set",
+    "run.end_time=0.3e-3",
+    "--set",
+    "run.particle_end_time=0",
+    "--set",
+    "output.vtk=false",
+];
+
+/// Gas and plate together: the same histories bit for bit with one and two threads, and
+/// after a stop and resume.
+#[test]
+fn plate_run_identical_with_any_thread_count_and_after_resume() {
+    let case = root().join("examples/airblast_al6xn_150mm.toml");
+    let (a, b, split) = (tmp("plate1"), tmp("plate2"), tmp("plate-split"));
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_ok(
+            &[
+                &[
+                    "run",
+                    case.to_str().unwrap(),
+                    "--out",
+                    dir.to_str().unwrap(),
+                    "--quiet",
+                    "--threads",
+                    n,
+                ][..],
+                &SMALL_PLATE,
+            ]
+            .concat(),
+        );
+    }
+    run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                split.to_str().unwrap(),
+                "--quiet",
+                "--stop-at",
+                "0.11e-3",
+            ][..],
+            &SMALL_PLATE,
+        ]
+        .concat(),
+    );
+    run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "sensors.csv", "nodes.csv"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f}: 1 and 2 threads differ"
+        );
+        assert_eq!(
+            read(&a.join(f)),
+            read(&split.join(f)),
+            "{f} differs after resume"
+        );
+    }
+    // the plate moved: the comparison is not of empty histories
+    let nodes = String::from_utf8(read(&a.join("nodes.csv"))).unwrap();
+    let last: Vec<f64> = nodes
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(last[4] > 1e-4, "centre deflection {} m", last[4]);
+}
+
+/// A run stopped by SIGTERM (a cluster's time limit) keeps its histories, leaves a summary
+/// and a checkpoint, says how to resume, and the resumed run ends as the straight run does.
+#[test]
+fn terminated_run_flushes_checkpoints_and_resumes() {
+    let case = root().join("examples/free_air_tnt_15kg.toml");
+    let small = [
+        "--resolution",
+        "0.05",
+        "--set",
+        "run.end_time=0.4e-3",
+        "--set",
+        "output.vtk=false",
+    ];
+    let (straight, cut) = (tmp("sigterm-straight"), tmp("sigterm-cut"));
+    run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                straight.to_str().unwrap(),
+                "--quiet",
+            ][..],
+            &small,
+        ]
+        .concat(),
+    );
+    let child = bin()
+        .args(
+            [
+                &[
+                    "run",
+                    case.to_str().unwrap(),
+                    "--out",
+                    cut.to_str().unwrap(),
+                    "--quiet",
+                ][..],
+                &small,
+            ]
+            .concat(),
+        )
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until the run has written some history rows, then terminate it
+    let energy = cut.join("energy.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&energy).map_or(0, |s| s.lines().count()) < 5 {
+        assert!(t0.elapsed().as_secs() < 120, "the run wrote no history");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("brisance resume"),
+        "{err}"
+    );
+    assert!(cut.join("checkpoint.bin").exists() && cut.join("summary.json").exists());
+    let rows = std::fs::read_to_string(&energy).unwrap().lines().count();
+    let all = std::fs::read_to_string(straight.join("energy.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(rows >= 5 && rows < all, "{rows} of {all} rows kept");
+    run_ok(&["resume", cut.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "sensors.csv", "front.csv"] {
+        assert_eq!(
+            read(&straight.join(f)),
+            read(&cut.join(f)),
+            "{f} differs after resume"
+        );
+    }
+}
+
+/// Bad shell input: a degenerate element in a mesh file, a material value out of range and
+/// a plate outside the domain are refused with the file, line and key, exit code 2, and
+/// nothing runs.
+#[test]
+fn bad_shell_input_is_refused() {
+    let good = std::fs::read_to_string(root().join("examples/airblast_al6xn_150mm.toml")).unwrap();
+    let dir = tmp("bad-shells");
+    std::fs::create_dir_all(&dir).unwrap();
+    // a keyword deck whose second element has two coincident corners
+    std::fs::write(
+        dir.join("plate.k"),
+        "*KEYWORD\n*NODE\n1,0,0,0\n2,0.1,0,0\n3,0.1,0.1,0\n4,0,0.1,0\n5,0.2,0,0\n*PART\nplate\n1,1,1\n*SECTION_SHELL\n1\n0.0034,0.0034,0.0034,0.0034\n*ELEMENT_SHELL\n1,1,1,2,3,4\n2,1,2,5,5,3\n*END\n",
+    )
+    .unwrap();
+    let plate_line = good
+        .lines()
+        .find(|l| l.starts_with("plate = {"))
+        .unwrap()
+        .to_string();
+    let cases = [
+        (
+            "degenerate",
+            good.replace(&plate_line, "mesh = \"plate.k\""),
+            vec!["shells.0.mesh", "plate.k", "element"],
+        ),
+        (
+            "yield",
+            good.replace(
+                "material = { preset = \"AL-6XN\" }",
+                "material = { preset = \"AL-6XN\", yield_stress = \"-410 MPa\" }",
+            ),
+            vec!["shells.0.material.yield_stress", "must be > 0"],
+        ),
+        (
+            "outside",
+            good.replace("position = 0,", "position = 0.2,"),
+            vec!["shells.0.plate", "outside the domain"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.join(format!("results-{name}"));
+        let o = bin()
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.toml:")),
+            "{name}: no file:line in {err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
+        }
+        assert!(!out.exists(), "{name}: a results folder was created");
+    }
+}

@@ -7,6 +7,8 @@ use crate::sense::FrontReading;
 use crate::sim::{RunError, Sim, SimState};
 use crate::Case;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// What a progress callback sees after each step.
@@ -28,7 +30,7 @@ pub struct Histories {
     pub next_history: u64,
     pub next_snapshot: u64,
     pub snapshot_times_done: usize,
-    pub snapshots: Vec<(f64, String)>,
+    pub snapshots: Vec<(f64, Vec<String>)>,
     pub t_last_history: f64,
     pub sensor_impulse_last: Vec<f64>,
     pub max_ledger_residual: f64,
@@ -43,6 +45,11 @@ pub struct Driver {
     next_checkpoint: f64,
     /// Stop (with a checkpoint) once simulated time reaches this; resume continues.
     pub stop_at: Option<f64>,
+    /// Set from outside (a signal handler) to stop after the current step, with the
+    /// histories flushed, a summary and a checkpoint.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// Whether the last `run` ended on `interrupt`.
+    pub interrupted: bool,
 }
 
 impl Driver {
@@ -60,6 +67,8 @@ impl Driver {
             checkpoint_every: None,
             next_checkpoint: 0.0,
             stop_at: None,
+            interrupt: None,
+            interrupted: false,
         })
     }
 
@@ -124,6 +133,17 @@ impl Driver {
                 particles: self.sim.gas.state.particles.len(),
             });
             if self.stop_at.is_some_and(|t| self.sim.t >= t) && !self.finished() {
+                return self.write_checkpoint();
+            }
+            if self
+                .interrupt
+                .as_ref()
+                .is_some_and(|f| f.load(Ordering::Relaxed))
+            {
+                self.interrupted = true;
+                if let Some(w) = self.writer.as_mut() {
+                    w.finish(&self.sim, &self.hist).map_err(RunError::Io)?;
+                }
                 return self.write_checkpoint();
             }
             if self.sim.t >= self.next_checkpoint {

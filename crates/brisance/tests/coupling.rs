@@ -221,7 +221,16 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
         "still air: mean centre displacement over 2-10 ms {w_on:.3e} m with the balance ({:.3e} m largest), {w_off:.3e} m without; air particles {n0} -> {n_end}",
         on.sim.shells[0].max_deflection
     );
-    assert!(w_on.abs() < 0.01 * 17.0e-3, "balanced: mean displacement {w_on} m");
-    assert!(w_off > 1.0e-3, "unbalanced: mean displacement only {w_off} m");
-    assert!((n_end / n0 - 1.0).abs() < 0.03, "air particles {n0} -> {n_end}");
+    assert!(
+        w_on.abs() < 0.01 * 17.0e-3,
+        "balanced: mean displacement {w_on} m"
+    );
+    assert!(
+        w_off > 1.0e-3,
+        "unbalanced: mean displacement only {w_off} m"
+    );
+    assert!(
+        (n_end / n0 - 1.0).abs() < 0.03,
+        "air particles {n0} -> {n_end}"
+    );
 }

@@ -201,22 +201,33 @@ impl Writer {
         Ok(())
     }
 
-    pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<String, String> {
-        let name = format!("snapshots/particles_{index:05}.vtp");
-        let p = self.dir.join(&name);
+    /// The particles and every shell part at this time, one file each; returns their names.
+    pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<Vec<String>, String> {
+        let mut names = vec![format!("snapshots/particles_{index:05}.vtp")];
+        let p = self.dir.join(&names[0]);
         let f = File::create(&p).map_err(io(&p))?;
         vtk::write_particles(BufWriter::new(f), &sim.model.species, &sim.gas.state, sim.t)
             .map_err(io(&p))?;
-        Ok(name)
+        for b in &sim.shells {
+            let name = format!("snapshots/{}_{index:05}.vtp", b.name);
+            let p = self.dir.join(&name);
+            let f = File::create(&p).map_err(io(&p))?;
+            vtk::write_shell(BufWriter::new(f), &b.part, sim.t).map_err(io(&p))?;
+            names.push(name);
+        }
+        Ok(names)
     }
 
-    pub fn write_series(&self, snaps: &[(f64, String)]) -> Result<(), String> {
+    /// The .pvd series: at each time, the particles (part 0) and the shells (1, 2, ...).
+    pub fn write_series(&self, snaps: &[(f64, Vec<String>)]) -> Result<(), String> {
         let p = self.dir.join("particles.pvd");
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
-        for (t, f) in snaps {
-            s += &format!(
-                "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{f}\"/>\n"
-            );
+        for (t, files) in snaps {
+            for (part, f) in files.iter().enumerate() {
+                s += &format!(
+                    "    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"{part}\" file=\"{f}\"/>\n"
+                );
+            }
         }
         s += "  </Collection>\n</VTKFile>\n";
         fs::write(&p, s).map_err(io(&p))

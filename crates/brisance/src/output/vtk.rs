@@ -12,9 +12,9 @@
 //! The writers know nothing of the engine: [`write_points`] and [`write_quads`] take plain
 //! slices; [`write_particles`] builds the gas particles' fields from the state.
 
-use crate::geometry::dot;
 use crate::gas::part::GasState;
 use crate::gas::Species;
+use crate::geometry::dot;
 use flate2::{write::ZlibEncoder, Compression};
 use rayon::prelude::*;
 use std::io::{self, Write};
@@ -540,4 +540,43 @@ mod tests {
                 .collect::<Vec<u8>>()
         );
     }
+}
+
+/// A shell part on its current configuration: displacement and velocity at the nodes;
+/// effective plastic strain (largest over the thickness), temperature (mean) and thickness
+/// per element.
+pub fn write_shell<W: Write>(w: W, part: &crate::shell::ShellPart, t: f64) -> io::Result<()> {
+    let disp: Vec<[f32; 3]> = part
+        .x
+        .iter()
+        .zip(&part.mesh.nodes)
+        .map(|(x, x0)| [0, 1, 2].map(|k| (x[k] - x0[k]) as f32))
+        .collect();
+    let vel: Vec<[f32; 3]> = part.v.iter().map(|v| v.map(|c| c as f32)).collect();
+    let eps: Vec<f32> = part
+        .element_plastic_strain()
+        .iter()
+        .map(|&e| e as f32)
+        .collect();
+    let temp: Vec<f32> = part
+        .element_temperature()
+        .iter()
+        .map(|&e| e as f32)
+        .collect();
+    let thick: Vec<f32> = part.element_thickness().iter().map(|&e| e as f32).collect();
+    write_quads(
+        w,
+        t,
+        &part.x,
+        &part.mesh.quads,
+        &[
+            Field::vector("displacement", &disp),
+            Field::vector("velocity", &vel),
+        ],
+        &[
+            Field::scalar("effective_plastic_strain", Data::F32(&eps)),
+            Field::scalar("temperature", Data::F32(&temp)),
+            Field::scalar("thickness", Data::F32(&thick)),
+        ],
+    )
 }
