@@ -112,6 +112,8 @@ pub struct PointState {
     pub stress: [f64; 3],
     pub plastic_strain: f64,
     pub temperature: f64,
+    /// Equivalent plastic strain rate of the last step, 1/s.
+    pub plastic_strain_rate: f64,
 }
 
 /// What one stress update reports back to the element.
@@ -274,17 +276,26 @@ impl Material {
         };
         let Material::ModifiedJohnsonCook {
             density,
+            yield_stress: ca,
+            hardening_modulus: cb,
+            hardening_exponent: cn,
+            rate_coefficient: cc,
+            reference_strain_rate: r0,
             taylor_quinney,
             heat_capacity,
             adiabatic,
             ..
         } = *self
         else {
+            if dt > 0.0 {
+                p.plastic_strain_rate = 0.0;
+            }
             return elastic(p, tr);
         };
         if dt.is_nan() || dt <= 0.0 {
             return elastic(p, tr);
         }
+        p.plastic_strain_rate = 0.0;
         // Eigen-coordinates shared by the plane-stress elastic matrix and P.
         let r2 = std::f64::consts::FRAC_1_SQRT_2;
         let a1 = (tr[0] + tr[1]) * r2;
@@ -293,7 +304,21 @@ impl Material {
         let q1 = a1 * a1 / 3.0;
         let q2 = a2 * a2 + 2.0 * a3 * a3;
         let seq_tr = (1.5 * (q1 + q2)).sqrt();
+        // Flow stress and slope in the plastic strain increment x, at the start temperature
+        // (same law as `flow_stress`, with the temperature factor taken out of the loop).
         let (sy0, _) = self.flow_stress(p.plastic_strain, 0.0, dt, p.temperature);
+        let therm = self.flow_stress(0.0, 0.0, dt, p.temperature).0 / ca;
+        let ep0 = p.plastic_strain;
+        let ia = 1.0 / (r0 * dt);
+        let flow = |x: f64| -> (f64, f64) {
+            let e = ep0 + x;
+            let en = (cn * e.ln()).exp();
+            let hard = ca + cb * en;
+            let dhard = cb * cn * en / e;
+            let rf = (cc * (x * ia).ln_1p()).exp();
+            let drf = cc * rf * ia / (1.0 + x * ia);
+            (hard * rf * therm, (dhard * rf + hard * drf) * therm)
+        };
         if seq_tr <= sy0 {
             return elastic(p, tr);
         }
@@ -316,6 +341,7 @@ impl Material {
             let w = 0.5 * (s0[0] * ee[0] + s0[1] * ee[1] + s0[2] * ee[2]);
             p.stress = [0.0; 3];
             p.plastic_strain += dep;
+            p.plastic_strain_rate = dep / dt;
             return UpdateResult {
                 deps_zz: -(de[0] + de[1]),
                 plastic_work: w,
@@ -331,47 +357,57 @@ impl Material {
             let ds = if s > 0.0 { 0.75 * dphi2 / s } else { 0.0 };
             (s, ds)
         };
-        // Residual in the equivalent plastic strain increment x: r(x) = seq(dg(x)) - sy(x),
-        // dg = 3 x / (2 sy(x)); r(0) > 0 and r decreases with x.
+        // Residual in the equivalent plastic strain increment x, in logarithms:
+        // g = ln seq(dg(x)) - ln sy(x), dg = 3 x / (2 sy(x)). g decreases with x from
+        // g(0+) > 0. Newton runs on u = ln x: the rate term (1 + x / (epsdot0 dt))^C is
+        // then nearly linear and every term has a bounded slope, which x itself lacks.
         let resid = |x: f64| -> (f64, f64, f64, f64) {
-            let (sy, dsy) = self.flow_stress(p.plastic_strain, x, dt, p.temperature);
+            let (sy, dsy) = flow(x);
             let dg = 1.5 * x / sy;
             let (s, ds) = seq_of(dg);
-            let ddg = if dsy.is_finite() {
-                1.5 / sy - 1.5 * x * dsy / (sy * sy)
-            } else {
-                f64::NAN
-            };
-            (s - sy, ds * ddg - dsy, dg, sy)
+            let ddg = 1.5 / sy - 1.5 * x * dsy / (sy * sy);
+            let gx = ds * ddg / s - dsy / sy;
+            ((s / sy).ln(), x * gx, dg, sy)
         };
-        let mut lo = 0.0;
-        let mut hi = (seq_tr - sy0) / (3.0 * g);
-        let mut n = 0;
-        while resid(hi).0 > 0.0 && n < 200 {
-            lo = hi;
-            hi *= 2.0;
-            n += 1;
-        }
-        let mut x = 0.5 * (lo + hi);
-        let mut it = 0;
-        let (mut r, mut dr, mut dg, mut sy) = resid(x);
-        while it < 100 {
+        let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        // First guess: the previous step's plastic rate, else an elastic-predictor estimate.
+        let guess = if p.plastic_strain_rate > 0.0 {
+            p.plastic_strain_rate * dt
+        } else {
+            (seq_tr - sy0) / (3.0 * g)
+        };
+        let mut u = guess.ln();
+        for _ in 0..100 {
+            let (r, ru, _, _) = resid(u.exp());
             if r > 0.0 {
-                lo = x;
+                lo = u;
             } else {
-                hi = x;
+                hi = u;
             }
-            if r.abs() <= 1e-12 * sy || hi - lo <= 1e-15 * hi {
+            if r.abs() < 1e-15 {
                 break;
             }
-            let mut xn = x - r / dr;
-            if !xn.is_finite() || xn <= lo || xn >= hi {
-                xn = 0.5 * (lo + hi);
+            let mut un = u - r / ru;
+            if !un.is_finite() || ru >= 0.0 {
+                un = u + if r > 0.0 { 1.0 } else { -1.0 };
             }
-            x = xn;
-            (r, dr, dg, sy) = resid(x);
-            it += 1;
+            if un <= lo || un >= hi {
+                un = if lo.is_finite() && hi.is_finite() {
+                    0.5 * (lo + hi)
+                } else {
+                    u + if r > 0.0 { 2.0 } else { -2.0 }
+                };
+            }
+            // Quadratic convergence: after a step below 1e-6 the error in u is ~1e-12.
+            let done = (un - u).abs() < 1e-6;
+            u = un;
+            if done {
+                break;
+            }
         }
+        let x = u.exp();
+        let (_, _, dg, sy) = resid(x);
+        p.plastic_strain_rate = x / dt;
         let f1 = 1.0 / (1.0 + k1 * dg);
         let f2 = 1.0 / (1.0 + k2 * dg);
         let b1 = a1 * f1;
