@@ -24,6 +24,10 @@ use serde::{Deserialize, Serialize};
 
 /// Safety factor on the Courant step of [`ShellPart::stable_dt`].
 pub const COURANT_SAFETY: f64 = 0.9;
+/// Usual number of Gauss points through the thickness.
+pub const DEFAULT_INTEGRATION_POINTS: usize = 5;
+/// Usual hourglass coefficient.
+pub const DEFAULT_HOURGLASS: f64 = 0.1;
 
 /// Energy account of a shell part, J.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -259,19 +263,21 @@ impl ShellPart {
     /// alone would put 0.9 of it above the stability limit. Rigid elements are skipped.
     pub fn stable_dt(&self) -> f64 {
         let c = self.material.plate_wave_speed() * (1.0 + self.material.poisson_ratio()).sqrt();
-        let mut lmin = f64::INFINITY;
-        for el in &self.elements {
-            if el.rigid {
-                continue;
-            }
-            let xs = el.nodes.map(|n| self.x[n as usize]);
-            let g = element::geometry(&xs, &el.bref);
-            let mut smax: f64 = 0.0;
-            for k in 0..4 {
-                smax = smax.max(norm(sub(xs[(k + 1) % 4], xs[k])));
-            }
-            lmin = lmin.min(g.area / smax);
-        }
+        // A minimum does not depend on the order of reduction: deterministic in parallel.
+        let lmin = self
+            .elements
+            .par_iter()
+            .filter(|el| !el.rigid)
+            .map(|el| {
+                let xs = el.nodes.map(|n| self.x[n as usize]);
+                let g = element::geometry(&xs, &el.bref);
+                let mut smax: f64 = 0.0;
+                for k in 0..4 {
+                    smax = smax.max(norm(sub(xs[(k + 1) % 4], xs[k])));
+                }
+                g.area / smax
+            })
+            .reduce(|| f64::INFINITY, f64::min);
         COURANT_SAFETY * lmin / c
     }
 
