@@ -42,8 +42,6 @@ pub struct ElementState {
     pub plastic_work: f64,
     /// Accumulated hourglass work, J.
     pub hourglass_energy: f64,
-    /// True when all four nodes have all six degrees of freedom fixed: skipped.
-    pub rigid: bool,
 }
 
 /// Corotational geometry of an element in some configuration.

@@ -148,7 +148,6 @@ impl ShellPart {
                 internal_energy: 0.0,
                 plastic_work: 0.0,
                 hourglass_energy: 0.0,
-                rigid: false,
             });
         }
         // Adjacency in element order.
@@ -224,7 +223,6 @@ impl ShellPart {
                 }
             }
         }
-        self.mark_rigid();
     }
 
     /// Symmetry plane x[axis] = coord (nodes within `tol` of it): fixes the translation
@@ -241,13 +239,11 @@ impl ShellPart {
         ns.len()
     }
 
-    fn mark_rigid(&mut self) {
-        for el in &mut self.elements {
-            el.rigid = el
-                .nodes
-                .iter()
-                .all(|&n| self.fixed[n as usize].iter().all(|f| *f));
-        }
+    /// An element is rigid when every degree of freedom of its four nodes is fixed: it is
+    /// skipped (no forces, no pressure, no stable step; stress updated only under a
+    /// prescribed motion).
+    pub fn is_rigid(&self, e: usize) -> bool {
+        rigid(&self.fixed, &self.elements[e])
     }
 
     /// Nodes whose current position satisfies `f`, in index order.
@@ -267,7 +263,7 @@ impl ShellPart {
         let lmin = self
             .elements
             .par_iter()
-            .filter(|el| !el.rigid)
+            .filter(|el| !rigid(&self.fixed, el))
             .map(|el| {
                 let xs = el.nodes.map(|n| self.x[n as usize]);
                 let g = element::geometry(&xs, &el.bref);
@@ -301,12 +297,13 @@ impl ShellPart {
         {
             let ctx = self.ctx();
             let x = &self.x;
+            let fixed = &self.fixed;
             forces
                 .par_iter_mut()
                 .zip(self.elements.par_iter())
                 .zip(self.points.par_chunks(nip))
                 .for_each(|((f, el), ips)| {
-                    if el.rigid && !all {
+                    if !all && rigid(fixed, el) {
                         *f = [[0.0; 6]; 4];
                     } else {
                         let xs = el.nodes.map(|n| x[n as usize]);
@@ -414,6 +411,7 @@ impl ShellPart {
             };
             let (v, w) = (&self.v, &self.omega);
             let xm = &xold;
+            let fixed = &self.fixed;
             self.elements
                 .par_iter_mut()
                 .zip(self.points.par_chunks_mut(nip))
@@ -421,7 +419,7 @@ impl ShellPart {
                     let vs = el.nodes.map(|n| v[n as usize]);
                     let ws = el.nodes.map(|n| w[n as usize]);
                     // A rigid element deforms only under a prescribed motion.
-                    if el.rigid && vs.iter().chain(&ws).all(|u| *u == [0.0; 3]) {
+                    if rigid(fixed, el) && vs.iter().chain(&ws).all(|u| *u == [0.0; 3]) {
                         return;
                     }
                     let xs = el.nodes.map(|n| xm[n as usize]);
@@ -438,7 +436,7 @@ impl ShellPart {
     pub fn add_pressure(&self, p: f64, f: &mut [Vec3]) {
         assert_eq!(f.len(), self.x.len(), "add_pressure: force array length");
         for el in &self.elements {
-            if el.rigid {
+            if rigid(&self.fixed, el) {
                 continue;
             }
             let [a, b, c, d] = el.nodes.map(|n| self.x[n as usize]);
@@ -531,6 +529,17 @@ impl ShellPart {
         out
     }
 
+    /// Current centroid (mean of the four nodes) per element.
+    pub fn element_centroids(&self) -> Vec<Vec3> {
+        self.elements
+            .iter()
+            .map(|el| {
+                let p = el.nodes.map(|n| self.x[n as usize]);
+                scale(add(add(p[0], p[1]), add(p[2], p[3])), 0.25)
+            })
+            .collect()
+    }
+
     /// Linear momentum sum m v.
     pub fn momentum(&self) -> Vec3 {
         let mut p = [0.0; 3];
@@ -539,6 +548,12 @@ impl ShellPart {
         }
         p
     }
+}
+
+fn rigid(fixed: &[[bool; 6]], el: &ElementState) -> bool {
+    el.nodes
+        .iter()
+        .all(|&n| fixed[n as usize].iter().all(|f| *f))
 }
 
 fn element_area_normal(a: Vec3, b: Vec3, c: Vec3, d: Vec3) -> Vec3 {
