@@ -281,6 +281,9 @@ impl Material {
             hardening_exponent: cn,
             rate_coefficient: cc,
             reference_strain_rate: r0,
+            thermal_exponent: cm,
+            room_temperature: t_room,
+            melting_temperature: t_melt,
             taylor_quinney,
             heat_capacity,
             adiabatic,
@@ -305,10 +308,22 @@ impl Material {
         let q2 = a2 * a2 + 2.0 * a3 * a3;
         let seq_tr = (1.5 * (q1 + q2)).sqrt();
         // Flow stress and slope in the plastic strain increment x, at the start temperature
-        // (same law as `flow_stress`, with the temperature factor taken out of the loop).
-        let (sy0, _) = self.flow_stress(p.plastic_strain, 0.0, dt, p.temperature);
-        let therm = self.flow_stress(0.0, 0.0, dt, p.temperature).0 / ca;
+        // (the law of `flow_stress`, with the temperature factor taken out of the loop and
+        // no power evaluated at zero plastic strain or room temperature).
+        let ts = ((p.temperature - t_room) / (t_melt - t_room)).clamp(0.0, 1.0);
+        let therm = if ts >= 1.0 {
+            0.0
+        } else if ts > 0.0 {
+            1.0 - ts.powf(cm)
+        } else {
+            1.0
+        };
         let ep0 = p.plastic_strain;
+        let sy0 = if ep0 > 0.0 {
+            (ca + cb * ep0.powf(cn)) * therm
+        } else {
+            ca * therm
+        };
         let ia = 1.0 / (r0 * dt);
         let flow = |x: f64| -> (f64, f64) {
             let e = ep0 + x;
