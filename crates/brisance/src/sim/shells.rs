@@ -277,7 +277,7 @@ impl ShellBody {
             tris: self.tris.clone(),
             quad: (0..self.tris.len() as u32).map(|k| k / 2).collect(),
             rigid: (0..self.tris.len())
-                .map(|k| self.part.elements[k / 2].rigid)
+                .map(|k| self.part.is_rigid(k / 2))
                 .collect(),
             x0,
             x1,
@@ -314,9 +314,9 @@ impl ShellBody {
         let m = &self.part.mesh;
         m.quads
             .iter()
-            .zip(&self.part.elements)
-            .filter(|(_, e)| !e.rigid)
-            .filter_map(|(q, _)| {
+            .enumerate()
+            .filter(|(e, _)| !self.part.is_rigid(*e))
+            .filter_map(|(_, q)| {
                 let x = |i: usize| m.nodes[q[i] as usize];
                 let centroid = scale(add(add(x(0), x(1)), add(x(2), x(3))), 0.25);
                 let d = sub(centroid, c);
