@@ -61,7 +61,23 @@ impl Grid {
     }
 }
 
+/// Particles per chunk of the sort (fixed: the chunking does not depend on the thread count,
+/// and the order the sort gives depends neither on the chunking nor on the blocks).
+const SORT_CHUNK: usize = 1 << 16;
+/// Cells per block of the sort at least; doubled while the blocks would read too much.
+const SORT_BLOCK: usize = 1 << 16;
+/// Most cell values all blocks together may read in one pass, in particle counts.
+const SORT_READS: usize = 4;
+
 /// Buffers of the counting sort, reused every step.
+///
+/// The sort is a stable counting sort, done in parallel without changing its result: the
+/// cells are cut into blocks of consecutive cells, and each block counts, then places, the
+/// particles of its own cells in its own part of the permutation. A block finds them by
+/// reading, in particle order, the chunks of particles whose cell range meets it. The
+/// particles were in cell order at the previous step and have moved less than a cell since,
+/// so a chunk meets one or two blocks; the block size is doubled until all blocks together
+/// read at most `SORT_READS` times the particle count (one block is the serial sort).
 #[derive(Default)]
 pub struct CellSort {
     pub cell: Vec<u32>,
@@ -69,6 +85,10 @@ pub struct CellSort {
     pub start: Vec<u32>,
     order: Vec<u32>,
     fill: Vec<u32>,
+    /// Lowest and highest cell of each chunk's kept particles (`lo > hi`: none kept).
+    range: Vec<(u32, u32)>,
+    /// Kept particles of each block, then the first slot of each block.
+    block: Vec<u32>,
     spare: Particles,
 }
 
@@ -81,45 +101,197 @@ fn gather<T: Copy + Default + Send + Sync>(dst: &mut Vec<T>, src: &[T], order: &
         .for_each(|(d, &i)| *d = src[i as usize]);
 }
 
+/// What the blocks of one sort share: the particles' cells (values `>= nc`: removed), their
+/// chunks' cell ranges, the block size.
+struct Blocks<'a> {
+    cell: &'a [u32],
+    range: &'a [(u32, u32)],
+    chunk: usize,
+    nc: usize,
+    size: usize,
+}
+
+impl<'a> Blocks<'a> {
+    /// Cells of block `j`.
+    fn cells(&self, j: usize) -> (usize, usize) {
+        (j * self.size, ((j + 1) * self.size).min(self.nc))
+    }
+
+    /// The chunks whose cell range meets cells `a..b`, in particle order: (first particle,
+    /// cells of its particles).
+    fn chunks(&self, a: usize, b: usize) -> impl Iterator<Item = (usize, &'a [u32])> + 'a {
+        let chunk = self.chunk;
+        self.cell
+            .chunks(chunk)
+            .zip(self.range)
+            .enumerate()
+            .filter(move |(_, (_, &(lo, hi)))| lo <= hi && (lo as usize) < b && hi as usize >= a)
+            .map(move |(k, (cs, _))| (k * chunk, cs))
+    }
+
+    /// Count the particles of block `j`'s cells into `count` (zeroed, one per cell); their sum.
+    fn count(&self, j: usize, count: &mut [u32]) -> u32 {
+        let (a, b) = self.cells(j);
+        let len = b - a;
+        for (_, cs) in self.chunks(a, b) {
+            for &c in cs {
+                let r = (c as usize).wrapping_sub(a);
+                if r < len {
+                    count[r] += 1;
+                }
+            }
+        }
+        count.iter().sum()
+    }
+
+    /// Place the particles of blocks `j0..j1` in `out`, their slots (`start[a]..start[b]`,
+    /// `a..b` the blocks' cells), in cell order and, within a cell, in particle order; `fill`
+    /// (one per cell of the blocks) is scratch. Halves the blocks in parallel.
+    fn place(&self, start: &[u32], (j0, j1): (usize, usize), out: &mut [u32], fill: &mut [u32]) {
+        if j1 - j0 > 1 {
+            let jm = (j0 + j1) / 2;
+            let (a, m) = (self.cells(j0).0, self.cells(jm).0);
+            let (o0, o1) = out.split_at_mut((start[m] - start[a]) as usize);
+            let (f0, f1) = fill.split_at_mut(m - a);
+            rayon::join(
+                || self.place(start, (j0, jm), o0, f0),
+                || self.place(start, (jm, j1), o1, f1),
+            );
+            return;
+        }
+        let (a, b) = self.cells(j0);
+        let len = b - a;
+        for (f, &s) in fill.iter_mut().zip(&start[a..b]) {
+            *f = s - start[a];
+        }
+        for (i0, cs) in self.chunks(a, b) {
+            for (i, &c) in cs.iter().enumerate() {
+                let r = (c as usize).wrapping_sub(a);
+                if r < len {
+                    let d = &mut fill[r];
+                    out[*d as usize] = (i0 + i) as u32;
+                    *d += 1;
+                }
+            }
+        }
+    }
+}
+
+/// Stable counting sort of the particles by `cell` (values `>= nc`: removed, left out):
+/// `start` (length `nc + 1`) gets the first slot of each cell and `order` the particle in each
+/// slot. `range` holds the lowest and highest kept cell of each `chunk` particles; `block` is
+/// the smallest block size tried; `fill` and `sums` are scratch. The result depends neither
+/// on `chunk` nor on `block` nor on the thread count.
+#[allow(clippy::too_many_arguments)]
+fn counting_sort(
+    cell: &[u32],
+    nc: usize,
+    range: &[(u32, u32)],
+    chunk: usize,
+    block: usize,
+    start: &mut Vec<u32>,
+    order: &mut Vec<u32>,
+    (fill, sums): (&mut Vec<u32>, &mut Vec<u32>),
+) {
+    use rayon::prelude::*;
+    let n = cell.len();
+    // block size: all blocks together read at most SORT_READS * n cell values
+    let mut size = block.max(1);
+    while size < nc {
+        let reads: usize = cell
+            .chunks(chunk)
+            .zip(range)
+            .filter(|(_, &(lo, hi))| lo <= hi)
+            .map(|(cs, &(lo, hi))| cs.len() * (hi as usize / size - lo as usize / size + 1))
+            .sum();
+        if reads <= SORT_READS * n {
+            break;
+        }
+        size *= 2;
+    }
+    let bl = Blocks {
+        cell,
+        range,
+        chunk,
+        nc,
+        size: size.min(nc).max(1),
+    };
+    let nb = nc.div_ceil(bl.size);
+
+    // count, each block its own cells, into start[c + 1]
+    start.clear();
+    start.resize(nc + 1, 0);
+    sums.clear();
+    sums.resize(nb, 0);
+    start[1..]
+        .par_chunks_mut(bl.size)
+        .zip(sums.par_iter_mut())
+        .enumerate()
+        .for_each(|(j, (count, sum))| *sum = bl.count(j, count));
+    // exclusive prefix: over the blocks (few, serial), then within each block
+    let mut kept = 0u32;
+    for s in sums.iter_mut() {
+        let x = *s;
+        *s = kept;
+        kept += x;
+    }
+    start[1..]
+        .par_chunks_mut(bl.size)
+        .zip(sums.par_iter())
+        .for_each(|(s, &base)| {
+            let mut acc = base;
+            for x in s {
+                acc += *x;
+                *x = acc;
+            }
+        });
+
+    // place, each block its own particles in its own slots
+    order.resize(kept as usize, 0);
+    fill.resize(nc, 0);
+    if nb > 0 {
+        bl.place(start, (0, nb), order, fill);
+    }
+}
+
 impl CellSort {
     /// Sort `p` by cell (stable, so the order is deterministic) and drop removed particles.
     pub fn sort(&mut self, grid: &Grid, p: &mut Particles) {
         use rayon::prelude::*;
         let nc = grid.cell_count();
+        // cells, and each chunk's range of kept cells
         self.cell.resize(p.len(), 0);
+        self.range.resize(p.len().div_ceil(SORT_CHUNK), (0, 0));
         self.cell
-            .par_iter_mut()
-            .zip(p.pos.par_iter())
-            .zip(p.species.par_iter())
-            .for_each(|((c, x), &s)| {
-                *c = if s == REMOVED {
-                    nc as u32
-                } else {
-                    grid.cell_of(*x) as u32
+            .par_chunks_mut(SORT_CHUNK)
+            .zip(p.pos.par_chunks(SORT_CHUNK))
+            .zip(p.species.par_chunks(SORT_CHUNK))
+            .zip(self.range.par_iter_mut())
+            .for_each(|(((cs, xs), ss), r)| {
+                let (mut lo, mut hi) = (u32::MAX, 0);
+                for ((c, x), &s) in cs.iter_mut().zip(xs).zip(ss) {
+                    *c = if s == REMOVED {
+                        nc as u32
+                    } else {
+                        let c = grid.cell_of(*x) as u32;
+                        lo = lo.min(c);
+                        hi = hi.max(c);
+                        c
+                    };
                 }
+                *r = (lo, hi);
             });
-        self.start.clear();
-        self.start.resize(nc + 2, 0);
-        for &c in &self.cell {
-            self.start[c as usize + 1] += 1;
-        }
-        for c in 0..=nc {
-            self.start[c + 1] += self.start[c];
-        }
-        let kept = self.start[nc] as usize;
-        // serial: the permutation (stable, so deterministic); parallel: gathering the fields,
-        // which is most of the memory traffic
-        self.order.resize(kept, 0);
-        self.fill.clear();
-        self.fill.extend_from_slice(&self.start[..nc]);
-        for (i, &c) in self.cell.iter().enumerate() {
-            if c as usize == nc {
-                continue;
-            }
-            let d = self.fill[c as usize] as usize;
-            self.fill[c as usize] += 1;
-            self.order[d] = i as u32;
-        }
+        counting_sort(
+            &self.cell,
+            nc,
+            &self.range,
+            SORT_CHUNK,
+            SORT_BLOCK,
+            &mut self.start,
+            &mut self.order,
+            (&mut self.fill, &mut self.block),
+        );
+        // parallel: gathering the fields, which is most of the memory traffic
         let s = &mut self.spare;
         let order = &self.order;
         gather(&mut s.pos, &p.pos, order);
@@ -128,6 +300,97 @@ impl CellSort {
         gather(&mut s.species, &p.species, order);
         gather(&mut s.id, &p.id, order);
         std::mem::swap(p, s);
-        self.start.truncate(nc + 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The serial stable counting sort the parallel one must reproduce.
+    fn serial(cell: &[u32], nc: usize) -> (Vec<u32>, Vec<u32>) {
+        let mut start = vec![0u32; nc + 1];
+        for &c in cell.iter().filter(|&&c| (c as usize) < nc) {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..nc {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut order = vec![0u32; start[nc] as usize];
+        for (i, &c) in cell.iter().enumerate() {
+            if (c as usize) < nc {
+                order[fill[c as usize] as usize] = i as u32;
+                fill[c as usize] += 1;
+            }
+        }
+        (start, order)
+    }
+
+    fn ranges(cell: &[u32], nc: usize, chunk: usize) -> Vec<(u32, u32)> {
+        cell.chunks(chunk)
+            .map(|cs| {
+                cs.iter()
+                    .filter(|&&c| (c as usize) < nc)
+                    .fold((u32::MAX, 0), |(lo, hi), &c| (lo.min(c), hi.max(c)))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn parallel_counting_sort_is_the_serial_one() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let (mut start, mut order, mut fill, mut sums) = Default::default();
+        for &(n, nc, sorted) in &[
+            (0usize, 5usize, false),
+            (10, 1, false),
+            (1000, 37, false),
+            (5000, 4000, true),
+            (5000, 4000, false),
+            (20000, 900, true),
+            (3000, 100_000, true),
+        ] {
+            // in cell order, then moved by a few cells (as after a step), or random; some
+            // removed (cell nc)
+            let mut cell: Vec<u32> = (0..n)
+                .map(|i| {
+                    if sorted {
+                        let c = (i * nc / n.max(1)) as i64 + rng.gen_range(-3..=3);
+                        c.clamp(0, nc as i64 - 1) as u32
+                    } else {
+                        rng.gen_range(0..nc as u32)
+                    }
+                })
+                .collect();
+            for c in cell.iter_mut() {
+                if rng.gen::<f64>() < 0.05 {
+                    *c = nc as u32;
+                }
+            }
+            let want = serial(&cell, nc);
+            for &(chunk, block) in &[(1, 1), (7, 3), (64, 50), (1000, 64), (1 << 16, 1 << 16)] {
+                let range = ranges(&cell, nc, chunk);
+                counting_sort(
+                    &cell,
+                    nc,
+                    &range,
+                    chunk,
+                    block,
+                    &mut start,
+                    &mut order,
+                    (&mut fill, &mut sums),
+                );
+                assert_eq!(
+                    start, want.0,
+                    "start, n {n} nc {nc} chunk {chunk} block {block}"
+                );
+                assert_eq!(
+                    order, want.1,
+                    "order, n {n} nc {nc} chunk {chunk} block {block}"
+                );
+            }
+        }
     }
 }
