@@ -251,10 +251,24 @@ fn resume(
     to_python(py, outcome)
 }
 
+/// The `brisance` command line, for the console script that `pip install` puts on the
+/// PATH: returns the exit status.
+#[pyfunction]
+fn main(py: Python<'_>, args: Vec<String>) -> i32 {
+    py.allow_threads(move || match brisance_cli::main_from(args) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("Error: {e:#}");
+            1
+        }
+    })
+}
+
 #[pymodule]
 fn _brisance(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(resume, m)?)?;
+    m.add_function(wrap_pyfunction!(main, m)?)?;
     Ok(())
 }
