@@ -27,8 +27,9 @@ PathLike = Union[str, "os.PathLike[str]"]
 
 
 class Result:
-    """One run's histories: energy, sensors and front (column name -> 1-D float64
-    array, time in s in "time_s"), the summary dict, and the resolved case (TOML text)."""
+    """One run's histories: energy, sensors, front and nodes (shell points; column name ->
+    1-D float64 array, time in s in "time_s"), the summary dict, and the resolved case
+    (TOML text)."""
 
     def __init__(
         self,
@@ -38,7 +39,9 @@ class Result:
         summary: Dict[str, Any],
         resolved_case: Optional[str] = None,
         dir: Optional[str] = None,
+        nodes: Optional[Dict[str, np.ndarray]] = None,
     ):
+        self.nodes = nodes or {}
         self.energy = energy
         self.sensors = sensors
         self.front = front
@@ -55,6 +58,7 @@ class Result:
             summary=dict(d["summary"]),
             resolved_case=d.get("resolved_case"),
             dir=d.get("dir"),
+            nodes=dict(d.get("nodes", {})),
         )
 
     @property
@@ -182,7 +186,7 @@ def _read_csv(path: Path) -> Dict[str, np.ndarray]:
 
 
 def read_results(dir: PathLike) -> Result:
-    """Load a results folder (energy.csv, sensors.csv, front.csv, summary.json) with
+    """Load a results folder (energy.csv, sensors.csv, front.csv, nodes.csv, summary.json) with
     numpy; the engine is not needed. Files not there come back empty."""
     p = Path(dir)
     if not p.is_dir():
@@ -200,4 +204,5 @@ def read_results(dir: PathLike) -> Result:
         summary=summary,
         resolved_case=resolved,
         dir=str(p),
+        nodes=_read_csv(p / "nodes.csv"),
     )

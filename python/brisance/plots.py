@@ -2,6 +2,7 @@
 
     python -m brisance.plots energy results/pbm results/cpm --labels PBM CPM --out energy.png
     python -m brisance.plots front results/free_air --out front.png
+    python -m brisance.plots plate results/airblast_150 results/airblast_200 --out plate.png
 
 Drawn with matplotlib's Agg canvas (no display needed; pyplot's backend is left alone).
 """
@@ -20,7 +21,7 @@ from . import Result, read_results
 
 RunLike = Union[str, "os.PathLike[str]", Result]
 
-__all__ = ["plot_energy", "plot_front"]
+__all__ = ["plot_energy", "plot_front", "plot_plate"]
 
 
 def _load(runs: Union[RunLike, Sequence[RunLike]]) -> list:
@@ -99,17 +100,53 @@ def plot_front(
     return _finish(fig, ax, "front radius (m)", title or "Shock front", out_png)
 
 
+def plot_plate(
+    runs: Union[RunLike, Sequence[RunLike]],
+    labels: Optional[Sequence[str]] = None,
+    out_png: Optional[Union[str, "os.PathLike[str]"]] = None,
+    title: Optional[str] = None,
+    part: Optional[str] = None,
+) -> Figure:
+    """Centre deflection (mm) and accumulated gas impulse (N s, along the plate normal) of
+    a shell part against time (ms), one line per run, in two panels. `part` defaults to
+    the first shell of each run. Saves a PNG when out_png is given; returns the Figure."""
+    results = _load(runs)
+    names = _labels(results, labels)
+    fig = Figure(figsize=(7.0, 7.0))
+    ax1 = fig.add_subplot(2, 1, 1)
+    ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
+    for k, (r, name) in enumerate(zip(results, names)):
+        n = r.nodes
+        cols = [c for c in n if c.endswith("_deflection_m")]
+        if not cols:
+            raise ValueError(f"{name}: no shell history (nodes.csv)")
+        p = part or cols[0][: -len("_deflection_m")]
+        t = n["time_s"] * 1e3
+        ax1.plot(t, n[f"{p}_deflection_m"] * 1e3, color=f"C{k % 10}", lw=1.5, label=name)
+        imp = sum(n[f"{p}_impulse_{a}_Ns"] ** 2 for a in "xyz") ** 0.5
+        ax2.plot(t, imp, color=f"C{k % 10}", lw=1.5, label=name)
+    ax1.set_ylabel("centre deflection (mm)")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend()
+    ax1.set_title(title or "Plate response")
+    ax2.set_ylabel("gas impulse on the part (N s)")
+    ax2.set_xlabel("time (ms)")
+    ax2.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, out_png)
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(
         prog="python -m brisance.plots", description="Plot histories of brisance runs."
     )
-    ap.add_argument("what", choices=["energy", "front"], help="which history")
+    ap.add_argument("what", choices=["energy", "front", "plate"], help="which history")
     ap.add_argument("dirs", nargs="+", metavar="DIR", help="results folders")
     ap.add_argument("--labels", nargs="+", help="one label per folder")
     ap.add_argument("--title")
     ap.add_argument("--out", required=True, help="PNG file to write")
     a = ap.parse_args(argv)
-    plot = plot_energy if a.what == "energy" else plot_front
+    plot = {"energy": plot_energy, "front": plot_front, "plate": plot_plate}[a.what]
     try:
         plot(a.dirs, a.labels, a.out, title=a.title)
     except (ValueError, FileNotFoundError) as e:

@@ -17,6 +17,7 @@ struct Outcome {
     energy: (Vec<String>, Vec<Vec<f64>>),
     sensors: (Vec<String>, Vec<Vec<f64>>),
     front: Option<(Vec<String>, Vec<Vec<f64>>)>,
+    nodes: (Vec<String>, Vec<Vec<f64>>),
     summary: String,
     resolved_case: String,
     dir: Option<PathBuf>,
@@ -126,6 +127,7 @@ fn collect(d: &Driver, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
             .front
             .as_ref()
             .map(|_| (output::front_columns(), s.front_rows.clone())),
+        nodes: (output::node_columns(m, &d.sim), s.node_rows.clone()),
         summary: serde_json::to_string(&output::summary(&d.sim, s))
             .map_err(|e| Failure::Run(e.to_string()))?,
         resolved_case: output::resolved_toml(m).map_err(Failure::Run)?,
@@ -163,6 +165,7 @@ fn to_python(py: Python<'_>, o: Outcome) -> PyResult<PyObject> {
         Some(f) => d.set_item("front", columns(py, f)?)?,
         None => d.set_item("front", PyDict::new_bound(py))?,
     }
+    d.set_item("nodes", columns(py, o.nodes)?)?;
     let summary = py
         .import_bound("json")?
         .call_method1("loads", (o.summary,))?;
