@@ -102,12 +102,19 @@ def test_bad_case_file_names_file_line_and_key(tmp_path):
 
 
 def test_checkpoint_and_resume(tmp_path):
+    """Resumed from its last checkpoint (0.12 ms of 0.2 ms), a run repeats the rest bit for
+    bit: the translational energy and the wall force depend on every collision and impact,
+    so they would differ for any other trajectory (total energy would not: it is conserved)."""
     out = tmp_path / "box"
-    full = brisance.run(air_box(), out=out, checkpoint_every=15e-6)
+    full = brisance.run(air_box(), out=out, checkpoint_every=120e-6, threads=2)
     assert (out / "checkpoint.bin").exists()
     again = brisance.resume(out, threads=1)
     assert len(again.energy["time_s"]) == len(full.energy["time_s"])
-    np.testing.assert_allclose(again.energy["total_J"], full.energy["total_J"], rtol=1e-12)
+    for key in ("translational_J", "spin_J"):
+        np.testing.assert_array_equal(again.energy[key], full.energy[key])
+    np.testing.assert_array_equal(again.sensors["wall_force_N"], full.sensors["wall_force_N"])
+    # the histories do vary in time: equality is not of constants
+    assert np.ptp(full.energy["translational_J"]) > 0 and np.ptp(full.sensors["wall_force_N"]) > 0
 
 
 def test_plot_energy_writes_png(tmp_path):

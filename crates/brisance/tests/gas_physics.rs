@@ -527,3 +527,41 @@ vtk = false
         "charge mass {m} kg against {expected} kg"
     );
 }
+
+/// A sensor patch centred on the corner of two symmetry planes (an octant model's axis)
+/// sees a quarter of its disc inside the domain: its area is that quarter, so it reads the
+/// ambient pressure 0.1 MPa within 3% (before, it read a quarter of it).
+#[test]
+fn patch_cut_by_symmetry_planes_reads_the_pressure() {
+    let text = AIR_BOX.replace(
+        "[output]",
+        "[[sensors]]\nname = \"corner\"\nwall = \"domain.x_max\"\npatch = { center = [0.1, 0, 0], radius = \"40 mm\" }\n\n[output]",
+    );
+    let case = load_str(
+        &text,
+        "air_box.toml",
+        &overrides(&["air.n_particles=100000"]),
+    )
+    .unwrap();
+    let sim = run(&case);
+    let k = sim
+        .sim
+        .model
+        .sensors
+        .iter()
+        .position(|s| s.name == "corner")
+        .unwrap();
+    let s = &sim.sim.model.sensors[k];
+    let quarter = 0.25 * std::f64::consts::PI * 0.04 * 0.04;
+    assert!(
+        (s.area / quarter - 1.0).abs() < 1e-3,
+        "area {} against {quarter}",
+        s.area
+    );
+    let p = sim.sim.sensor_impulse[k] / (s.area * sim.sim.t);
+    eprintln!("corner patch pressure {p:.5e} Pa");
+    assert!(
+        (p / 1e5 - 1.0).abs() < 0.03,
+        "corner patch pressure {p:.5e} Pa"
+    );
+}
