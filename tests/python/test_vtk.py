@@ -140,3 +140,38 @@ def test_free_air_snapshots_count_active_and_waiting(tmp_path, vtk_messages):
     for t, snap in snaps:
         assert np.all(snap["points"] >= lo) and np.all(snap["points"] <= hi * (1 + 1e-6))
         check_energies(r, t, snap)
+
+
+def test_plate_snapshots_hold_the_mesh_and_its_fields(tmp_path, vtk_messages):
+    """The air-blast example, small: each snapshot time lists the particles (part 0) and the
+    plate (part 1); the plate file has one quad per element, the displacement at the nodes
+    equal to nodes.csv's centre deflection, and the element fields."""
+    out = tmp_path / "plate"
+    r = brisance.run(
+        os.path.join(ROOT, "examples", "airblast_al6xn_150mm.toml"),
+        out=str(out),
+        resolution=0.1,
+        set=["shells.0.plate.elements=[10, 10]", "run.end_time=0.2e-3",
+             "run.particle_end_time=0", "output.snapshot_times=[0.1e-3]"],
+    )
+    series = ET.parse(out / "particles.pvd").getroot().findall("./Collection/DataSet")
+    plates = [e for e in series if e.get("part") == "1"]
+    assert [float(e.get("timestep")) for e in plates] == [0.0, pytest.approx(1e-4), pytest.approx(2e-4)]
+    assert len(series) == 2 * len(plates)
+    reader = vtkXMLPolyDataReader()
+    reader.SetFileName(str(out / plates[-1].get("file")))
+    reader.Update()
+    assert reader.GetErrorCode() == 0 and vtk_messages.GetOutput() == ""
+    poly = reader.GetOutput()
+    elements = r.summary["shells"][0]["elements"]
+    assert poly.GetNumberOfPolys() == elements
+    assert poly.GetNumberOfPoints() == r.summary["shells"][0]["nodes"]
+    cd = poly.GetCellData()
+    names = {cd.GetArrayName(k) for k in range(cd.GetNumberOfArrays())}
+    assert {"effective_plastic_strain", "temperature", "thickness"} <= names
+    u = vtk_to_numpy(poly.GetPointData().GetArray("displacement"))
+    w_max = float(np.abs(u[:, 2]).max())
+    w_centre = r.nodes["plate_deflection_m"][-1]
+    assert w_centre > 0 and w_max == pytest.approx(w_centre, rel=1e-5)
+    thick = vtk_to_numpy(cd.GetArray("thickness"))
+    assert np.all(np.abs(thick / 3.4e-3 - 1) < 0.05)
