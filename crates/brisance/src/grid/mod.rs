@@ -309,24 +309,35 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
-    /// The serial stable counting sort the parallel one must reproduce.
-    fn serial(cell: &[u32], nc: usize) -> (Vec<u32>, Vec<u32>) {
-        let mut start = vec![0u32; nc + 1];
-        for &c in cell.iter().filter(|&&c| (c as usize) < nc) {
+    /// The serial stable counting sort the parallel one must reproduce (the code of the sort
+    /// before it was parallel, buffers reused likewise).
+    fn serial(
+        cell: &[u32],
+        nc: usize,
+        start: &mut Vec<u32>,
+        order: &mut Vec<u32>,
+        fill: &mut Vec<u32>,
+    ) {
+        start.clear();
+        start.resize(nc + 2, 0);
+        for &c in cell {
             start[c as usize + 1] += 1;
         }
-        for c in 0..nc {
+        for c in 0..=nc {
             start[c + 1] += start[c];
         }
-        let mut fill = start.clone();
-        let mut order = vec![0u32; start[nc] as usize];
+        order.resize(start[nc] as usize, 0);
+        fill.clear();
+        fill.extend_from_slice(&start[..nc]);
         for (i, &c) in cell.iter().enumerate() {
-            if (c as usize) < nc {
-                order[fill[c as usize] as usize] = i as u32;
-                fill[c as usize] += 1;
+            if c as usize == nc {
+                continue;
             }
+            let d = fill[c as usize] as usize;
+            fill[c as usize] += 1;
+            order[d] = i as u32;
         }
-        (start, order)
+        start.truncate(nc + 1);
     }
 
     fn ranges(cell: &[u32], nc: usize, chunk: usize) -> Vec<(u32, u32)> {
@@ -369,7 +380,8 @@ mod tests {
                     *c = nc as u32;
                 }
             }
-            let want = serial(&cell, nc);
+            let mut want = (vec![], vec![]);
+            serial(&cell, nc, &mut want.0, &mut want.1, &mut vec![]);
             for &(chunk, block) in &[(1, 1), (7, 3), (64, 50), (1000, 64), (1 << 16, 1 << 16)] {
                 let range = ranges(&cell, nc, chunk);
                 counting_sort(
@@ -391,6 +403,132 @@ mod tests {
                     "order, n {n} nc {nc} chunk {chunk} block {block}"
                 );
             }
+        }
+    }
+
+    /// The sort before it was parallel: serial histogram, prefix and permutation.
+    fn sort_serial(sort: &mut CellSort, grid: &Grid, p: &mut Particles) {
+        use rayon::prelude::*;
+        let nc = grid.cell_count();
+        sort.cell.resize(p.len(), 0);
+        sort.cell
+            .par_iter_mut()
+            .zip(p.pos.par_iter())
+            .zip(p.species.par_iter())
+            .for_each(|((c, x), &s)| {
+                *c = if s == REMOVED {
+                    nc as u32
+                } else {
+                    grid.cell_of(*x) as u32
+                }
+            });
+        serial(
+            &sort.cell,
+            nc,
+            &mut sort.start,
+            &mut sort.order,
+            &mut sort.fill,
+        );
+        let s = &mut sort.spare;
+        let order = &sort.order;
+        gather(&mut s.pos, &p.pos, order);
+        gather(&mut s.vel, &p.vel, order);
+        gather(&mut s.spin, &p.spin, order);
+        gather(&mut s.species, &p.species, order);
+        gather(&mut s.id, &p.id, order);
+        std::mem::swap(p, s);
+    }
+
+    fn min_median(t: &mut [f64]) -> (f64, f64) {
+        t.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        (t[0], t[t.len() / 2])
+    }
+
+    /// Time of the sort, the one before (serial histogram, prefix and permutation) and this
+    /// one, whole and permutation alone, alternated, on the state of `brisance bench gas
+    /// --particles 1000000` after its warm-up, drifted by one step:
+    /// `cargo test --release -p brisance --lib sort_timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn sort_timing() {
+        use crate::{load_str, Overrides, Simulation};
+        use std::time::Instant;
+        const FREE_AIR: &str = include_str!("../../../../examples/free_air_tnt_15kg.toml");
+        let name = "free_air_tnt_15kg.toml";
+        let base = load_str(FREE_AIR, name, &Overrides::default()).unwrap();
+        let d = Simulation::new(&base).unwrap().model.derived;
+        let ov = Overrides {
+            set: vec!["output.vtk=false".into(), "run.end_time=1.0".into()],
+            resolution: Some(1e6 / (d.n_explosive + d.n_air) as f64),
+        };
+        let case = load_str(FREE_AIR, name, &ov).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let mut sim = pool.install(|| Simulation::new(&case)).unwrap();
+        pool.install(|| {
+            sim.start().unwrap();
+            while sim.state.t < 0.1e-3 {
+                sim.step().unwrap();
+            }
+        });
+        let grid = sim.model.grid.clone();
+        let nc = grid.cell_count();
+        let mut p0 = sim.state.particles.clone();
+        let dt = 0.5 * grid.min_edge() / sim.state.v_max;
+        for (x, v) in p0.pos.iter_mut().zip(&p0.vel) {
+            for k in 0..3 {
+                x[k] += v[k] * dt;
+            }
+        }
+        let mut cs = CellSort::default();
+        cs.sort(&grid, &mut p0.clone());
+        let (cell, range) = (cs.cell.clone(), cs.range.clone());
+        println!("{} particles, {nc} cells, {} chunks", p0.len(), range.len());
+        let reps = 25;
+        for nt in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(nt)
+                .build()
+                .unwrap();
+            let (mut old, mut new) = (CellSort::default(), CellSort::default());
+            let mut t = [vec![], vec![], vec![], vec![]];
+            let mut p = [p0.clone(), p0.clone()];
+            for _ in 0..reps {
+                p[0].clone_from(&p0);
+                let c = Instant::now();
+                pool.install(|| sort_serial(&mut old, &grid, &mut p[0]));
+                t[0].push(c.elapsed().as_secs_f64());
+                p[1].clone_from(&p0);
+                let c = Instant::now();
+                pool.install(|| new.sort(&grid, &mut p[1]));
+                t[1].push(c.elapsed().as_secs_f64());
+                let c = Instant::now();
+                serial(&cell, nc, &mut old.start, &mut old.order, &mut old.fill);
+                t[2].push(c.elapsed().as_secs_f64());
+                let c = Instant::now();
+                pool.install(|| {
+                    counting_sort(
+                        &cell,
+                        nc,
+                        &range,
+                        SORT_CHUNK,
+                        SORT_BLOCK,
+                        &mut new.start,
+                        &mut new.order,
+                        (&mut new.fill, &mut new.block),
+                    )
+                });
+                t[3].push(c.elapsed().as_secs_f64());
+            }
+            assert_eq!((&old.start, &old.order), (&new.start, &new.order));
+            let m: Vec<(f64, f64)> = t.iter_mut().map(|t| min_median(t)).collect();
+            println!(
+                "threads {nt}, s, min / median of {reps}: whole sort: before {:.4} / {:.4}, \
+                 after {:.4} / {:.4}; permutation alone: before {:.4} / {:.4}, after {:.4} / {:.4}",
+                m[0].0, m[0].1, m[1].0, m[1].1, m[2].0, m[2].1, m[3].0, m[3].1
+            );
         }
     }
 }
