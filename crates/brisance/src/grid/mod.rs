@@ -480,12 +480,12 @@ mod tests {
     #[test]
     #[ignore]
     fn sort_timing() {
-        use crate::{load_str, Overrides, Simulation};
+        use crate::{load_str, Driver, Overrides, Sim};
         use std::time::Instant;
         const FREE_AIR: &str = include_str!("../../../../examples/free_air_tnt_15kg.toml");
         let name = "free_air_tnt_15kg.toml";
         let base = load_str(FREE_AIR, name, &Overrides::default()).unwrap();
-        let d = Simulation::new(&base).unwrap().model.derived;
+        let d = Sim::new(&base).unwrap().model.derived;
         let ov = Overrides {
             set: vec!["output.vtk=false".into(), "run.end_time=1.0".into()],
             resolution: Some(1e6 / (d.n_explosive + d.n_air) as f64),
@@ -495,17 +495,17 @@ mod tests {
             .num_threads(2)
             .build()
             .unwrap();
-        let mut sim = pool.install(|| Simulation::new(&case)).unwrap();
+        let mut drv = pool.install(|| Driver::new(&case)).unwrap();
         pool.install(|| {
-            sim.start().unwrap();
-            while sim.state.t < 0.1e-3 {
-                sim.step().unwrap();
+            drv.start().unwrap();
+            while drv.sim.t < 0.1e-3 {
+                drv.step().unwrap();
             }
         });
-        let grid = sim.model.grid.clone();
+        let grid = drv.sim.model.grid.clone();
         let nc = grid.cell_count();
-        let mut p0 = sim.state.particles.clone();
-        let dt = 0.5 * grid.min_edge() / sim.state.v_max;
+        let mut p0 = drv.sim.gas.state.particles.clone();
+        let dt = 0.5 * grid.min_edge() / drv.sim.gas.state.v_max;
         for (x, v) in p0.pos.iter_mut().zip(&p0.vel) {
             for k in 0..3 {
                 x[k] += v[k] * dt;

@@ -288,7 +288,7 @@ impl ShellBody {
 
     /// End of the blast phase: no more gas loads or back pressure, and damping `2 omega_1`
     /// with the fundamental period measured from the deflection history over
-    /// `window_start..` (mean crossings; see `period`).
+    /// `window_start..` (spectral peak; see `period`).
     pub fn start_ring_down(&mut self, window_start: f64) {
         self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
         self.back_pressure = 0.0;
@@ -298,10 +298,7 @@ impl ShellBody {
             .copied()
             .filter(|s| s.0 >= window_start)
             .collect();
-        let t = period(&w).unwrap_or_else(|| {
-            // fewer than three crossings: the window is at most half a period
-            2.0 * (w.last().map_or(0.0, |s| s.0) - w.first().map_or(0.0, |s| s.0))
-        });
+        let t = period(&w).unwrap_or(0.0);
         self.measured_period = t;
         if t > 0.0 {
             self.part.damping = 2.0 * std::f64::consts::TAU / t;
@@ -331,25 +328,56 @@ impl ShellBody {
     }
 }
 
-/// Period of an oscillation from its mean crossings: twice the mean interval between the
-/// first and last of at least three crossings of the series' mean.
+/// Period of the strongest oscillation of a sampled history: the peak of its power
+/// spectrum (the mean removed, resampled on 1,024 equal intervals, a direct Fourier sum on
+/// frequencies four times finer than 1 / window, from two cycles per window up). Mean
+/// crossings would count the shot noise of the particle impacts riding on the plate's
+/// motion; the spectrum separates it from the fundamental, which dominates the plate's
+/// oscillation about its deformed shape. `None` for fewer than 16 samples.
 pub fn period(w: &[(f64, f64)]) -> Option<f64> {
-    if w.len() < 3 {
+    const N: usize = 1024;
+    if w.len() < 16 {
         return None;
     }
-    let mean = w.iter().map(|s| s.1).sum::<f64>() / w.len() as f64;
-    let mut crossings = vec![];
-    for p in w.windows(2) {
-        let (a, b) = (p[0].1 - mean, p[1].1 - mean);
-        if (a < 0.0) != (b < 0.0) {
-            crossings.push(p[0].0 + (p[1].0 - p[0].0) * a / (a - b));
+    let (t0, t1) = (w[0].0, w[w.len() - 1].0);
+    let span = t1 - t0;
+    if span <= 0.0 {
+        return None;
+    }
+    let mut y = vec![0.0; N];
+    let mut j = 0;
+    for (i, yi) in y.iter_mut().enumerate() {
+        let t = t0 + span * i as f64 / (N - 1) as f64;
+        while j + 2 < w.len() && w[j + 1].0 < t {
+            j += 1;
+        }
+        let (a, b) = (w[j], w[j + 1]);
+        let f = if b.0 > a.0 {
+            ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        *yi = a.1 + f * (b.1 - a.1);
+    }
+    let mean = y.iter().sum::<f64>() / N as f64;
+    y.iter_mut().for_each(|v| *v -= mean);
+    let dt = span / (N - 1) as f64;
+    let mut best = (0.0, None);
+    // frequencies k / (4 span), from 2 cycles per window to the resampling's Nyquist / 4
+    for k in 8..(N / 2) {
+        let f = k as f64 / (4.0 * span);
+        let (mut c, mut s) = (0.0, 0.0);
+        for (i, v) in y.iter().enumerate() {
+            let ph = std::f64::consts::TAU * f * i as f64 * dt;
+            c += v * ph.cos();
+            s += v * ph.sin();
+        }
+        let power = c * c + s * s;
+        if power > best.0 {
+            best = (power, Some(1.0 / f));
         }
     }
-    if crossings.len() < 3 {
-        return None;
-    }
-    let n = crossings.len() - 1;
-    Some(2.0 * (crossings[n] - crossings[0]) / n as f64)
+    best.1
 }
 
 /// Whether `x` lies on the surface of a region (a node set on a plane or box face).
@@ -379,5 +407,31 @@ fn part_normal(p: &ShellPart) -> Vec3 {
         scale(n, 1.0 / l)
     } else {
         [0.0, 0.0, 1.0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::period;
+
+    /// A 1.2 ms oscillation with a smaller 0.1 ms one and a drift riding on it, sampled
+    /// unevenly: the period found is the 1.2 ms one within 3% (the frequency grid is a
+    /// quarter of 1/window = 1.6% apart here).
+    #[test]
+    fn period_of_the_dominant_oscillation() {
+        let mut w = vec![];
+        let mut t = 2e-3;
+        let mut k = 0u32;
+        while t < 10e-3 {
+            let y = 18e-3
+                + 1e-3 * (std::f64::consts::TAU * t / 1.2e-3).sin()
+                + 0.3e-3 * (std::f64::consts::TAU * t / 0.1e-3).sin()
+                + 0.05 * (t - 2e-3);
+            w.push((t, y));
+            k += 1;
+            t += 1e-6 * (1.0 + (k % 3) as f64);
+        }
+        let p = period(&w).unwrap();
+        assert!((p / 1.2e-3 - 1.0).abs() < 0.03, "period {p}");
     }
 }
