@@ -298,6 +298,7 @@ impl Material {
         if dt.is_nan() || dt <= 0.0 {
             return elastic(p, tr);
         }
+        let rate_prev = p.plastic_strain_rate;
         p.plastic_strain_rate = 0.0;
         // Eigen-coordinates shared by the plane-stress elastic matrix and P.
         let r2 = std::f64::consts::FRAC_1_SQRT_2;
@@ -386,42 +387,51 @@ impl Material {
         };
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         // First guess: the previous step's plastic rate, else an elastic-predictor estimate.
-        let guess = if p.plastic_strain_rate > 0.0 {
-            p.plastic_strain_rate * dt
+        let guess = if rate_prev > 0.0 {
+            rate_prev * dt
         } else {
             (seq_tr - sy0) / (3.0 * g)
         };
+        // Safeguarded Newton: steps capped at 2 in u (a factor 7 in x; below x ~ epsdot0 dt the
+        // rate term flattens out and an uncapped step would shoot across), bisection when a
+        // step leaves the bracket. Stops when seq and sy agree to 1e-12 relative.
         let mut u = guess.ln();
-        for _ in 0..100 {
-            let (r, ru, _, _) = resid(u.exp());
+        let (mut dg, mut sy);
+        let mut it = 0;
+        loop {
+            let (r, ru, dgi, syi) = resid(u.exp());
+            (dg, sy) = (dgi, syi);
+            it += 1;
             if r > 0.0 {
                 lo = u;
             } else {
                 hi = u;
             }
-            if r.abs() < 1e-15 {
+            if r.abs() < 1e-12 || it >= 60 {
                 break;
             }
-            let mut un = u - r / ru;
-            if !un.is_finite() || ru >= 0.0 {
-                un = u + if r > 0.0 { 1.0 } else { -1.0 };
-            }
+            let step = if ru < 0.0 && (r / ru).is_finite() {
+                (-r / ru).clamp(-2.0, 2.0)
+            } else if r > 0.0 {
+                2.0
+            } else {
+                -2.0
+            };
+            let mut un = u + step;
             if un <= lo || un >= hi {
+                // (A step points towards the root, so it can only cross a finite end.)
                 un = if lo.is_finite() && hi.is_finite() {
                     0.5 * (lo + hi)
                 } else {
-                    u + if r > 0.0 { 2.0 } else { -2.0 }
+                    u + 0.5 * step
                 };
             }
-            // Quadratic convergence: after a step below 1e-6 the error in u is ~1e-12.
-            let done = (un - u).abs() < 1e-6;
-            u = un;
-            if done {
+            if (un - u).abs() < 1e-13 {
                 break;
             }
+            u = un;
         }
         let x = u.exp();
-        let (_, _, dg, sy) = resid(x);
         p.plastic_strain_rate = x / dt;
         let f1 = 1.0 / (1.0 + k1 * dg);
         let f2 = 1.0 / (1.0 + k2 * dg);
