@@ -266,12 +266,12 @@ impl ShellPart {
             .filter(|el| !rigid(&self.fixed, el))
             .map(|el| {
                 let xs = el.nodes.map(|n| self.x[n as usize]);
-                let g = element::geometry(&xs, &el.bref);
+                let area = norm(element_area_normal(xs[0], xs[1], xs[2], xs[3]));
                 let mut smax: f64 = 0.0;
                 for k in 0..4 {
                     smax = smax.max(norm(sub(xs[(k + 1) % 4], xs[k])));
                 }
-                g.area / smax
+                area / smax
             })
             .reduce(|| f64::INFINITY, f64::min);
         COURANT_SAFETY * lmin / c
