@@ -127,6 +127,10 @@ pub fn parse_keyword_deck(text: &str, file: &str) -> Result<KeywordDeck, String>
                 .next()
                 .unwrap_or("")
                 .to_ascii_uppercase();
+            let rest = kw[name.len()..].trim().to_ascii_uppercase();
+            if name.ends_with('+') || rest.starts_with('+') || rest.contains("LONG=Y") {
+                return Err(c.err("long-format cards (20 columns) are not supported"));
+            }
             block = match name.as_str() {
                 "END" => break,
                 "KEYWORD" => Block::None,
@@ -342,4 +346,26 @@ fn mean_thickness(t: [f64; 4]) -> Option<f64> {
     }
     let t: Vec<f64> = t.iter().map(|&v| if v > 0.0 { v } else { t[0] }).collect();
     Some(t.iter().sum::<f64>() / 4.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_fixed_and_comma() {
+        assert_eq!(fields("       1     2.5", &[8, 8]), vec!["1", "2.5"]);
+        assert_eq!(fields("1, 2.5 ,", &[8, 8]), vec!["1", "2.5", ""]);
+        assert_eq!(fields("  7", &[8, 8]), vec!["7"]);
+        assert_eq!(mean_thickness([0.004, 0.0, 0.0, 0.0]), Some(0.004));
+        assert_eq!(mean_thickness([0.0, 1.0, 1.0, 1.0]), None);
+    }
+
+    #[test]
+    fn long_format_refused() {
+        let e = parse_keyword("*KEYWORD LONG=Y\n*END\n", "a.k").unwrap_err();
+        assert!(e.starts_with("a.k:1:") && e.contains("long-format"), "{e}");
+        let e = parse_keyword("*NODE +\n", "a.k").unwrap_err();
+        assert!(e.contains("long-format"), "{e}");
+    }
 }
