@@ -188,8 +188,8 @@ fn shell(elements: usize, warmup: u64, steps: u64, threads: &[usize]) -> Result<
         100.0 * e.hourglass / e.internal
     );
     println!(
-        "  {:>7} {:>8} {:>16} {:>10}",
-        "threads", "steps", "element-steps/s", "s/step"
+        "  {:>7} {:>8} {:>16} {:>10} {:>22}",
+        "threads", "steps", "element-steps/s", "s/step", "yielded at the end"
     );
     for &nt in threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build()?;
@@ -201,10 +201,16 @@ fn shell(elements: usize, warmup: u64, steps: u64, threads: &[usize]) -> Result<
             }
         });
         let el = t.elapsed().as_secs_f64();
+        let yielded = s
+            .element_plastic_strain()
+            .iter()
+            .filter(|e| **e > 0.0)
+            .count();
         println!(
-            "  {nt:>7} {steps:>8} {:>16.3e} {:>10.2e}",
+            "  {nt:>7} {steps:>8} {:>16.3e} {:>10.2e} {:>22}",
             (ne as u64 * steps) as f64 / el,
-            el / steps as f64
+            el / steps as f64,
+            format!("{yielded} of {ne}")
         );
     }
     Ok(())
