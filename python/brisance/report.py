@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 from typing import Optional, Sequence
 
-from . import run
+from . import read_results, run
 from .plots import plot_plate
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "airblast_al6xn_150mm.toml"
@@ -42,23 +42,27 @@ def _paper_pbm(standoff: int, resolution: float) -> Optional[float]:
 
 
 def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Optional[int],
-             sets: Sequence[str]) -> Path:
+             sets: Sequence[str], reuse: bool = False) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     results = []
     for r_mm in standoffs:
         d = out / f"standoff_{r_mm}mm"
         t0 = time.time()
-        res = run(
-            str(EXAMPLE),
-            out=str(d),
-            resolution=resolution,
-            set=[f"charges.0.geometry.center=[0, 0, {-r_mm / 1000}]", "output.vtk=false",
-                 *sets],
-            threads=threads,
-            force=True,
-        )
-        wall = time.time() - t0
+        if reuse and (d / "summary.json").exists():
+            res = read_results(d)
+            wall = res.summary["wall_time_s"]
+        else:
+            res = run(
+                str(EXAMPLE),
+                out=str(d),
+                resolution=resolution,
+                set=[f"charges.0.geometry.center=[0, 0, {-r_mm / 1000}]", "output.vtk=false",
+                     *sets],
+                threads=threads,
+                force=True,
+            )
+            wall = time.time() - t0
         s = res.summary
         results.append(res)
         test, _ = TABLE4[r_mm]
@@ -136,8 +140,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     choices=[150, 200, 250])
     ap.add_argument("--threads", type=int)
     ap.add_argument("--set", action="append", default=[], help="extra KEY=VALUE overrides")
+    ap.add_argument("--reuse", action="store_true",
+                    help="report the runs already in OUT (standoff_*mm with a summary.json)")
     a = ap.parse_args(argv)
-    md = airblast(a.resolution, a.out, a.standoffs, a.threads, a.set)
+    md = airblast(a.resolution, a.out, a.standoffs, a.threads, a.set, a.reuse)
     print(md)
     return 0
 
