@@ -3,6 +3,7 @@
 
 use brisance::geometry::{add, dot, norm, scale, sub};
 use brisance::shell::*;
+use brisance::{load_str, Driver, Overrides};
 
 mod shell_support;
 use shell_support::*;
@@ -495,3 +496,177 @@ fn frame_independent_of_node_order() {
     );
     assert!(dev < 1e-9 * smax, "{}", dev / smax);
 }
+
+/// Test 8: the step size may change from step to step.
+/// (a) A clamped elastic plate (quarter model, 10x10, a/h = 120) vibrating freely in a
+/// smooth shape (vz ~ cos^2 cos^2, with the consistent rotations) is stepped with a step
+/// size that varies smoothly between 0.5 and 1 times the stable step (period ~125 steps).
+/// Kinetic + internal + hourglass energy (the kinetic energy averaged over the half steps
+/// either side) must stay within 1e-4 over 10,000 steps, about 5 periods (measured 1.4e-5:
+/// the velocity update spans (last step + step) / 2; over the new step alone the
+/// velocities lag or lead by half the change and the energy wanders by 6e-4).
+/// (b) A free flat plate under a uniform pressure accelerates rigidly; with step sizes
+/// drawn between 0.3 and 1 times the stable step the momentum must equal the sum of the
+/// impulses f dt to 1e-12, and kinetic energy minus the work of the load must vanish to
+/// 1e-12 of the work (the work is measured with the mean velocity of each update, the
+/// measure consistent with a half-step kinetic energy; f . dx is off by -4e-3 here).
+#[test]
+fn variable_step_size() {
+    let (n, h, half) = (10, 0.0034, 0.203);
+    let (mesh, clamped) = generate_plate_rect(
+        [0.0, 0.0],
+        [half + half / n as f64; 2],
+        0.0,
+        2,
+        Some(([0.0, 0.0], [half, half])),
+        [n, n],
+        h,
+    )
+    .unwrap();
+    let mut part = ShellPart::new(mesh, steel(), 5, 0.1).unwrap();
+    for (i, c) in clamped.iter().enumerate() {
+        if *c {
+            part.fix(i, [true; 6]);
+        }
+    }
+    part.symmetry_plane(0, 0.0, 1e-9);
+    part.symmetry_plane(1, 0.0, 1e-9);
+    let k = std::f64::consts::FRAC_PI_2 / half;
+    for i in 0..part.nodes() {
+        let [x, y, _] = part.x[i];
+        let (cx, cy, sx, sy) = ((k * x).cos(), (k * y).cos(), (k * x).sin(), (k * y).sin());
+        let f = part.fixed[i];
+        // vz = cos^2(kx) cos^2(ky) (zero slope at the clamped edge), theta_x = d vz / dy,
+        // theta_y = -d vz / dx
+        if !f[2] {
+            part.v[i][2] = cx * cx * cy * cy;
+        }
+        if !f[3] {
+            part.omega[i][0] = -2.0 * k * cx * cx * cy * sy;
+        }
+        if !f[4] {
+            part.omega[i][1] = 2.0 * k * cx * sx * cy * cy;
+        }
+    }
+    let dt0 = part.stable_dt();
+    let e0 = part.energies().kinetic;
+    let (mut ke_prev, mut ie_prev) = (e0, 0.0);
+    let mut dev: f64 = 0.0;
+    for s in 0..10_000 {
+        let dt = dt0 * (0.75 + 0.25 * (s as f64 / 20.0).sin());
+        part.step(dt, &[]);
+        let e = part.energies();
+        dev = dev.max((0.5 * (ke_prev + e.kinetic) + ie_prev - e0).abs() / e0);
+        ke_prev = e.kinetic;
+        ie_prev = e.internal + e.hourglass;
+    }
+    println!(
+        "variable steps, clamped plate: max energy deviation {dev:.2e} over {:.1} ms",
+        part.time * 1e3
+    );
+    assert!(dev < 1e-4, "{dev}");
+
+    let (mesh, _) = generate_plate([0.0; 3], 2, [0.3, 0.2], None, [6, 4], 0.004);
+    let mut part = ShellPart::new(mesh, steel(), 3, 0.1).unwrap();
+    let dt0 = part.stable_dt();
+    let mut f = vec![[0.0; 3]; part.nodes()];
+    let mut impulse = [0.0; 3];
+    let mut r: u64 = 12345;
+    for _ in 0..300 {
+        r = r
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let dt = dt0 * (0.3 + 0.7 * (r >> 11) as f64 / (1u64 << 53) as f64);
+        f.iter_mut().for_each(|v| *v = [0.0; 3]);
+        part.add_pressure(2e5, &mut f);
+        for v in &f {
+            impulse = add(impulse, scale(*v, dt));
+        }
+        part.step(dt, &f);
+    }
+    let dp = norm(sub(part.momentum(), impulse)) / norm(impulse);
+    let e = part.energies();
+    let imbalance = (e.kinetic + e.internal + e.hourglass - e.external_work) / e.external_work;
+    println!(
+        "variable steps, rigid acceleration: momentum - impulse {dp:.2e} relative, kinetic - \
+         work {imbalance:.2e} of the work"
+    );
+    assert!(dp < 1e-12, "{dp}");
+    assert!(imbalance.abs() < 1e-12, "{imbalance}");
+}
+
+/// Test 9: a clamped elastic plate (quarter model, 406 mm window, 3.4 mm steel, 25x25)
+/// loaded by a 0.5 MPa pulse for 0.1 ms and then left free, undamped, in the run schedule
+/// (Driver: the plate's own stable step, histories every 0.1 ms) for 20 ms, about 3.5
+/// periods of the lowest mode (5.7 ms): after the pulse the stored energy (kinetic +
+/// internal + hourglass) must stay within 1 % of the work of the load (measured 2e-3 at
+/// most, an oscillation about zero: the kinetic energy is at the half step), its mean over
+/// the last 5 ms within 1e-3 of the mean over the first 5 ms after the pulse (no growth;
+/// measured ~1e-5), and the ledger check of the run must pass. This caught the schedule's
+/// step size jumping from step to step (a step split in two by a rounding error, a short
+/// step before each output time, velocities updated over the new step alone): the highest
+/// modes, which the clamped edge excites, gained energy without bound and the run stopped
+/// unstable at 0.4 ms.
+#[test]
+fn clamped_plate_free_vibration() {
+    let case = load_str(CLAMPED_PLATE, "clamped_plate.toml", &Overrides::default()).unwrap();
+    let mut d = Driver::new(&case).unwrap();
+    let r = d.run(&mut |_| {});
+    let cols = &d.hist.energy_columns;
+    let col = |n: &str| 1 + cols.iter().position(|c| c == n).unwrap();
+    let (ck, ci, ch, cw) = (
+        col("plate_kinetic_J"),
+        col("plate_internal_J"),
+        col("plate_hourglass_J"),
+        col("plate_load_work_J"),
+    );
+    // Stored energy over the work of the load, minus 1, at each history time after the
+    // pulse.
+    let rel: Vec<f64> = d
+        .hist
+        .energy_rows
+        .iter()
+        .filter(|row| row[0] >= 2e-4)
+        .map(|row| (row[ck] + row[ci] + row[ch]) / row[cw] - 1.0)
+        .collect();
+    let w = d.hist.energy_rows.last().map_or(0.0, |row| row[cw]);
+    let dev = rel.iter().fold(0.0, |a: f64, r| a.max(r.abs()));
+    // Drift: the mean over the last 5 ms against the mean over the first 5 ms.
+    let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len().max(1) as f64;
+    let q = rel.len() / 4;
+    let drift = mean(&rel[rel.len() - q..]) - mean(&rel[..q]);
+    let t = d.sim.t;
+    println!(
+        "clamped plate, free vibration: t = {:.1} ms, load work {w:.4e} J, stored energy \
+         within {dev:.2e} of it after the pulse (drift of the mean {drift:+.2e}), max ledger \
+         residual {:.2e}",
+        t * 1e3,
+        d.hist.max_ledger_residual
+    );
+    r.unwrap();
+    assert!(t >= 20e-3 * (1.0 - 1e-9), "{t}");
+    assert!(dev < 0.01 && drift.abs() < 1e-3, "{dev} {drift}");
+}
+
+const CLAMPED_PLATE: &str = r#"
+[run]
+end_time = "20 ms"
+[domain]
+min = [0, 0, -0.1]
+max = [0.3, 0.3, 0.1]
+[[shells]]
+name = "plate"
+thickness = "3.4 mm"
+material = { model = "elastic", density = 8060, youngs_modulus = "195 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0, min = [0, 0], max = ["211.12 mm", "211.12 mm"], window_min = [0, 0], window_max = ["203 mm", "203 mm"], elements = [25, 25] }
+pressure = { value = "0.5 MPa", curve = [[0, 1], [1e-4, 1], [1.01e-4, 0]] }
+[[shells.constraints]]
+region = { shape = "box", min = [-0.001, -0.001, -0.001], max = [0.0, 0.3, 0.001] }
+fix = "symmetry_x"
+[[shells.constraints]]
+region = { shape = "box", min = [-0.001, -0.001, -0.001], max = [0.3, 0.0, 0.001] }
+fix = "symmetry_y"
+[output]
+history_interval = "0.1 ms"
+vtk = false
+"#;

@@ -42,7 +42,7 @@ pub struct ShellEnergies {
     pub hourglass: f64,
     /// Dissipated by mass-proportional damping.
     pub damping: f64,
-    /// Accumulated work of the external forces, sum f_ext . dx.
+    /// Accumulated work of the external forces (see [`ShellPart::work_of`] for the measure).
     pub external_work: f64,
 }
 
@@ -91,9 +91,23 @@ pub struct ShellPart {
     pub steps: u64,
     pub damping_energy: f64,
     pub external_work: f64,
+    /// Size of the last step (None before the first). The velocities live at the middle of
+    /// the last step, so the internal forces of the next step act on them over half of it
+    /// and half of the new one.
+    #[serde(default)]
+    pub last_dt: Option<f64>,
     /// Scratch: element forces of the last step (rebuilt when empty).
     #[serde(skip)]
     forces: Vec<[[f64; 6]; 4]>,
+    /// Scratch: midpoint configuration of the last step.
+    #[serde(skip)]
+    x_mid: Vec<Vec3>,
+    /// Scratch: per-node damping and external work of the last step, summed serially.
+    #[serde(skip)]
+    node_work: Vec<[f64; 2]>,
+    /// Scratch: per-node work displacement of the last step (see [`ShellPart::work_of`]).
+    #[serde(skip)]
+    work_disp: Vec<Vec3>,
 }
 
 impl ShellPart {
@@ -199,7 +213,11 @@ impl ShellPart {
             steps: 0,
             damping_energy: 0.0,
             external_work: 0.0,
+            last_dt: None,
             forces: Vec::new(),
+            x_mid: Vec::new(),
+            node_work: Vec::new(),
+            work_disp: Vec::new(),
             mesh,
         })
     }
@@ -323,21 +341,27 @@ impl ShellPart {
 
     #[inline]
     fn gather(&self, a: usize) -> [f64; 6] {
-        let mut s = [0.0; 6];
-        for &(e, c) in &self.adj[self.adj_start[a] as usize..self.adj_start[a + 1] as usize] {
-            let f = &self.forces[e as usize][c as usize];
-            for i in 0..6 {
-                s[i] += f[i];
-            }
-        }
-        s
+        gather(&self.forces, &self.adj_start, &self.adj, a)
     }
 
     /// Advances one central-difference step of size `dt`. `f_ext[a]` is the external force on
-    /// node a during the step (translations only; empty = none). Internal forces from the
-    /// current configuration; mass damping (semi-implicit, unconditionally stable);
-    /// constraints; then positions; then the stress update on the midpoint configuration with
-    /// the new velocities.
+    /// node a during the step (translations only; empty = none): its impulse `f_ext dt`
+    /// enters the velocity update at the start of the step, so momentum changes by exactly
+    /// the sum of the external impulses. Internal forces from the current configuration;
+    /// velocities (mass damping semi-implicit, unconditionally stable; constraints); then
+    /// positions; then the stress update on the midpoint configuration with the new
+    /// velocities.
+    ///
+    /// The step size may change from step to step: the velocities are those of the middle of
+    /// the last step, so the internal forces (and the damping) act on them over
+    /// (last dt + dt) / 2, from the middle of the last step to the middle of this one (just
+    /// dt on the first step, where the given velocities stand for the middle of a step of
+    /// the same size). Updating them over dt alone would shift the velocities in time by
+    /// (dt - last dt) / 2 at every change, a first-order error. Even so, the step size must
+    /// not jump about from one step to the next: the highest modes, close to the stability
+    /// limit, then gain energy without bound (see [`crate::sim::even_step`]).
+    ///
+    /// Allocates nothing once the scratch buffers have their size.
     pub fn step(&mut self, dt: f64, f_ext: &[Vec3]) {
         let nn = self.x.len();
         assert!(
@@ -346,61 +370,65 @@ impl ShellPart {
             f_ext.len()
         );
         self.element_forces(false);
-        let c = 0.5 * self.damping * dt;
+        let hv = match self.last_dt {
+            Some(d) => 0.5 * (d + dt),
+            None => dt,
+        };
+        let c = 0.5 * self.damping * hv;
         let (d1, d2) = ((1.0 - c) / (1.0 + c), 1.0 / (1.0 + c));
         let damping = self.damping;
-        // Node update: velocities, positions; per-node energy terms summed serially after.
-        let mut xold = std::mem::take(&mut self.x);
-        let mut xnew = xold.clone();
-        let mut acc: Vec<[f64; 2]> = vec![[0.0; 2]; nn];
+        self.x_mid.resize(nn, [0.0; 3]);
+        self.node_work.resize(nn, [0.0; 2]);
+        self.work_disp.resize(nn, [0.0; 3]);
+        // Node update: velocities, positions, midpoint; per-node energy terms summed serially
+        // after (deterministic).
         {
-            let this = &*self;
-            let (v, om) = (&this.v, &this.omega);
-            let res: Vec<(Vec3, Vec3, [f64; 2])> = (0..nn)
-                .into_par_iter()
-                .map(|a| {
-                    let f = this.gather(a);
+            let (forces, adj_start, adj) = (&self.forces, &self.adj_start, &self.adj);
+            let (mass, inertia, fixed) = (&self.mass, &self.inertia, &self.fixed);
+            self.v
+                .par_iter_mut()
+                .zip(self.omega.par_iter_mut())
+                .zip(self.x.par_iter_mut())
+                .zip(self.x_mid.par_iter_mut())
+                .zip(self.node_work.par_iter_mut())
+                .zip(self.work_disp.par_iter_mut())
+                .enumerate()
+                .for_each(|(a, (((((vn, wn), x), xm), work), wd))| {
+                    let f = gather(forces, adj_start, adj, a);
                     let fe = if f_ext.is_empty() { [0.0; 3] } else { f_ext[a] };
-                    let (m, j) = (this.mass[a], this.inertia[a]);
-                    let fx = this.fixed[a];
-                    let mut vn = v[a];
-                    let mut wn = om[a];
+                    let (m, j) = (mass[a], inertia[a]);
+                    let fx = fixed[a];
                     let mut ed = 0.0;
                     let mut ew = 0.0;
                     for i in 0..3 {
                         if !fx[i] {
                             let v0 = vn[i];
-                            vn[i] = d1 * v0 + d2 * dt * (fe[i] - f[i]) / m;
+                            vn[i] = d1 * v0 + d2 * (dt * fe[i] - hv * f[i]) / m;
                             let va = 0.5 * (v0 + vn[i]);
-                            ed += damping * m * va * va * dt;
+                            ed += damping * m * va * va * hv;
+                            wd[i] = va * dt;
+                        } else {
+                            wd[i] = vn[i] * dt;
                         }
-                        ew += fe[i] * vn[i] * dt;
+                        ew += fe[i] * wd[i];
                         if !fx[3 + i] {
                             let w0 = wn[i];
-                            wn[i] = d1 * w0 - d2 * dt * f[3 + i] / j;
+                            wn[i] = d1 * w0 - d2 * hv * f[3 + i] / j;
                             let wa = 0.5 * (w0 + wn[i]);
-                            ed += damping * j * wa * wa * dt;
+                            ed += damping * j * wa * wa * hv;
                         }
                     }
-                    (vn, wn, [ed, ew])
-                })
-                .collect();
-            for (a, (vn, wn, e)) in res.into_iter().enumerate() {
-                self.v[a] = vn;
-                self.omega[a] = wn;
-                acc[a] = e;
-            }
+                    let x0 = *x;
+                    let x1 = add(x0, scale(*vn, dt));
+                    *xm = scale(add(x0, x1), 0.5);
+                    *x = x1;
+                    *work = [ed, ew];
+                });
         }
-        for a in 0..nn {
-            xnew[a] = add(xold[a], scale(self.v[a], dt));
-            self.damping_energy += acc[a][0];
-            self.external_work += acc[a][1];
+        for w in &self.node_work {
+            self.damping_energy += w[0];
+            self.external_work += w[1];
         }
-        // Midpoint configuration for the stress update.
-        for a in 0..nn {
-            xold[a] = scale(add(xold[a], xnew[a]), 0.5);
-        }
-        self.x = xnew;
         if dt > 0.0 {
             let nip = self.zeta.len();
             let ctx = Context {
@@ -410,7 +438,7 @@ impl ShellPart {
                 hourglass: self.hourglass,
             };
             let (v, w) = (&self.v, &self.omega);
-            let xm = &xold;
+            let xm = &self.x_mid;
             let fixed = &self.fixed;
             self.elements
                 .par_iter_mut()
@@ -426,8 +454,26 @@ impl ShellPart {
                     element::update_stress(&ctx, el, ips, &xs, &vs, &ws, dt);
                 });
         }
+        self.last_dt = Some(dt);
         self.time += dt;
         self.steps += 1;
+    }
+
+    /// Work over the last step of nodal forces `f` (a part of that step's `f_ext`), measured
+    /// like the part's external work: f . v_mean dt per free degree of freedom, with v_mean
+    /// the mean of the velocities before and after the step (the kinetic energy changes by
+    /// exactly that for the impulse f dt), and f . dx per fixed one. The kinetic energy is
+    /// taken at the half step; with this measure kinetic energy minus work carries no offset
+    /// of the order of 1/(steps under load), and it is exact for a rigid body (f . dx, with
+    /// the velocity after the step, is not: -1.2 % after an 81-step pulse). Summed in node
+    /// order.
+    pub fn work_of(&self, f: &[Vec3]) -> f64 {
+        assert_eq!(f.len(), self.work_disp.len(), "work_of: force array length");
+        let mut w = 0.0;
+        for (fa, d) in f.iter().zip(&self.work_disp) {
+            w += fa[0] * d[0] + fa[1] * d[1] + fa[2] * d[2];
+        }
+        w
     }
 
     /// Adds to `f` the nodal forces of a uniform pressure `p` on every deformable element, on
@@ -548,6 +594,19 @@ impl ShellPart {
         }
         p
     }
+}
+
+/// Sum of the element forces on node `a`, in the fixed (element) order of the adjacency.
+#[inline]
+fn gather(forces: &[[[f64; 6]; 4]], adj_start: &[u32], adj: &[(u32, u8)], a: usize) -> [f64; 6] {
+    let mut s = [0.0; 6];
+    for &(e, c) in &adj[adj_start[a] as usize..adj_start[a + 1] as usize] {
+        let f = &forces[e as usize][c as usize];
+        for i in 0..6 {
+            s[i] += f[i];
+        }
+    }
+    s
 }
 
 fn rigid(fixed: &[[bool; 6]], el: &ElementState) -> bool {

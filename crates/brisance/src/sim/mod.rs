@@ -250,7 +250,9 @@ impl Sim {
         self.blast_over = true;
     }
 
-    /// One step of the schedule, ending at `event` if the stable step would pass it.
+    /// One step of the schedule, ending at `event` if the stable step would pass it. With
+    /// the shells alone (no gas), the steps up to `event` share its interval evenly instead
+    /// of the last one being cut short: see [`even_step`].
     pub fn advance(&mut self, event: f64) -> Result<(), RunError> {
         if let Some(te) = self.blast_end() {
             if self.t >= te * (1.0 - 1e-12) {
@@ -261,8 +263,10 @@ impl Sim {
         let dt = self.stable_dt();
         let t1 = if t0 + dt >= event - 1e-12 * event.abs() {
             event
-        } else {
+        } else if self.gas_active() {
             t0 + dt
+        } else {
+            t0 + even_step(event - t0, dt)
         };
         let dt = t1 - t0;
 
@@ -478,4 +482,19 @@ impl Sim {
             COUPLED_LEDGER_TOLERANCE
         }
     }
+}
+
+/// The step that divides `remaining` (the time to the next event) into equal steps no
+/// longer than `dt`. Taken again at every step it stays the same while `dt` does, so an
+/// event costs no short step: an explicit shell integrator whose step size jumps every
+/// so many steps (a short step before each output time, then full ones) pumps energy into
+/// its highest modes, which sit close to the stability limit, and the run blows up after
+/// some tens of such jumps. A non-finite `remaining` gives `dt`.
+pub fn even_step(remaining: f64, dt: f64) -> f64 {
+    if !(remaining.is_finite() && dt > 0.0) || remaining <= dt {
+        return remaining.min(dt);
+    }
+    // (1 - 1e-12): a quotient a rounding error above an integer takes no extra step.
+    let n = (remaining / dt * (1.0 - 1e-12)).ceil().max(1.0);
+    remaining / n
 }

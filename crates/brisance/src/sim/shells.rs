@@ -211,7 +211,10 @@ impl ShellBody {
     /// Advance over `[t0, t0 + dt]` in equal sub-steps no longer than `max_sub`, with the
     /// pending gas impulses spread evenly over the step.
     pub fn advance(&mut self, t0: f64, dt: f64, max_sub: f64) -> u64 {
-        let n_sub = (dt / max_sub).ceil().max(1.0) as u64;
+        // The schedule's step is t1 - t0 of a step meant to be max_sub long: a rounding
+        // error above max_sub must not split it in two (the sub-step size would then jump
+        // between max_sub and max_sub / 2 from one step to the next).
+        let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
         let h = dt / n_sub as f64;
         let nn = self.part.x.len();
         let gas: Vec<Vec3> = self
@@ -234,11 +237,8 @@ impl ShellBody {
             for i in 0..nn {
                 f[i] = add(gas[i], prescribed[i]);
             }
-            let before = self.part.x.clone();
             self.part.step(h, &f);
-            for i in 0..nn {
-                self.prescribed_work += dot(prescribed[i], sub(self.part.x[i], before[i]));
-            }
+            self.prescribed_work += self.part.work_of(&prescribed);
         }
         self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
         let w = self.deflection();
