@@ -199,6 +199,11 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
     let end = text[start..].find("\n\n").unwrap() + start;
     let text = format!("{}{}", &text[..start], &text[end..]);
     let common = [
+        "domain.faces.x_max=ambient",
+        "domain.faces.y_max=ambient",
+        "domain.faces.z_min=ambient",
+        "domain.faces.z_max=ambient",
+        "shells.0.back_pressure=0.1e6",
         "air.n_particles=60000",
         "run.end_time=10e-3",
         "run.particle_end_time=0",
