@@ -273,14 +273,20 @@ impl Sim {
         // shells first: their facets then move from where they were to where they are
         let clock = Instant::now();
         let max_sub = self.shell_dt();
+        // (the gas takes part or not for the whole step: the shells do not change that)
+        let gas = self.gas_active();
         self.facets.parts.clear();
         for b in &mut self.shells {
-            let x0 = b.part.x.clone();
-            self.shell_substeps += b.advance(t0, dt, max_sub);
-            self.facets.parts.push(b.facets(x0, dt));
+            if gas {
+                let x0 = b.part.x.clone();
+                self.shell_substeps += b.advance(t0, dt, max_sub);
+                self.facets.parts.push(b.facets(x0, dt));
+            } else {
+                self.shell_substeps += b.advance(t0, dt, max_sub);
+            }
         }
         self.timing.shells += clock.elapsed().as_secs_f64();
-        if self.gas_active() {
+        if gas {
             self.gas_step(t0, t1)?;
         }
         if self.blast_over

@@ -44,6 +44,9 @@ pub struct ShellBody {
     /// Period measured at the end of the blast phase, s (0 before).
     pub measured_period: f64,
     pub tris: Vec<[u32; 3]>,
+    /// Scratch of `advance`: prescribed and total nodal forces.
+    #[serde(skip)]
+    scratch: [Vec<Vec3>; 2],
 }
 
 /// The material of a case's shell, its preset filled in.
@@ -195,6 +198,7 @@ impl ShellBody {
             measured_period: 0.0,
             tris,
             part,
+            scratch: Default::default(),
         })
     }
 
@@ -217,13 +221,9 @@ impl ShellBody {
         let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
         let h = dt / n_sub as f64;
         let nn = self.part.x.len();
-        let gas: Vec<Vec3> = self
-            .pending_impulse
-            .iter()
-            .map(|j| scale(*j, 1.0 / dt))
-            .collect();
-        let mut prescribed = vec![[0.0; 3]; nn];
-        let mut f = vec![[0.0; 3]; nn];
+        let [mut prescribed, mut f] = std::mem::take(&mut self.scratch);
+        prescribed.resize(nn, [0.0; 3]);
+        f.resize(nn, [0.0; 3]);
         for k in 0..n_sub {
             let tm = t0 + (k as f64 + 0.5) * h;
             prescribed.iter_mut().for_each(|x| *x = [0.0; 3]);
@@ -235,11 +235,12 @@ impl ShellBody {
                 self.part.add_pressure(p.at(tm), &mut prescribed);
             }
             for i in 0..nn {
-                f[i] = add(gas[i], prescribed[i]);
+                f[i] = add(scale(self.pending_impulse[i], 1.0 / dt), prescribed[i]);
             }
             self.part.step(h, &f);
             self.prescribed_work += self.part.work_of(&prescribed);
         }
+        self.scratch = [prescribed, f];
         self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
         let w = self.deflection();
         if w.abs() > self.max_deflection.abs() {
