@@ -476,18 +476,15 @@ pub struct PressureLoad {
     pub curve: Vec<[f64; 2]>,
 }
 
-impl PressureLoad {
-    pub fn at(&self, t: f64) -> f64 {
-        let c = &self.curve;
-        let f = match c.iter().position(|p| p[0] > t) {
-            None => c.last().map_or(1.0, |p| p[1]),
-            Some(0) => c[0][1],
-            Some(i) => {
-                let (a, b) = (c[i - 1], c[i]);
-                a[1] + (b[1] - a[1]) * (t - a[0]) / (b[0] - a[0])
-            }
-        };
-        self.value * f
+/// A piecewise-linear curve of [time, factor] pairs at `t`, constant beyond its ends.
+pub fn curve_at(c: &[[f64; 2]], t: f64) -> f64 {
+    match c.iter().position(|p| p[0] > t) {
+        None => c.last().map_or(1.0, |p| p[1]),
+        Some(0) => c[0][1],
+        Some(i) => {
+            let (a, b) = (c[i - 1], c[i]);
+            a[1] + (b[1] - a[1]) * (t - a[0]) / (b[0] - a[0])
+        }
     }
 }
 

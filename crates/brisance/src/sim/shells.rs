@@ -26,7 +26,9 @@ pub struct ShellBody {
     pub impulse: Vec3,
     /// Back pressure now (0 after the blast phase), Pa.
     pub back_pressure: f64,
-    pub pressure: Option<crate::case::PressureLoad>,
+    /// Prescribed pressure: value (Pa) and [time s, factor] curve. Plain numbers (not the
+    /// case's unit-aware type), so that the checkpoint's binary format reads it back.
+    pub pressure: Option<(f64, Vec<[f64; 2]>)>,
     /// Work of the prescribed loads (back pressure, pressure), J.
     pub prescribed_work: f64,
     /// Kinetic energy at the start (initial velocity), J.
@@ -186,7 +188,7 @@ impl ShellBody {
             pending_impulse: vec![[0.0; 3]; n],
             impulse: [0.0; 3],
             back_pressure: s.back_pressure,
-            pressure: s.pressure.clone(),
+            pressure: s.pressure.as_ref().map(|p| (p.value, p.curve.clone())),
             prescribed_work: 0.0,
             initial_energy,
             peak_kinetic: initial_energy,
@@ -231,8 +233,9 @@ impl ShellBody {
                 // the dry face is the one the normals point to: it pushes against them
                 self.part.add_pressure(-self.back_pressure, &mut prescribed);
             }
-            if let Some(p) = &self.pressure {
-                self.part.add_pressure(p.at(tm), &mut prescribed);
+            if let Some((value, curve)) = &self.pressure {
+                self.part
+                    .add_pressure(value * crate::case::curve_at(curve, tm), &mut prescribed);
             }
             for i in 0..nn {
                 f[i] = add(scale(self.pending_impulse[i], 1.0 / dt), prescribed[i]);
@@ -330,7 +333,7 @@ impl ShellBody {
 }
 
 /// Period of the strongest oscillation of a sampled history: the peak of its power
-/// spectrum (the mean removed, resampled on 1,024 equal intervals, a direct Fourier sum on
+/// spectrum (resampled on 1,024 equal intervals, the straight-line trend removed, a direct Fourier sum on
 /// frequencies four times finer than 1 / window, from two cycles per window up). Mean
 /// crossings would count the shot noise of the particle impacts riding on the plate's
 /// motion; the spectrum separates it from the fundamental, which dominates the plate's
@@ -360,8 +363,17 @@ pub fn period(w: &[(f64, f64)]) -> Option<f64> {
         };
         *yi = a.1 + f * (b.1 - a.1);
     }
-    let mean = y.iter().sum::<f64>() / N as f64;
-    y.iter_mut().for_each(|v| *v -= mean);
+    // remove the straight-line trend (the plate still creeping), not only the mean: a
+    // trend would put its power into the lowest frequencies
+    let n = N as f64;
+    let xm = 0.5 * (n - 1.0);
+    let ym = y.iter().sum::<f64>() / n;
+    let sxy: f64 = y.iter().enumerate().map(|(i, v)| (i as f64 - xm) * (v - ym)).sum();
+    let sxx: f64 = (0..N).map(|i| (i as f64 - xm).powi(2)).sum();
+    let slope = sxy / sxx;
+    for (i, v) in y.iter_mut().enumerate() {
+        *v -= ym + slope * (i as f64 - xm);
+    }
     let dt = span / (N - 1) as f64;
     let mut best = (0.0, None);
     // frequencies k / (4 span), from 2 cycles per window to the resampling's Nyquist / 4
@@ -415,7 +427,8 @@ fn part_normal(p: &ShellPart) -> Vec3 {
 mod tests {
     use super::period;
 
-    /// A 1.2 ms oscillation with a smaller 0.1 ms one and a drift riding on it, sampled
+    /// A 1.2 ms oscillation with a smaller 0.1 ms one and a drift four times its amplitude
+    /// over the window riding on it, sampled
     /// unevenly: the period found is the 1.2 ms one within 3% (the frequency grid is a
     /// quarter of 1/window = 1.6% apart here).
     #[test]
@@ -427,7 +440,7 @@ mod tests {
             let y = 18e-3
                 + 1e-3 * (std::f64::consts::TAU * t / 1.2e-3).sin()
                 + 0.3e-3 * (std::f64::consts::TAU * t / 0.1e-3).sin()
-                + 0.05 * (t - 2e-3);
+                + 0.5 * (t - 2e-3);
             w.push((t, y));
             k += 1;
             t += 1e-6 * (1.0 + (k % 3) as f64);
