@@ -156,7 +156,10 @@ def test_plate_snapshots_hold_the_mesh_and_its_fields(tmp_path, vtk_messages):
     )
     series = ET.parse(out / "particles.pvd").getroot().findall("./Collection/DataSet")
     plates = [e for e in series if e.get("part") == "1"]
-    assert [float(e.get("timestep")) for e in plates] == [0.0, pytest.approx(1e-4), pytest.approx(2e-4)]
+    # with shells, snapshots are taken at the end of the first step reaching each time
+    times = [float(e.get("timestep")) for e in plates]
+    assert len(times) == 3 and times[0] == 0.0 and times[-1] == pytest.approx(2e-4)
+    assert 1e-4 <= times[1] < 1e-4 + 5e-6
     assert len(series) == 2 * len(plates)
     reader = vtkXMLPolyDataReader()
     reader.SetFileName(str(out / plates[-1].get("file")))

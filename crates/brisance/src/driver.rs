@@ -88,9 +88,17 @@ impl Driver {
         self.sim.end_time()
     }
 
+    /// The time the next step must end at: the end time, and for gas-only runs the next
+    /// history or snapshot time too. With shell parts only the end time cuts a step: an
+    /// explicit shell integrator whose step is cut short every so often pumps energy into its
+    /// highest modes, so their histories and snapshots are taken at the end of the first step
+    /// that reaches each time (the row carries the step's own time).
     fn next_event(&self) -> f64 {
         let o = &self.sim.model.case.output;
         let end = self.end_time();
+        if !self.sim.shells.is_empty() {
+            return end;
+        }
         let mut e = end;
         e = e.min(self.hist.next_history as f64 * o.history_interval);
         if let Some(t) = self.sim.blast_end() {

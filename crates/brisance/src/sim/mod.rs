@@ -228,14 +228,22 @@ impl Sim {
     /// The step of the schedule: the gas step while the gas is active (the shells
     /// sub-cycle inside it), the shells' own step after.
     pub fn stable_dt(&self) -> f64 {
-        if self.gas_active() {
-            self.gas.stable_dt(&self.model.grid, &self.model.case.run)
+        if !self.gas_active() {
+            return self.shell_dt();
+        }
+        let g = self.gas.stable_dt(&self.model.grid, &self.model.case.run);
+        let h = self.shell_dt();
+        // a gas step longer than the shells' is a whole number of their steps, so that the
+        // shells sub-cycle with one constant step instead of one that changes every gas step
+        if g > h {
+            (g / h).floor() * h
         } else {
-            self.shell_dt()
+            g
         }
     }
 
-    /// The time the blast phase ends, if the case has one and it is still ahead.
+    /// The time the blast phase ends, if the case has one and it is still ahead (the phase
+    /// ends at the first step that reaches it).
     pub fn blast_end(&self) -> Option<f64> {
         let t = self.model.case.run.particle_end_time;
         (t > 0.0 && !self.blast_over).then_some(t)

@@ -368,7 +368,11 @@ pub fn period(w: &[(f64, f64)]) -> Option<f64> {
     let n = N as f64;
     let xm = 0.5 * (n - 1.0);
     let ym = y.iter().sum::<f64>() / n;
-    let sxy: f64 = y.iter().enumerate().map(|(i, v)| (i as f64 - xm) * (v - ym)).sum();
+    let sxy: f64 = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 - xm) * (v - ym))
+        .sum();
     let sxx: f64 = (0..N).map(|i| (i as f64 - xm).powi(2)).sum();
     let slope = sxy / sxx;
     for (i, v) in y.iter_mut().enumerate() {
