@@ -127,7 +127,7 @@ fn collect(d: &Driver, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
             .front
             .as_ref()
             .map(|_| (output::front_columns(), s.front_rows.clone())),
-        nodes: (output::node_columns(m, &d.sim), s.node_rows.clone()),
+        nodes: (output::node_columns(&d.sim), s.node_rows.clone()),
         summary: serde_json::to_string(&output::summary(&d.sim, s))
             .map_err(|e| Failure::Run(e.to_string()))?,
         resolved_case: output::resolved_toml(m).map_err(Failure::Run)?,

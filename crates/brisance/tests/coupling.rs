@@ -28,7 +28,6 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
     let x0 = vec![[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
     let part = FacetPart {
         tris: vec![[0, 1, 2]],
-        quad: vec![0],
         rigid: vec![false],
         x1: x0.clone(),
         x0,

@@ -9,8 +9,6 @@ use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 pub struct FacetPart {
     /// Node triples of the mid-surface triangles (each quad split along its 0-2 diagonal).
     pub tris: Vec<[u32; 3]>,
-    /// Which quad each triangle belongs to.
-    pub quad: Vec<u32>,
     /// Whether the triangle is part of a rigid element (all its nodes fixed): it reflects
     /// the gas but takes no load and is not sensed.
     pub rigid: Vec<bool>,
@@ -194,7 +192,6 @@ mod tests {
     fn one_triangle(vel: Vec3) -> FacetPart {
         FacetPart {
             tris: vec![[0, 1, 2]],
-            quad: vec![0],
             rigid: vec![false],
             x0: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
             x1: vec![],

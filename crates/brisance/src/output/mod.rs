@@ -52,8 +52,7 @@ pub fn sensor_columns(model: &Model) -> Vec<String> {
 
 /// Columns of nodes.csv: per shell part, the displacement of each named point, the
 /// deflection of its reference point along the part's normal and the impulse the gas gave it.
-pub fn node_columns(model: &Model, sim: &Sim) -> Vec<String> {
-    let _ = model;
+pub fn node_columns(sim: &Sim) -> Vec<String> {
     let mut c = vec!["time_s".to_string()];
     for b in &sim.shells {
         for (p, _) in &b.points {
@@ -162,7 +161,7 @@ impl Writer {
             files.push(("front.csv", front_columns()));
         }
         if !sim.shells.is_empty() {
-            files.push(("nodes.csv", node_columns(model, sim)));
+            files.push(("nodes.csv", node_columns(sim)));
         }
         for (name, cols) in files {
             let p = self.dir.join(name);

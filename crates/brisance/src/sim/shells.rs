@@ -279,7 +279,6 @@ impl ShellBody {
             .collect();
         FacetPart {
             tris: self.tris.clone(),
-            quad: (0..self.tris.len() as u32).map(|k| k / 2).collect(),
             rigid: (0..self.tris.len())
                 .map(|k| self.part.is_rigid(k / 2))
                 .collect(),
