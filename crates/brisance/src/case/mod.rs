@@ -3,6 +3,7 @@
 
 pub mod presets;
 pub mod schema;
+mod shell_schema;
 mod shells;
 
 use shells::{fill_material, validate_shell};
