@@ -33,6 +33,7 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
         x0,
         vel: vec![[0.0; 3]; 3],
         inv_mass: masses.iter().map(|m| 1.0 / m).collect(),
+        smoothing: None,
     };
     let ids = vec![(0u32, 0u32)];
     let boxes = vec![([0.2, 0.2, 0.5], [0.8, 0.9, 0.55])];
@@ -236,5 +237,133 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
     assert!(
         (n_end / n0 - 1.0).abs() < 0.03,
         "air particles {n0} -> {n_end}"
+    );
+}
+
+/// The gas-at-rest box of `gas_at_rest_accelerates_a_free_plate_by_p0_a` on a finer lid
+/// (80 x 80 elements of h = 1.25 mm), for the load smoothing options.
+fn lid_case(smooth_radius: f64, impulse_decay_time: f64, extra: &[&str]) -> Driver {
+    let text = r#"
+[run]
+end_time = "40 us"
+seed = 11
+[domain]
+min = [0, 0, 0]
+max = [0.1, 0.1, 0.1]
+faces = { x_min = "reflect", x_max = "reflect", y_min = "reflect", y_max = "reflect", z_min = "reflect", z_max = "free" }
+[air]
+density = 1.275
+n_particles = 200000
+region = { shape = "box", min = [0, 0, 0], max = [0.1, 0.1, 0.08] }
+[[shells]]
+name = "lid"
+thickness = "1 mm"
+material = { model = "elastic", density = 2700, youngs_modulus = "70 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0.08, min = [0, 0], max = [0.1, 0.1], elements = [80, 80] }
+[output]
+history_interval = "10 us"
+vtk = false
+"#;
+    run(
+        text,
+        &[
+            format!("shells.0.smooth_radius={smooth_radius}"),
+            format!("shells.0.impulse_decay_time={impulse_decay_time}"),
+        ]
+        .iter()
+        .map(|s| s.as_str())
+        .chain(extra.iter().copied())
+        .collect::<Vec<_>>(),
+    )
+}
+
+/// Load smoothing, both options on (radius 3 h, decay time 5 us): the mean force on the
+/// free lid is still p0 A within 3% (shot noise about 1.2%), and the impulse the gas gave
+/// equals the lid's momentum plus what its reservoir still holds within 0.5% (exact to
+/// round-off: the smoothed weights sum to one and the reservoir only delays). A steady load
+/// of rate r leaves r tau (1 - exp(-T / tau)) = r tau in the reservoir, plus the last gas
+/// step's impulses, which arrive after the shell's advance (a few per cent here): the held
+/// impulse is asserted within 10% of r tau. The energy ledger, counting the reservoir's
+/// energy as stored, closes within 1e-3.
+#[test]
+fn smoothed_load_keeps_the_force_and_the_impulse() {
+    let d = lid_case(3.75e-3, 5e-6, &[]);
+    let b = &d.sim.shells[0];
+    let p = &b.part;
+    let momentum: f64 = p.v.iter().zip(&p.mass).map(|(v, m)| v[2] * m).sum();
+    let held: f64 = b.pending_impulse.iter().map(|j| j[2]).sum();
+    let p0a = d.sim.model.derived.air_pressure * 0.1 * 0.1;
+    let force = (momentum + held) / d.sim.t;
+    println!(
+        "smoothed: mean force {force:.2} N against p0 A = {p0a:.2} N; impulse {:.6e} N s against momentum {momentum:.6e} + held {held:.6e}; ledger residual {:.2e}",
+        b.impulse[2], d.hist.max_ledger_residual
+    );
+    assert!(
+        (force / p0a - 1.0).abs() < 0.03,
+        "force {force} N, p0 A {p0a} N"
+    );
+    assert!(
+        ((momentum + held) / b.impulse[2] - 1.0).abs() < 0.005,
+        "impulse {} against momentum {momentum} + held {held}",
+        b.impulse[2]
+    );
+    let steady = b.impulse[2] / d.sim.t * 5e-6;
+    assert!(
+        (held / steady - 1.0).abs() < 0.1,
+        "held {held} N s against r tau = {steady} N s"
+    );
+    assert!(
+        d.hist.max_ledger_residual < 1e-3,
+        "ledger residual {}",
+        d.hist.max_ledger_residual
+    );
+}
+
+/// Spatial smoothing cuts the shot noise of the nodal load as the kernel predicts. When
+/// hits land at independent uniform points (Poisson), a node's impulse has a variance
+/// proportional to the mean over hit points of the sum of its squared weights: 1/2 for the
+/// linear shape functions of the triangles, and 3 h^2 / (pi rho^2) of that for the kernel
+/// (1 - d / rho) normalised, in the continuum limit (a sum over this mesh's nodes agrees to
+/// 1e-4). The coefficient of variation of the impulse over the interior nodes therefore
+/// falls by rho / h sqrt(pi / 3) = 2.047 at rho = 2 h. The hits are independent only in a
+/// gas without collisions: with them, a rebounding particle's momentum comes back to the
+/// wall nearby, and over patches wider than the mean free path the impulse is smoother than
+/// Poisson (the ratio then comes out 10-17% higher; docs/shell-coupling.md). So the gas
+/// here is nearly collisionless (mean free path 100 spacings, 0.16 m, against 18 mm of
+/// travel in the 40 us). A reservoir of decay time 1 s keeps nearly the whole run's impulse
+/// (released fraction 4e-5). Over four seeds the ratio came out within -1.3% and +2.0% of
+/// the theory; the tolerance is 8%.
+#[test]
+fn spatial_smoothing_cuts_the_nodal_shot_noise_as_the_kernel_predicts() {
+    let h = 1.25e-3;
+    let rho = 2.0 * h;
+    let scatter = |d: &Driver| {
+        let b = &d.sim.shells[0];
+        let nodes = &b.part.mesh.nodes;
+        // interior nodes: more than rho + h from the lid's edges
+        let q: Vec<f64> = (0..nodes.len())
+            .filter(|&i| {
+                let [x, y, _] = nodes[i];
+                let m = rho + h + 1e-9;
+                x > m && x < 0.1 - m && y > m && y < 0.1 - m
+            })
+            .map(|i| b.pending_impulse[i][2])
+            .collect();
+        let n = q.len() as f64;
+        let mean = q.iter().sum::<f64>() / n;
+        let var = q.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+        (var.sqrt() / mean, q.len())
+    };
+    let collisionless = ["gas.air_mean_free_path=100"];
+    let (cv_off, n) = scatter(&lid_case(0.0, 1.0, &collisionless));
+    let (cv_on, _) = scatter(&lid_case(rho, 1.0, &collisionless));
+    let ratio = cv_off / cv_on;
+    let theory = rho / h * (std::f64::consts::PI / 3.0).sqrt();
+    println!(
+        "nodal impulse scatter over {n} interior nodes: {cv_off:.4} unsmoothed, {cv_on:.4} with rho = 2 h; ratio {ratio:.3} against {theory:.3}"
+    );
+    assert!(
+        (ratio / theory - 1.0).abs() < 0.08,
+        "scatter ratio {ratio} against {theory}"
     );
 }

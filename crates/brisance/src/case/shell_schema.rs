@@ -40,6 +40,16 @@ pub struct Shell {
     /// for verification: `value` times the piecewise-linear `curve` of [time s, factor].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pressure: Option<PressureLoad>,
+    /// Spatial smoothing of the particle load: each hit loads the nodes within this
+    /// radius of it, weighted by (1 - d / radius); 0 (the default) loads the struck
+    /// triangle's nodes by its shape functions.
+    #[serde(default, deserialize_with = "de_length")]
+    pub smooth_radius: f64,
+    /// Temporal smoothing of the particle load: the impulses enter a reservoir per node
+    /// that releases them with this time constant; 0 (the default) applies each gas
+    /// step's impulses over the next gas step.
+    #[serde(default, deserialize_with = "de_time")]
+    pub impulse_decay_time: f64,
     #[serde(default = "zero3", deserialize_with = "de_velocity3")]
     pub initial_velocity: Vec3,
     /// Named points whose displacement goes to nodes.csv (the nearest node is used).

@@ -103,6 +103,22 @@ pub(super) fn validate_shell(p: &str, sh: &Shell, d: &Domain) -> Result<(), Inva
         false,
         "Pa",
     )?;
+    range(
+        &format!("{p}.smooth_radius"),
+        sh.smooth_radius,
+        0.0,
+        f64::INFINITY,
+        false,
+        "m",
+    )?;
+    range(
+        &format!("{p}.impulse_decay_time"),
+        sh.impulse_decay_time,
+        0.0,
+        f64::INFINITY,
+        false,
+        "s",
+    )?;
     if let Some(pl) = &sh.plate {
         let q = format!("{p}.plate");
         range(

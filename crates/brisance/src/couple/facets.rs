@@ -2,7 +2,9 @@
 //! linearly from their position at the start of the gas step to the one at its end, with
 //! the swept hit test of a particle against such a triangle.
 
+use super::smoothing::LoadKernel;
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
+use std::sync::Arc;
 
 /// The triangles of one shell part over one gas step.
 #[derive(Debug, Clone, Default)]
@@ -19,6 +21,8 @@ pub struct FacetPart {
     pub vel: Vec<Vec3>,
     /// Inverse translational nodal mass (0 for a fixed node).
     pub inv_mass: Vec<f64>,
+    /// Spatial load smoothing, if the part has it.
+    pub smoothing: Option<Arc<LoadKernel>>,
 }
 
 /// A crossing found by `swept_hit`.
@@ -197,6 +201,7 @@ mod tests {
             x1: vec![],
             vel: vec![vel; 3],
             inv_mass: vec![1.0; 3],
+            smoothing: None,
         }
     }
 

@@ -5,6 +5,7 @@
 //! step, so no step length lets a particle pass through a surface however thin.
 
 pub mod facets;
+pub mod smoothing;
 
 use crate::case::FaceCondition;
 use crate::geometry::{add, dot, first_hit, on_gas_side, scale, GasSide, Shape, Vec3};
@@ -155,6 +156,8 @@ pub struct DriftTally {
     pub work_on_shells: f64,
     /// Impulses on shell nodes: (part, node, impulse), in the order the hits happened.
     pub node_impulses: Vec<(u32, u32, Vec3)>,
+    /// Scratch: the nodes and weights of one smoothed hit.
+    pub weights: Vec<(u32, f64)>,
 }
 
 impl DriftTally {
@@ -391,16 +394,27 @@ impl Surfaces<'_> {
             }
             return;
         }
+        // the nodes that take the hit and their weights: the shape functions, or the
+        // smoothing kernel's weights about the hit point
+        let mut weights = std::mem::take(&mut tally.weights);
+        match &part.smoothing {
+            Some(kernel) => kernel.weights(k as usize, nodes, h.weights, &mut weights),
+            None => {
+                weights.clear();
+                weights.extend(nodes.iter().zip(h.weights).map(|(&i, w)| (i, w)));
+            }
+        }
         let mut vs = [0.0; 3];
         let mut inv_ms = 0.0;
-        for (a, &i) in nodes.iter().enumerate() {
-            vs = add(vs, scale(part.vel[i as usize], h.weights[a]));
-            inv_ms += h.weights[a] * h.weights[a] * part.inv_mass[i as usize];
+        for &(i, wa) in &weights {
+            vs = add(vs, scale(part.vel[i as usize], wa));
+            inv_ms += wa * wa * part.inv_mass[i as usize];
         }
         let w = dot(crate::geometry::sub(*v, vs), n);
         // put the particle just off the surface on its side, rebounded or not
         *x = add(*x, scale(n, FACET_STANDOFF));
         if w >= 0.0 {
+            tally.weights = weights;
             return;
         }
         let factor = 2.0 / (1.0 + m * inv_ms);
@@ -409,11 +423,10 @@ impl Surfaces<'_> {
         let e1 = 0.5 * m * dot(*v, *v);
         tally.work_on_shells += e0 - e1;
         let impulse = scale(n, m * factor * w);
-        for (a, &i) in nodes.iter().enumerate() {
-            tally
-                .node_impulses
-                .push((p, i, scale(impulse, h.weights[a])));
+        for &(i, wa) in &weights {
+            tally.node_impulses.push((p, i, scale(impulse, wa)));
         }
+        tally.weights = weights;
         let jn = -m * factor * w;
         for (s, sensor) in self.sensors.iter().enumerate() {
             if sensor.catches(SensorTarget::Part(p as usize), *x) {

@@ -253,6 +253,10 @@ impl Sim {
         self.gas.clear(&self.model.species);
         let start = 0.2 * self.model.case.run.particle_end_time;
         for b in &mut self.shells {
+            // the loads still held in a part's impulse reservoir are dropped with the gas
+            if b.impulse_decay_time > 0.0 {
+                self.gas.state.dropped_energy += b.reservoir_energy();
+            }
             b.start_ring_down(start);
         }
         self.blast_over = true;
@@ -457,6 +461,13 @@ impl Sim {
             ));
             v.push(term(format!("{n}_hourglass_J"), e.hourglass, Role::Stored));
             v.push(term(format!("{n}_damping_J"), e.damping, Role::Sink));
+            if b.impulse_decay_time > 0.0 {
+                v.push(term(
+                    format!("{n}_load_reservoir_J"),
+                    b.reservoir_energy(),
+                    Role::Stored,
+                ));
+            }
             v.push(term(
                 format!("{n}_load_work_J"),
                 b.prescribed_work,

@@ -7,11 +7,13 @@
 //! damping, critical for its fundamental mode.
 
 use crate::case::{Fixity, Shell};
+use crate::couple::smoothing::LoadKernel;
 use crate::couple::FacetPart;
 use crate::geometry::{add, dot, scale, sub, Vec3};
 use crate::shell::{self, Material, ShellPart};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::{Arc, OnceLock};
 
 /// Sampling interval of the reference displacement history used to measure the period.
 const SAMPLE_INTERVAL: f64 = 1e-6;
@@ -20,8 +22,13 @@ const SAMPLE_INTERVAL: f64 = 1e-6;
 pub struct ShellBody {
     pub name: String,
     pub part: ShellPart,
-    /// Gas impulses of the last gas step, per node, applied over the next one, N s.
+    /// Gas impulses not yet applied, per node, N s: those of the last gas step, applied
+    /// over the next one; with `impulse_decay_time`, a reservoir released exponentially.
     pub pending_impulse: Vec<Vec3>,
+    /// Spatial load smoothing radius (0: off), m.
+    pub smooth_radius: f64,
+    /// Time constant of the impulse reservoir (0: off), s.
+    pub impulse_decay_time: f64,
     /// Impulse the gas has given the part so far, N s.
     pub impulse: Vec3,
     /// Back pressure now (0 after the blast phase), Pa.
@@ -46,9 +53,13 @@ pub struct ShellBody {
     /// Period measured at the end of the blast phase, s (0 before).
     pub measured_period: f64,
     pub tris: Vec<[u32; 3]>,
-    /// Scratch of `advance`: prescribed and total nodal forces.
+    /// Scratch of `advance`: prescribed, gas and total nodal forces.
     #[serde(skip)]
-    scratch: [Vec<Vec3>; 2],
+    scratch: [Vec<Vec3>; 3],
+    /// The smoothing kernel, built from the reference mesh when first needed (so a
+    /// resumed run rebuilds the same one).
+    #[serde(skip)]
+    kernel: OnceLock<Arc<LoadKernel>>,
 }
 
 /// The material of a case's shell, its preset filled in.
@@ -186,6 +197,8 @@ impl ShellBody {
         Ok(ShellBody {
             name: s.name.clone(),
             pending_impulse: vec![[0.0; 3]; n],
+            smooth_radius: s.smooth_radius,
+            impulse_decay_time: s.impulse_decay_time,
             impulse: [0.0; 3],
             back_pressure: s.back_pressure,
             pressure: s.pressure.as_ref().map(|p| (p.value, p.curve.clone())),
@@ -201,6 +214,7 @@ impl ShellBody {
             tris,
             part,
             scratch: Default::default(),
+            kernel: OnceLock::new(),
         })
     }
 
@@ -215,7 +229,8 @@ impl ShellBody {
     }
 
     /// Advance over `[t0, t0 + dt]` in equal sub-steps no longer than `max_sub`, with the
-    /// pending gas impulses spread evenly over the step.
+    /// pending gas impulses spread evenly over the step, or with an `impulse_decay_time`
+    /// tau, released by the fraction 1 - exp(-h / tau) of what is left at each sub-step h.
     pub fn advance(&mut self, t0: f64, dt: f64, max_sub: f64) -> u64 {
         // The schedule's step is t1 - t0 of a step meant to be max_sub long: a rounding
         // error above max_sub must not split it in two (the sub-step size would then jump
@@ -223,9 +238,12 @@ impl ShellBody {
         let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
         let h = dt / n_sub as f64;
         let nn = self.part.x.len();
-        let [mut prescribed, mut f] = std::mem::take(&mut self.scratch);
+        let [mut prescribed, mut gas, mut f] = std::mem::take(&mut self.scratch);
         prescribed.resize(nn, [0.0; 3]);
+        gas.resize(nn, [0.0; 3]);
         f.resize(nn, [0.0; 3]);
+        let tau = self.impulse_decay_time;
+        let released = if tau > 0.0 { -(-h / tau).exp_m1() } else { 0.0 };
         for k in 0..n_sub {
             let tm = t0 + (k as f64 + 0.5) * h;
             prescribed.iter_mut().for_each(|x| *x = [0.0; 3]);
@@ -238,13 +256,22 @@ impl ShellBody {
                     .add_pressure(value * crate::case::curve_at(curve, tm), &mut prescribed);
             }
             for i in 0..nn {
-                f[i] = add(scale(self.pending_impulse[i], 1.0 / dt), prescribed[i]);
+                gas[i] = if tau > 0.0 {
+                    let q = self.pending_impulse[i];
+                    self.pending_impulse[i] = scale(q, 1.0 - released);
+                    scale(q, released / h)
+                } else {
+                    scale(self.pending_impulse[i], 1.0 / dt)
+                };
+                f[i] = add(gas[i], prescribed[i]);
             }
             self.part.step(h, &f);
             self.prescribed_work += self.part.work_of(&prescribed);
         }
-        self.scratch = [prescribed, f];
-        self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+        self.scratch = [prescribed, gas, f];
+        if tau == 0.0 {
+            self.pending_impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+        }
         let w = self.deflection();
         if w.abs() > self.max_deflection.abs() {
             self.max_deflection = w;
@@ -286,6 +313,17 @@ impl ShellBody {
             x1,
             vel,
             inv_mass,
+            smoothing: (self.smooth_radius > 0.0).then(|| {
+                self.kernel
+                    .get_or_init(|| {
+                        Arc::new(LoadKernel::new(
+                            self.smooth_radius,
+                            &self.part.mesh.nodes,
+                            &self.tris,
+                        ))
+                    })
+                    .clone()
+            }),
         }
     }
 
@@ -324,6 +362,20 @@ impl ShellBody {
                 (dot(d, d) <= r * r).then(|| 0.5 * dot(a, a).sqrt())
             })
             .sum()
+    }
+
+    /// Energy the impulse reservoir would give the part if released at once: the sum over
+    /// nodes of v . Q + |Q|^2 / 2 M. It is held, not lost, so the ledger counts it as stored.
+    pub fn reservoir_energy(&self) -> f64 {
+        let p = &self.part;
+        let mut e = 0.0;
+        for (i, q) in self.pending_impulse.iter().enumerate() {
+            if p.fixed[i].iter().all(|&f| f) {
+                continue;
+            }
+            e += dot(p.v[i], *q) + 0.5 * dot(*q, *q) / p.mass[i];
+        }
+        e
     }
 
     pub fn kinetic_energy(&self) -> f64 {
