@@ -2,7 +2,7 @@
 //! balance, and a plate in still air with the ambient balance on. Each test states its
 //! reference value and tolerance.
 
-use brisance::couple::{CellLists, DriftTally, FacetPart, Surfaces};
+use brisance::couple::{CellLists, DriftTally, FacetPart, SphereSet, Surfaces};
 use brisance::grid::Grid;
 use brisance::{load_str, Driver, Overrides};
 
@@ -53,6 +53,9 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
         facet_lists: &lists,
         facet_ids: &ids,
         facet_boxes: &boxes,
+        spheres: &SphereSet::default(),
+        sphere_lists: &CellLists::default(),
+        dt: 1.0,
         sensors: &[],
     };
     let m = 1.0e-4;
@@ -366,4 +369,75 @@ fn spatial_smoothing_cuts_the_nodal_shot_noise_as_the_kernel_predicts() {
         (ratio / theory - 1.0).abs() < 0.08,
         "scatter ratio {ratio} against {theory}"
     );
+}
+
+/// One particle on one moving sphere, through the surfaces' interface: the particle leaves
+/// at the sphere's surface, the sphere takes the impulse the particle lost (momentum exact
+/// to round-off), and the kinetic energy of the pair is conserved to round-off.
+#[test]
+fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
+    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
+    let dt = 1e-3;
+    let big_m = 2.0e-3;
+    let spheres = SphereSet {
+        x0: vec![[0.5, 0.5, 0.5]],
+        vel: vec![[-20.0, 5.0, 0.0]],
+        radius: vec![0.05],
+        inv_mass: vec![1.0 / big_m],
+    };
+    let mut lists = CellLists::default();
+    lists.build(
+        &grid,
+        std::iter::once(spheres.swept_box(0, dt)),
+        &|_, _, _| true,
+    );
+    let faces = [brisance::case::FaceCondition::Reflect; 6];
+    let none = CellLists::default();
+    let surfaces = Surfaces {
+        grid: &grid,
+        lo: [0.0; 3],
+        hi: [1.0; 3],
+        faces: &faces,
+        walls: &[],
+        wall_lists: &none,
+        parts: &[],
+        facet_lists: &none,
+        facet_ids: &[],
+        facet_boxes: &[],
+        spheres: &spheres,
+        sphere_lists: &lists,
+        dt,
+        sensors: &[],
+    };
+    let m = 5.0e-4;
+    let mut x = [0.2, 0.52, 0.49];
+    let v0 = [300.0, 0.0, 10.0];
+    let mut v = v0;
+    let mut tally = DriftTally::default();
+    let mut scratch = vec![];
+    assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
+    assert_eq!(tally.sphere_impulses.len(), 1, "one hit");
+    let (i, j) = tally.sphere_impulses[0];
+    assert_eq!(i, 0);
+    let lost = [m * (v0[0] - v[0]), m * (v0[1] - v[1]), m * (v0[2] - v[2])];
+    for k in 0..3 {
+        assert!(
+            (j[k] - lost[k]).abs() <= 1e-12 * m * 300.0,
+            "momentum {k}: {j:?} vs {lost:?}"
+        );
+    }
+    // energy: the particle's loss is the sphere's gain, v . I + |I|^2 / 2M
+    let vs = spheres.vel[0];
+    let gain = vs[0] * j[0]
+        + vs[1] * j[1]
+        + vs[2] * j[2]
+        + (j[0] * j[0] + j[1] * j[1] + j[2] * j[2]) / (2.0 * big_m);
+    let e = |v: [f64; 3]| 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    assert!(
+        ((e(v0) - e(v)) - gain).abs() <= 1e-12 * e(v0),
+        "energy lost {} against gained {gain}",
+        e(v0) - e(v)
+    );
+    assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
+    println!("sphere hit: impulse {j:?}, particle {v0:?} -> {v:?}");
 }

@@ -1,11 +1,12 @@
-//! Everything a gas particle can hit, behind one interface: the domain faces, rigid walls
-//! and shell facets (DEM spheres will join). Each surface has a velocity and an impulse
-//! sink; walls and facets are found through the cell grid (each cell lists the surfaces
-//! that cross it), not by a loop over all of them. Hits are swept along the whole path of a
+//! Everything a gas particle can hit, behind one interface: the domain faces, rigid walls,
+//! shell facets and DEM spheres. Each surface has a velocity and an impulse sink; walls,
+//! facets and spheres are found through the cell grid (each cell lists the surfaces that
+//! cross it), not by a loop over all of them. Hits are swept along the whole path of a
 //! step, so no step length lets a particle pass through a surface however thin.
 
 pub mod facets;
 pub mod smoothing;
+pub mod spheres;
 
 use crate::case::FaceCondition;
 use crate::geometry::{add, dot, first_hit, on_gas_side, scale, GasSide, Shape, Vec3};
@@ -13,6 +14,7 @@ use crate::grid::Grid;
 use crate::sense::{SensorDef, SensorTarget};
 pub use facets::{FacetHit, FacetPart};
 use serde::{Deserialize, Serialize};
+pub use spheres::SphereSet;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RigidWall {
@@ -156,6 +158,10 @@ pub struct DriftTally {
     pub work_on_shells: f64,
     /// Impulses on shell nodes: (part, node, impulse), in the order the hits happened.
     pub node_impulses: Vec<(u32, u32, Vec3)>,
+    /// Energy given to DEM spheres, J.
+    pub work_on_spheres: f64,
+    /// Impulses on DEM spheres: (sphere, impulse), in the order the hits happened.
+    pub sphere_impulses: Vec<(u32, Vec3)>,
     /// Scratch: the nodes and weights of one smoothed hit.
     pub weights: Vec<(u32, f64)>,
 }
@@ -170,6 +176,8 @@ impl DriftTally {
         self.removed += t.removed;
         self.work_on_shells += t.work_on_shells;
         self.node_impulses.extend_from_slice(&t.node_impulses);
+        self.work_on_spheres += t.work_on_spheres;
+        self.sphere_impulses.extend_from_slice(&t.sphere_impulses);
     }
 }
 
@@ -188,6 +196,11 @@ pub struct Surfaces<'a> {
     pub facet_ids: &'a [(u32, u32)],
     /// Box each facet sweeps over the step (same index as `facet_ids`).
     pub facet_boxes: &'a [(Vec3, Vec3)],
+    pub spheres: &'a SphereSet,
+    /// Spheres listed by cell (the boxes they sweep over the step).
+    pub sphere_lists: &'a CellLists,
+    /// Length of the gas step the spheres move over, s.
+    pub dt: f64,
     pub sensors: &'a [SensorDef],
 }
 
@@ -200,6 +213,7 @@ enum Target {
     Face(usize, Vec3),
     Wall(usize, Vec3),
     Facet(usize, FacetHit),
+    Sphere(usize, Vec3),
 }
 
 impl Surfaces<'_> {
@@ -210,13 +224,23 @@ impl Surfaces<'_> {
         }
     }
 
-    /// Whether a point is inside the domain and on the gas side of every wall.
+    /// Whether a point is inside the domain, on the gas side of every wall and outside
+    /// every sphere (where the spheres are at the end of the step).
     pub fn admissible(&self, x: Vec3) -> bool {
         (0..3).all(|k| x[k] >= self.lo[k] && x[k] <= self.hi[k])
             && self
                 .walls
                 .iter()
                 .all(|w| on_gas_side(&w.shape, w.gas_side, x))
+            && (self.sphere_lists.is_empty() || !self.in_sphere(x))
+    }
+
+    fn in_sphere(&self, x: Vec3) -> bool {
+        let mut found = vec![];
+        self.sphere_lists.gather(self.grid, x, x, &mut found);
+        found
+            .iter()
+            .any(|&i| self.spheres.contains(i as usize, x, self.dt))
     }
 
     /// Whether the straight move `from -> to` (within one instant) crosses a shell facet.
@@ -275,7 +299,10 @@ impl Surfaces<'_> {
                     }
                 }
             }
-            if !self.wall_lists.is_empty() || !self.facet_lists.is_empty() {
+            if !self.wall_lists.is_empty()
+                || !self.facet_lists.is_empty()
+                || !self.sphere_lists.is_empty()
+            {
                 let (blo, bhi) = segment_box(*x, add(*x, d));
                 self.wall_lists.gather(self.grid, blo, bhi, scratch);
                 for &w in scratch.iter() {
@@ -299,6 +326,15 @@ impl Surfaces<'_> {
                         if h.s < best_s {
                             best_s = h.s;
                             best = Some(Target::Facet(f as usize, h));
+                        }
+                    }
+                }
+                self.sphere_lists.gather(self.grid, blo, bhi, scratch);
+                for &i in scratch.iter() {
+                    if let Some((s, n)) = self.spheres.swept_hit(i as usize, *x, d, dt - tau, tau) {
+                        if s < best_s {
+                            best_s = s;
+                            best = Some(Target::Sphere(i as usize, n));
                         }
                     }
                 }
@@ -328,6 +364,9 @@ impl Surfaces<'_> {
                 }
                 Target::Facet(f, h) => {
                     self.facet_rebound(x, v, m, f, &h, tally);
+                }
+                Target::Sphere(i, n) => {
+                    self.sphere_rebound(x, v, m, i, n, tally);
                 }
             }
             if tau <= 0.0 {
@@ -433,6 +472,36 @@ impl Surfaces<'_> {
                 tally.sensor[s] += jn;
             }
         }
+    }
+}
+
+impl Surfaces<'_> {
+    /// Elastic rebound off a moving sphere, through its centre: with `w` the normal
+    /// approach speed relative to the sphere and M its mass, the particle leaves with
+    /// `v' = v - 2 M/(m + M) w n` and the sphere receives `I = m (v - v')`. Momentum and
+    /// kinetic energy of the pair are conserved exactly; the sphere's spin is untouched.
+    fn sphere_rebound(
+        &self,
+        x: &mut Vec3,
+        v: &mut Vec3,
+        m: f64,
+        i: usize,
+        n: Vec3,
+        tally: &mut DriftTally,
+    ) {
+        *x = add(*x, scale(n, FACET_STANDOFF));
+        let w = dot(crate::geometry::sub(*v, self.spheres.vel[i]), n);
+        if w >= 0.0 {
+            return;
+        }
+        let factor = 2.0 / (1.0 + m * self.spheres.inv_mass[i]);
+        let e0 = 0.5 * m * dot(*v, *v);
+        *v = add(*v, scale(n, -factor * w));
+        let e1 = 0.5 * m * dot(*v, *v);
+        tally.work_on_spheres += e0 - e1;
+        tally
+            .sphere_impulses
+            .push((i as u32, scale(n, m * factor * w)));
     }
 }
 

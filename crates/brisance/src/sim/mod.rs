@@ -6,7 +6,7 @@
 pub mod setup;
 pub mod shells;
 
-use crate::couple::{CellLists, FacetPart, Surfaces};
+use crate::couple::{CellLists, FacetPart, SphereSet, Surfaces};
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::{GasPart, GasState};
 use crate::geometry::Vec3;
@@ -128,6 +128,13 @@ struct FacetScratch {
     boxes: Vec<(Vec3, Vec3)>,
 }
 
+/// The DEM spheres of the current gas step, listed by cell (rebuilt every step).
+#[derive(Default)]
+struct SphereScratch {
+    set: SphereSet,
+    lists: CellLists,
+}
+
 /// The model and its parts on one clock.
 pub struct Sim {
     pub model: Model,
@@ -144,6 +151,7 @@ pub struct Sim {
     /// Shell sub-steps taken so far.
     pub shell_substeps: u64,
     facets: FacetScratch,
+    spheres: SphereScratch,
 }
 
 impl Sim {
@@ -168,6 +176,7 @@ impl Sim {
             step: 0,
             timing: Timing::default(),
             facets: FacetScratch::default(),
+            spheres: SphereScratch::default(),
         };
         sim.gas.initial_v_max(&sim.model.species);
         sim.gas.sort(&sim.model.grid);
@@ -361,6 +370,9 @@ impl Sim {
             facet_lists: &self.facets.lists,
             facet_ids: &self.facets.ids,
             facet_boxes: &self.facets.boxes,
+            spheres: &self.spheres.set,
+            sphere_lists: &self.spheres.lists,
+            dt,
             sensors: &model.sensors,
         };
         let tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
