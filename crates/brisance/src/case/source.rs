@@ -1,0 +1,145 @@
+//! Where a key is in a case file's text, and how `--set KEY=VALUE` edits it: the line
+//! numbers of the messages about bad input come from here.
+
+pub(super) fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())]
+        .bytes()
+        .filter(|&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The key written at the start of the line holding `offset`, for messages of the TOML
+/// reader that point at a value.
+pub(super) fn key_on_line(text: &str, offset: usize) -> String {
+    let start = text[..offset.min(text.len())]
+        .rfind('\n')
+        .map_or(0, |p| p + 1);
+    let line = text[start..].lines().next().unwrap_or("");
+    match line.split_once('=') {
+        Some((k, _)) => k.trim().to_string(),
+        None => line
+            .trim()
+            .trim_matches(|c| c == '[' || c == ']')
+            .to_string(),
+    }
+}
+
+/// Line of the key at a dotted path (`charges.0.density`), or of the nearest existing parent.
+pub fn locate(text: &str, path: &str) -> Option<usize> {
+    let doc = toml_edit::ImDocument::parse(text.to_string()).ok()?;
+    let segs: Vec<&str> = path.split('.').collect();
+    let mut best = None;
+    walk_table(text, doc.as_table(), &segs, &mut best);
+    best
+}
+
+fn walk_table(text: &str, t: &dyn toml_edit::TableLike, segs: &[&str], best: &mut Option<usize>) {
+    let Some((seg, rest)) = segs.split_first() else {
+        return;
+    };
+    let Some(it) = t.get(seg) else { return };
+    if let Some(s) = t.key(seg).and_then(|k| k.span()).or_else(|| it.span()) {
+        *best = Some(line_of(text, s.start));
+    }
+    walk_item(text, it, rest, best);
+}
+
+fn walk_item(text: &str, it: &toml_edit::Item, segs: &[&str], best: &mut Option<usize>) {
+    let Some((seg, rest)) = segs.split_first() else {
+        return;
+    };
+    if let Ok(i) = seg.parse::<usize>() {
+        match it {
+            toml_edit::Item::ArrayOfTables(a) => {
+                if let Some(t) = a.get(i) {
+                    if let Some(s) = t.span() {
+                        *best = Some(line_of(text, s.start));
+                    }
+                    walk_table(text, t, rest, best);
+                }
+            }
+            toml_edit::Item::Value(toml_edit::Value::Array(a)) => {
+                if let Some(v) = a.get(i) {
+                    if let Some(s) = v.span() {
+                        *best = Some(line_of(text, s.start));
+                    }
+                    if let toml_edit::Value::InlineTable(t) = v {
+                        walk_table(text, t, rest, best);
+                    }
+                }
+            }
+            _ => {}
+        }
+    } else if let Some(t) = it.as_table_like() {
+        walk_table(text, t, segs, best);
+    }
+}
+
+pub(super) fn apply_set(doc: &mut toml_edit::DocumentMut, assignment: &str) -> Result<(), String> {
+    let (key, value) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
+    let key = key.trim();
+    let value = value.trim();
+    let parsed: toml_edit::Value = value
+        .parse()
+        .unwrap_or_else(|_| toml_edit::Value::from(value.to_string()));
+    let segs: Vec<&str> = key.split('.').collect();
+    if segs.iter().any(|s| s.is_empty()) {
+        return Err(format!("`{key}` is not a dotted key path"));
+    }
+    let mut item: &mut toml_edit::Item = doc.as_item_mut();
+    for (n, seg) in segs.iter().enumerate() {
+        let last = n + 1 == segs.len();
+        if let Ok(i) = seg.parse::<usize>() {
+            match item {
+                toml_edit::Item::ArrayOfTables(a) => {
+                    let len = a.len();
+                    let t = a
+                        .get_mut(i)
+                        .ok_or(format!("index {i} out of range (there are {len})"))?;
+                    if last {
+                        return Err("cannot replace a whole table".into());
+                    }
+                    // continue inside the table: remaining segments
+                    let rest = segs[n + 1..].join(".");
+                    return set_in_table(t, &rest, parsed);
+                }
+                toml_edit::Item::Value(toml_edit::Value::Array(a)) => {
+                    let len = a.len();
+                    if last {
+                        let slot = a
+                            .get_mut(i)
+                            .ok_or(format!("index {i} out of range (there are {len})"))?;
+                        *slot = parsed;
+                        return Ok(());
+                    }
+                    return Err("cannot descend into an array value".into());
+                }
+                _ => return Err(format!("`{seg}`: not an array")),
+            }
+        } else if last {
+            let tl = item
+                .as_table_like_mut()
+                .ok_or(format!("`{seg}`: parent is not a table"))?;
+            tl.insert(seg, toml_edit::Item::Value(parsed));
+            return Ok(());
+        } else {
+            let tl = item
+                .as_table_like_mut()
+                .ok_or(format!("`{seg}`: parent is not a table"))?;
+            if tl.get(seg).is_none() {
+                tl.insert(seg, toml_edit::Item::Table(toml_edit::Table::new()));
+            }
+            item = tl.get_mut(seg).unwrap();
+        }
+    }
+    Ok(())
+}
+
+fn set_in_table(t: &mut toml_edit::Table, rest: &str, v: toml_edit::Value) -> Result<(), String> {
+    let mut doc = toml_edit::DocumentMut::new();
+    std::mem::swap(doc.as_table_mut(), t);
+    let r = apply_set(&mut doc, &format!("{rest}={v}"));
+    std::mem::swap(doc.as_table_mut(), t);
+    r
+}
