@@ -225,6 +225,14 @@ fn bad_input_is_refused_with_file_line_key_and_range() {
             good.replace("end_time = \"0.1 ms\"", "end_time = [0.1]"),
             vec!["end_time", "invalid type"],
         ),
+        (
+            "snapshot_order",
+            good.replace(
+                "snapshot_interval = \"10 us\"",
+                "snapshot_interval = \"10 us\"\nsnapshot_times = [2e-5, 1e-5]",
+            ),
+            vec!["output.snapshot_times.1", "must increase"],
+        ),
     ];
     for (name, text, needles) in cases {
         let dir = tmp(name);

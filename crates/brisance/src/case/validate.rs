@@ -373,6 +373,14 @@ fn validate_output(case: &Case) -> Result<(), Invalid> {
             false,
             "s",
         )?;
+        check(
+            i == 0 || *t > o.snapshot_times[i - 1],
+            format!("output.snapshot_times.{i}"),
+            format!(
+                "{t} s is not later than the time before it ({} s): the times must increase",
+                o.snapshot_times[i.saturating_sub(1)]
+            ),
+        )?;
     }
     Ok(())
 }

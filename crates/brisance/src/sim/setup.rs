@@ -215,7 +215,10 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         return Err("an `ambient` face needs an [air] table: it lets in the ambient air".into());
     }
     if species.len() > 8 {
-        return Err("at most 7 charges and air are supported in one case".into());
+        return Err(format!(
+            "{} gas species (charges and air): at most 8 are supported in one case",
+            species.len()
+        ));
     }
     derived.particle_mass_kg = if particle_mass > 0.0 {
         particle_mass
