@@ -4,6 +4,7 @@
 
 pub mod case;
 pub mod couple;
+pub mod dem;
 pub mod driver;
 pub mod gas;
 pub mod geometry;

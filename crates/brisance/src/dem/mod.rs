@@ -1,0 +1,525 @@
+//! DEM soil: rigid spheres with Cundall-Strack contacts, as LS-DYNA's discrete element
+//! spheres (docs/physics.md section 12; docs/dem-model.md for the model as implemented and
+//! the tests that check it).
+//!
+//! - `contact.rs`: the one contact law, slot by slot (normal, damping, tangential, rolling,
+//!   cohesion), for spheres and walls alike;
+//! - `walls.rs`: planes, boxes and triangle meshes, and their sphere-contact geometry;
+//! - `neighbours.rs`: the cell grid and counting sort of the neighbour search;
+//! - `history.rs`: the tangential springs, per sphere, keyed by the partner's id;
+//! - `step.rs`: the velocity-Verlet step and the contact pass;
+//! - `presets.rs`: dry and saturated sand.
+//!
+//! Determinism: each sphere computes all its own contacts (a pair is computed from both
+//! sides, with exactly opposite results) and sums them in the order of the partners' keys;
+//! totals are summed in sphere-id order. Results are therefore bitwise the same for any
+//! thread count and any order of the spheres in memory.
+
+pub mod contact;
+pub mod history;
+pub mod neighbours;
+pub mod presets;
+mod step;
+pub mod walls;
+
+pub use contact::{
+    Body, Cohesion, ContactModel, Damping, LinearStiffness, Normal, Rolling, Tangential,
+    TangentialStiffness,
+};
+pub use history::Entry;
+pub use presets::{preset, sand_dry, sand_wet, SoilPreset};
+pub use walls::{BoxWall, Plane, TriangleMesh, Wall, WallShape};
+
+use crate::geometry::{dot, norm, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The stable step of linear contacts is this times `sqrt(m*_min / k_max)` (docs/physics.md
+/// section 11.2: `C_d = 0.2`, a tenth of the critical step `2 sqrt(m/k)` of one spring).
+pub const LINEAR_STEP_FACTOR: f64 = 0.2;
+/// The stable step of Hertz contacts is at most this fraction of the Rayleigh time...
+pub const RAYLEIGH_STEP_FACTOR: f64 = 0.2;
+/// ...and at most the Hertz contact time at the fastest approach over this many steps.
+pub const HERTZ_STEPS_PER_CONTACT: f64 = 20.0;
+/// Steps between two sorts of the spheres into cell order (results do not depend on it).
+pub const SORT_INTERVAL: u64 = 20;
+
+/// The grain material of a part.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SphereMaterial {
+    /// kg/m^3 (sets the mass of the spheres added).
+    pub density: f64,
+    pub youngs_modulus: f64,
+    pub poisson_ratio: f64,
+}
+
+impl SphereMaterial {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.density > 0.0 && self.density.is_finite()) {
+            return Err(format!("dem: density must be > 0, got {}", self.density));
+        }
+        if !(self.youngs_modulus > 0.0 && self.youngs_modulus.is_finite()) {
+            return Err(format!(
+                "dem: youngs_modulus must be > 0, got {}",
+                self.youngs_modulus
+            ));
+        }
+        if !(self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5) {
+            return Err(format!(
+                "dem: poisson_ratio must be in (-1, 0.5), got {}",
+                self.poisson_ratio
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn shear_modulus(&self) -> f64 {
+        self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+    }
+}
+
+/// A sphere's share of the energy account, J: what its contacts store now (half of each
+/// sphere pair, all of a wall contact) and what they have dissipated, received or given
+/// since the start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Tally {
+    pub stored: f64,
+    pub damping: f64,
+    pub friction: f64,
+    pub rolling: f64,
+    pub cohesion: f64,
+    pub stiffness_change: f64,
+    /// Work of the spheres on moving walls.
+    pub surface_work: f64,
+    /// Work of the external impulses on the sphere.
+    pub external_work: f64,
+}
+
+/// Energy account of a part, J.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct DemEnergies {
+    pub translational: f64,
+    pub rotational: f64,
+    /// Stored in the normal and tangential springs of the touching contacts.
+    pub spring: f64,
+    /// `-sum M g . x`.
+    pub gravity_potential: f64,
+    /// Dissipated by the normal and tangential dashpots (and the energy left in a contact's
+    /// springs when it opens).
+    pub damping: f64,
+    /// Dissipated by Coulomb slip.
+    pub friction: f64,
+    /// Dissipated by rolling resistance.
+    pub rolling: f64,
+    /// Given to liquid bridges.
+    pub cohesion: f64,
+    /// Added to the tangential springs by changes of their stiffness (Mindlin), not work.
+    pub stiffness_change: f64,
+    /// Work of the spheres on moving walls.
+    pub surface_work: f64,
+    /// Work of the external impulses on the spheres.
+    pub external_work: f64,
+}
+
+impl DemEnergies {
+    /// Everything the part holds or has given away, less what it was given: constant (the
+    /// initial value) when the energy balance holds.
+    pub fn balance(&self) -> f64 {
+        self.translational
+            + self.rotational
+            + self.spring
+            + self.gravity_potential
+            + self.damping
+            + self.friction
+            + self.rolling
+            + self.cohesion
+            + self.surface_work
+            - self.stiffness_change
+            - self.external_work
+    }
+
+    /// Damping, friction, rolling and cohesion together.
+    pub fn dissipated(&self) -> f64 {
+        self.damping + self.friction + self.rolling + self.cohesion
+    }
+}
+
+/// A part of DEM spheres: its whole state (serializable, for checkpoints) and its scratch.
+/// Per-sphere columns are in the same (cell) order; `id` names a sphere for good.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DemPart {
+    pub id: Vec<u64>,
+    pub x: Vec<Vec3>,
+    /// Velocity at the current time (between steps).
+    pub v: Vec<Vec3>,
+    /// Angular velocity (stays zero with 3 DOF).
+    pub omega: Vec<Vec3>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// `2/5 M R^2`.
+    pub inertia: Vec<f64>,
+    /// Contact force and torque at the current state (the next step's first half-kick).
+    pub force: Vec<Vec3>,
+    pub torque: Vec<Vec3>,
+    /// External impulse on each sphere, N s, given over the next `advance` as a constant
+    /// force (see [`DemPart::add_impulse`]).
+    pub impulse: Vec<Vec3>,
+    /// Touching contacts of each sphere, sorted by key.
+    pub history: Vec<Vec<Entry>>,
+    pub tally: Vec<Tally>,
+    pub gravity: Vec3,
+    pub material: SphereMaterial,
+    /// The sphere-sphere contact law.
+    pub contact: ContactModel,
+    pub walls: Vec<Wall>,
+    pub time: f64,
+    pub steps: u64,
+    /// Sum over steps of the sphere count.
+    pub sphere_steps: u64,
+    pub next_id: u64,
+    /// Whether `force` and `torque` belong to the current state.
+    forces_current: bool,
+    #[serde(skip)]
+    work: step::Work,
+}
+
+impl DemPart {
+    pub fn new(
+        material: SphereMaterial,
+        contact: ContactModel,
+        gravity: Vec3,
+    ) -> Result<DemPart, String> {
+        material.validate()?;
+        if contact.stiffness_scale.is_nan() || contact.stiffness_scale <= 0.0 {
+            return Err("dem: the sphere contact's stiffness scale must be > 0".into());
+        }
+        Ok(DemPart {
+            id: vec![],
+            x: vec![],
+            v: vec![],
+            omega: vec![],
+            radius: vec![],
+            mass: vec![],
+            inertia: vec![],
+            force: vec![],
+            torque: vec![],
+            impulse: vec![],
+            history: vec![],
+            tally: vec![],
+            gravity,
+            material,
+            contact,
+            walls: vec![],
+            time: 0.0,
+            steps: 0,
+            sphere_steps: 0,
+            next_id: 0,
+            forces_current: false,
+            work: Default::default(),
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Whether the spheres turn: LS-DYNA's FRICS = 0 gives 3 DOF.
+    pub fn rotations(&self) -> bool {
+        self.contact.rotations()
+    }
+
+    /// Add a sphere of the part's density; returns its id.
+    pub fn add_sphere(&mut self, x: Vec3, v: Vec3, radius: f64) -> u64 {
+        assert!(radius > 0.0 && radius.is_finite(), "dem: radius {radius}");
+        let mass = self.material.density * 4.0 / 3.0 * PI * radius.powi(3);
+        let id = self.next_id;
+        self.next_id += 1;
+        self.id.push(id);
+        self.x.push(x);
+        self.v.push(v);
+        self.omega.push([0.0; 3]);
+        self.radius.push(radius);
+        self.mass.push(mass);
+        self.inertia.push(0.4 * mass * radius * radius);
+        self.force.push([0.0; 3]);
+        self.torque.push([0.0; 3]);
+        self.impulse.push([0.0; 3]);
+        self.history.push(vec![]);
+        self.tally.push(Tally::default());
+        self.forces_current = false;
+        id
+    }
+
+    /// Add a wall; returns its index (the `wall` of its contacts' keys).
+    pub fn add_wall(&mut self, wall: Wall) -> Result<u32, String> {
+        if let WallShape::Mesh(m) = &wall.shape {
+            m.validate()?;
+        }
+        if wall.contact.stiffness_scale.is_nan() || wall.contact.stiffness_scale <= 0.0 {
+            return Err(format!(
+                "dem wall {}: stiffness scale must be > 0",
+                wall.name
+            ));
+        }
+        self.walls.push(wall);
+        self.forces_current = false;
+        Ok(self.walls.len() as u32 - 1)
+    }
+
+    /// The mesh of wall `w`, if it is one (the coupling sets its nodes' positions and
+    /// velocities before an `advance` and reads the impulses after).
+    pub fn mesh_mut(&mut self, w: usize) -> Option<&mut TriangleMesh> {
+        match &mut self.walls.get_mut(w)?.shape {
+            WallShape::Mesh(m) => Some(m),
+            _ => None,
+        }
+    }
+
+    /// Index of the sphere with id `id` (a linear search).
+    pub fn index_of(&self, id: u64) -> Option<usize> {
+        self.id.iter().position(|&i| i == id)
+    }
+
+    /// Give sphere `i` the impulse `j`, N s, spread over the next `advance`.
+    pub fn add_impulse(&mut self, i: usize, j: Vec3) {
+        let p = &mut self.impulse[i];
+        for k in 0..3 {
+            p[k] += j[k];
+        }
+    }
+
+    /// Recompute the contact forces of the current state (after positions or velocities
+    /// were changed from outside the part). Springs are kept.
+    pub fn refresh_forces(&mut self) {
+        self.forces_current = false;
+        self.ensure_forces();
+    }
+
+    /// The largest step the contacts allow (O(n), in parallel). Linear contacts:
+    /// `LINEAR_STEP_FACTOR sqrt(m*_min / k_max)` with `m*_min` the smallest sphere-pair
+    /// reduced mass and `k_max` the largest normal stiffness (or `7/2` of the tangential one,
+    /// which rotation makes as fast), over spheres and walls. Hertz contacts: the smaller of
+    /// `RAYLEIGH_STEP_FACTOR` Rayleigh times of the smallest sphere and the Hertz contact
+    /// time of the fastest possible approach (twice the fastest sphere, its pending impulse
+    /// included, plus the fastest wall) over `HERTZ_STEPS_PER_CONTACT`.
+    pub fn stable_dt(&self) -> f64 {
+        if self.is_empty() {
+            return f64::INFINITY;
+        }
+        let vmax = self.speed_bound() * 2.0 + self.wall_speed();
+        let mut dt = f64::INFINITY;
+        let mut models: Vec<(&ContactModel, f64, f64)> = vec![(
+            &self.contact,
+            self.material.youngs_modulus,
+            self.material.poisson_ratio,
+        )];
+        for w in &self.walls {
+            models.push((&w.contact, w.youngs_modulus, w.poisson_ratio));
+        }
+        let m = &self.material;
+        let k_bulk = m.youngs_modulus / (3.0 * (1.0 - 2.0 * m.poisson_ratio));
+        let e_grain = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
+        // extremes over the spheres: smallest mass and radius, largest radius
+        let (m_min, r_min, r_max) = (0..self.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| (self.mass[i], self.radius[i], self.radius[i]))
+            .reduce(
+                || (f64::INFINITY, f64::INFINITY, 0.0),
+                |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2)),
+            );
+        for (k, &(c, e_w, nu_w)) in models.iter().enumerate() {
+            let wall = k > 0;
+            let tangential = match c.tangential {
+                Tangential::History {
+                    stiffness: TangentialStiffness::Ratio(r),
+                    ..
+                } => 3.5 * r,
+                Tangential::History { .. } => 3.5 * 0.9,
+                Tangential::None => 0.0,
+            };
+            let kf = 1.0f64.max(tangential);
+            match c.normal {
+                Normal::Linear(s) => {
+                    let kn = c.stiffness_scale
+                        * match s {
+                            LinearStiffness::Bulk { normk } => {
+                                normk * k_bulk * if wall { r_max } else { 0.5 * r_max }
+                            }
+                            LinearStiffness::Direct { stiffness } => stiffness,
+                        };
+                    dt = dt.min(LINEAR_STEP_FACTOR * (0.5 * m_min / (kn * kf)).sqrt());
+                }
+                Normal::Hertz => {
+                    // Rayleigh time of the smallest sphere at its own density
+                    let rho = m_min / (4.0 / 3.0 * PI * r_min.powi(3));
+                    let g = m.shear_modulus();
+                    let nu = m.poisson_ratio;
+                    let tr = PI * r_min * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
+                    dt = dt.min(RAYLEIGH_STEP_FACTOR * tr);
+                    if vmax > 0.0 {
+                        let (rs, es) = if wall {
+                            let ew = e_w / (1.0 - nu_w * nu_w);
+                            (r_min, contact::series(e_grain, ew))
+                        } else {
+                            (0.5 * r_min, 0.5 * e_grain)
+                        };
+                        let es = es * c.stiffness_scale;
+                        let ms = 0.5 * m_min;
+                        let tc = 2.868 * (ms * ms / (rs * es * es * vmax)).powf(0.2);
+                        dt = dt.min(tc / HERTZ_STEPS_PER_CONTACT);
+                    }
+                }
+            }
+        }
+        dt
+    }
+
+    /// Largest `|v| + |J|/M` over the spheres.
+    fn speed_bound(&self) -> f64 {
+        (0..self.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| norm(self.v[i]) + norm(self.impulse[i]) / self.mass[i])
+            .reduce(|| 0.0, f64::max)
+    }
+
+    fn wall_speed(&self) -> f64 {
+        self.walls
+            .iter()
+            .map(|w| match &w.shape {
+                WallShape::Plane(p) => norm(p.velocity),
+                WallShape::Box(_) => 0.0,
+                WallShape::Mesh(m) => m.v.iter().map(|v| norm(*v)).fold(0.0, f64::max),
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Advance by `dt` in equal sub-steps no longer than `max_sub`, the pending impulses
+    /// given as a constant force over `dt` (so that exactly `J` is given); walls move with
+    /// their velocities. Returns the number of sub-steps.
+    pub fn advance(&mut self, dt: f64, max_sub: f64) -> u64 {
+        // a rounding error above max_sub must not split the step in two (as ShellBody::advance)
+        let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
+        let h = dt / n_sub as f64;
+        let ext = &mut self.work.ext;
+        ext.clear();
+        ext.extend(
+            self.impulse
+                .iter()
+                .map(|j| [j[0] / dt, j[1] / dt, j[2] / dt]),
+        );
+        for _ in 0..n_sub {
+            self.substep(h);
+        }
+        self.impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+        self.work.ext.iter_mut().for_each(|f| *f = [0.0; 3]);
+        n_sub
+    }
+
+    /// One step of length `h` (no external force).
+    pub fn step(&mut self, h: f64) {
+        self.work.ext.clear();
+        self.work.ext.resize(self.len(), [0.0; 3]);
+        self.substep(h);
+    }
+
+    /// Energy account, summed in sphere-id order (the same for any sphere order).
+    pub fn energies(&self) -> DemEnergies {
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_unstable_by_key(|&i| self.id[i]);
+        let mut e = DemEnergies::default();
+        for i in order {
+            let (v, w) = (self.v[i], self.omega[i]);
+            e.translational += 0.5 * self.mass[i] * dot(v, v);
+            e.rotational += 0.5 * self.inertia[i] * dot(w, w);
+            e.gravity_potential -= self.mass[i] * dot(self.gravity, self.x[i]);
+            let t = &self.tally[i];
+            e.spring += t.stored;
+            e.damping += t.damping;
+            e.friction += t.friction;
+            e.rolling += t.rolling;
+            e.cohesion += t.cohesion;
+            e.stiffness_change += t.stiffness_change;
+            e.surface_work += t.surface_work;
+            e.external_work += t.external_work;
+        }
+        e
+    }
+
+    /// Number of touching contacts (sphere pairs once, wall contacts once).
+    pub fn contact_count(&self) -> (usize, usize) {
+        let mut pairs = 0;
+        let mut walls = 0;
+        for h in &self.history {
+            for e in h {
+                if history::surface_of(e.key).is_some() {
+                    walls += 1;
+                } else {
+                    pairs += 1;
+                }
+            }
+        }
+        (pairs / 2, walls)
+    }
+
+    /// Reorder the spheres: the sphere at new index `k` is the one at `order[k]`. Nothing
+    /// the part computes depends on the order.
+    pub fn permute(&mut self, order: &[u32]) {
+        assert_eq!(order.len(), self.len());
+        let w = &mut self.work;
+        step::gather(&mut self.id, &mut w.spare_u, order);
+        step::gather(&mut self.x, &mut w.spare_v, order);
+        step::gather(&mut self.v, &mut w.spare_v, order);
+        step::gather(&mut self.omega, &mut w.spare_v, order);
+        step::gather(&mut self.force, &mut w.spare_v, order);
+        step::gather(&mut self.torque, &mut w.spare_v, order);
+        step::gather(&mut self.impulse, &mut w.spare_v, order);
+        step::gather(&mut self.radius, &mut w.spare_f, order);
+        step::gather(&mut self.mass, &mut w.spare_f, order);
+        step::gather(&mut self.inertia, &mut w.spare_f, order);
+        step::gather(&mut self.tally, &mut w.spare_t, order);
+        if w.ext.len() == order.len() {
+            step::gather(&mut w.ext, &mut w.spare_v, order);
+        }
+        w.spare_h.clear();
+        w.spare_h.extend(
+            order
+                .iter()
+                .map(|&k| std::mem::take(&mut self.history[k as usize])),
+        );
+        std::mem::swap(&mut self.history, &mut w.spare_h);
+    }
+
+    /// Sort the spheres into cell order (neighbours near in memory).
+    pub fn sort_by_cell(&mut self) {
+        let size = self.contact_distance();
+        self.work.cells.build(&self.x, size);
+        let order = std::mem::take(&mut self.work.cells.items);
+        self.permute(&order);
+        self.work.cells.items = order;
+    }
+
+    /// The largest centre distance at which two spheres interact, m: twice the largest
+    /// radius plus the reach of a liquid bridge (the cell size of the search).
+    pub fn contact_distance(&self) -> f64 {
+        let (r_max, pairs, walls) = self.reaches();
+        (2.0 * r_max + pairs.max(walls)).max(f64::MIN_POSITIVE)
+    }
+
+    fn body_of_radius(&self, r: f64) -> Body {
+        let mass = self.material.density * 4.0 / 3.0 * PI * r.powi(3);
+        Body {
+            radius: r,
+            mass,
+            inertia: 0.4 * mass * r * r,
+            youngs_modulus: self.material.youngs_modulus,
+            poisson_ratio: self.material.poisson_ratio,
+        }
+    }
+}

@@ -1,0 +1,676 @@
+//! The time step: velocity Verlet, with the velocity-dependent forces evaluated at a
+//! predicted end-of-step velocity, and the contact pass.
+//!
+//! One step of length `h`, from positions `x^n`, velocities `v^n` and forces `f^n`:
+//! 1. `v^{n+1/2} = v^n + h/2 a^n`, `x^{n+1} = x^n + h v^{n+1/2}` (the same for the spins);
+//!    the predicted `v* = v^{n+1/2} + h/2 a^n`;
+//! 2. walls move with their velocities;
+//! 3. contacts at `x^{n+1}`: springs incremented by the relative motion `h v^{n+1/2}`,
+//!    dashpots, friction decay and rolling resistance driven by `v*` (first order in `h`
+//!    from the true end-of-step velocity squared, instead of first order in `h` for
+//!    `v^{n+1/2}`);
+//! 4. `v^{n+1} = v^{n+1/2} + h/2 a^{n+1}`.
+//!
+//! `a = (f + f_ext) / M + g`. The contact pass runs in parallel over chunks of spheres; a
+//! sphere computes all its contacts (sphere pairs from both sides), sorts them by key and
+//! sums them in that order, so that nothing depends on the thread count or sphere order.
+
+use super::contact::{evaluate, Body, Kinematics, Pair, Spring};
+use super::history::{find, sphere_key, surface_key, surface_of, Entry};
+use super::neighbours::Cells;
+use super::walls::{
+    filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
+};
+use super::{ContactModel, DemPart, SphereMaterial, Tally, SORT_INTERVAL};
+use crate::geometry::{add, cross, dot, scale, sub, Vec3};
+use rayon::prelude::*;
+
+/// Spheres per chunk of the contact pass (results do not depend on it).
+const CHUNK: usize = 256;
+const NO_SLOT: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy)]
+enum Other {
+    Sphere(u32),
+    /// A plane or a box face.
+    Wall(u32),
+    Mesh {
+        wall: u32,
+        tri: u32,
+        weights: [f64; 3],
+    },
+}
+
+/// A contact of one sphere found by the search.
+#[derive(Debug, Clone, Copy)]
+struct Geo {
+    key: u64,
+    other: Other,
+    normal: Vec3,
+    overlap: f64,
+    /// Index of its spring in the sphere's old history (`NO_SLOT`: a new contact).
+    slot: u32,
+}
+
+/// A sphere's force on a triangle, for the nodes' reaction impulses.
+#[derive(Debug, Clone, Copy)]
+struct Hit {
+    wall: u32,
+    tri: u32,
+    id: u64,
+    weights: [f64; 3],
+    force: Vec3,
+}
+
+#[derive(Debug, Default, Clone)]
+struct ChunkScratch {
+    geo: Vec<Geo>,
+    old: Vec<Entry>,
+    used: Vec<bool>,
+    tri_hits: Vec<TriangleHit>,
+    keep: Vec<bool>,
+    hits: Vec<Hit>,
+}
+
+/// Scratch of the part, rebuilt as needed (not part of a checkpoint).
+#[derive(Debug, Default, Clone)]
+pub(super) struct Work {
+    pub v_pred: Vec<Vec3>,
+    pub w_pred: Vec<Vec3>,
+    /// External force of the current `advance`.
+    pub ext: Vec<Vec3>,
+    pub cells: Cells,
+    chunks: Vec<ChunkScratch>,
+    hits: Vec<Hit>,
+    pub spare_v: Vec<Vec3>,
+    pub spare_f: Vec<f64>,
+    pub spare_u: Vec<u64>,
+    pub spare_t: Vec<Tally>,
+    pub spare_h: Vec<Vec<Entry>>,
+}
+
+/// `v[k] <- v[order[k]]`, through `spare` (swapped in).
+pub(super) fn gather<T: Copy>(v: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
+    spare.clear();
+    spare.extend(order.iter().map(|&k| v[k as usize]));
+    std::mem::swap(v, spare);
+}
+
+#[inline]
+fn neg(a: Vec3) -> Vec3 {
+    [-a[0], -a[1], -a[2]]
+}
+
+fn wall_body(w: &Wall, mass: f64) -> Body {
+    Body {
+        radius: f64::INFINITY,
+        mass,
+        inertia: f64::INFINITY,
+        youngs_modulus: w.youngs_modulus,
+        poisson_ratio: w.poisson_ratio,
+    }
+}
+
+/// What the contact pass reads.
+struct View<'a> {
+    id: &'a [u64],
+    x: &'a [Vec3],
+    v: &'a [Vec3],
+    w: &'a [Vec3],
+    v_pred: &'a [Vec3],
+    w_pred: &'a [Vec3],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    inertia: &'a [f64],
+    cells: &'a Cells,
+    walls: &'a [Wall],
+    contact: &'a ContactModel,
+    material: SphereMaterial,
+    /// Largest gap a sphere-pair contact acts across.
+    reach: f64,
+    h: f64,
+}
+
+impl View<'_> {
+    #[inline]
+    fn body(&self, i: usize) -> Body {
+        Body {
+            radius: self.radius[i],
+            mass: self.mass[i],
+            inertia: self.inertia[i],
+            youngs_modulus: self.material.youngs_modulus,
+            poisson_ratio: self.material.poisson_ratio,
+        }
+    }
+}
+
+/// Book the energy left in a contact's springs when it opens (the spring is dropped).
+#[inline]
+fn release(t: &mut Tally, s: &Spring, share: f64) {
+    t.damping += share * s.energy_normal;
+    t.friction += share * s.energy_tangential;
+}
+
+/// Find sphere `i`'s contacts, evaluate them in key order, update its history and tally;
+/// returns its contact force and torque.
+fn sphere_contacts(
+    i: usize,
+    s: &View,
+    sc: &mut ChunkScratch,
+    hist: &mut Vec<Entry>,
+    tally: &mut Tally,
+) -> (Vec3, Vec3) {
+    let (xi, ri) = (s.x[i], s.radius[i]);
+    let bi = s.body(i);
+    sc.geo.clear();
+
+    // spheres in the 27 cells around
+    let c = s.cells.cell[i] as usize;
+    let mut runs = [(0u32, 0u32); 9];
+    let m = s.cells.neighbour_runs(c, &mut runs);
+    for &(a, b) in &runs[..m] {
+        for &j in &s.cells.items[a as usize..b as usize] {
+            let j = j as usize;
+            if j == i {
+                continue;
+            }
+            let d = sub(s.x[j], xi);
+            let d2 = dot(d, d);
+            let rr = ri + s.radius[j];
+            let cut = rr + s.reach;
+            if d2 >= cut * cut || d2 == 0.0 {
+                continue;
+            }
+            let dist = d2.sqrt();
+            sc.geo.push(Geo {
+                key: sphere_key(s.id[j]),
+                other: Other::Sphere(j as u32),
+                normal: scale(d, 1.0 / dist),
+                overlap: rr - dist,
+                slot: NO_SLOT,
+            });
+        }
+    }
+
+    // planes and box faces
+    for (w, wall) in s.walls.iter().enumerate() {
+        let range = |m: f64| wall.contact.range(&bi, &wall_body(wall, m));
+        match &wall.shape {
+            WallShape::Plane(p) => {
+                if let Some(t) = sphere_plane(xi, ri, range(f64::INFINITY), p) {
+                    sc.geo.push(Geo {
+                        key: surface_key(w as u32, 0),
+                        other: Other::Wall(w as u32),
+                        normal: t.normal,
+                        overlap: t.overlap,
+                        slot: NO_SLOT,
+                    });
+                }
+            }
+            WallShape::Box(b) => {
+                let r = range(f64::INFINITY);
+                for f in (0..6).filter(|&f| b.faces[f]) {
+                    if let Some(t) = sphere_box_face(xi, ri, r, b, f) {
+                        sc.geo.push(Geo {
+                            key: surface_key(w as u32, f as u32),
+                            other: Other::Wall(w as u32),
+                            normal: t.normal,
+                            overlap: t.overlap,
+                            slot: NO_SLOT,
+                        });
+                    }
+                }
+            }
+            WallShape::Mesh(_) => {}
+        }
+    }
+
+    // triangles listed in the sphere's cell, mesh by mesh
+    let tris = s.cells.triangles(c);
+    let mut k = 0;
+    while k < tris.len() {
+        let w = tris[k].0;
+        let mut e = k;
+        while e < tris.len() && tris[e].0 == w {
+            e += 1;
+        }
+        let wall = &s.walls[w as usize];
+        let WallShape::Mesh(mesh) = &wall.shape else {
+            unreachable!("triangles are listed for meshes only")
+        };
+        let range = wall.contact.range(&bi, &wall_body(wall, f64::INFINITY));
+        sc.tri_hits.clear();
+        for &(_, t) in &tris[k..e] {
+            if let Some(hit) = sphere_triangle(xi, ri, range, mesh, t) {
+                sc.tri_hits.push(hit);
+            }
+        }
+        filter_mesh_hits(&sc.tri_hits, &mesh.tris, ri, &mut sc.keep);
+        for (hit, &keep) in sc.tri_hits.iter().zip(&sc.keep) {
+            if keep {
+                sc.geo.push(Geo {
+                    key: surface_key(w, hit.triangle),
+                    other: Other::Mesh {
+                        wall: w,
+                        tri: hit.triangle,
+                        weights: hit.weights,
+                    },
+                    normal: hit.touch.normal,
+                    overlap: hit.touch.overlap,
+                    slot: NO_SLOT,
+                });
+            }
+        }
+        k = e;
+    }
+
+    // keys are unique: the order is fixed
+    sc.geo.sort_unstable_by_key(|g| g.key);
+
+    // springs from the old history
+    sc.old.clear();
+    sc.old.extend_from_slice(hist);
+    hist.clear();
+    sc.used.clear();
+    sc.used.resize(sc.old.len(), false);
+    for g in sc.geo.iter_mut() {
+        if let Some(k) = find(&sc.old, g.key) {
+            g.slot = k as u32;
+            sc.used[k] = true;
+        }
+    }
+    // a triangle contact new to its triangle takes over the spring of a triangle of the same
+    // mesh, sharing a node with it, that the sphere has left (rolling across an edge)
+    for g in sc.geo.iter_mut() {
+        let Other::Mesh { wall, tri, .. } = g.other else {
+            continue;
+        };
+        if g.slot != NO_SLOT {
+            continue;
+        }
+        let WallShape::Mesh(mesh) = &s.walls[wall as usize].shape else {
+            continue;
+        };
+        let nodes = mesh.tris[tri as usize];
+        for (k, e) in sc.old.iter().enumerate() {
+            if sc.used[k] {
+                continue;
+            }
+            if let Some((w2, t2)) = surface_of(e.key) {
+                let shares = w2 == wall
+                    && mesh
+                        .tris
+                        .get(t2 as usize)
+                        .is_some_and(|n2| n2.iter().any(|a| nodes.contains(a)));
+                if shares {
+                    g.slot = k as u32;
+                    sc.used[k] = true;
+                    break;
+                }
+            }
+        }
+    }
+
+    // evaluate and sum in key order
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let mut force = [0.0; 3];
+    let mut torque = [0.0; 3];
+    let mut stored = 0.0;
+    for g in &sc.geo {
+        let n = g.normal;
+        let own_half = add(vi, cross(scale(wi, ri), n));
+        let own = add(vpi, cross(scale(wpi, ri), n));
+        let (model, pair, other_half, other, spin_half, spin, share, surface) = match g.other {
+            Other::Sphere(j) => {
+                let j = j as usize;
+                let rj = s.radius[j];
+                let nj = neg(n);
+                (
+                    s.contact,
+                    Pair::new(&bi, &s.body(j)),
+                    add(s.v[j], cross(scale(s.w[j], rj), nj)),
+                    add(s.v_pred[j], cross(scale(s.w_pred[j], rj), nj)),
+                    sub(wi, s.w[j]),
+                    sub(wpi, s.w_pred[j]),
+                    0.5,
+                    None,
+                )
+            }
+            Other::Wall(w) => {
+                let wall = &s.walls[w as usize];
+                let vs = match &wall.shape {
+                    WallShape::Plane(p) => p.velocity,
+                    _ => [0.0; 3],
+                };
+                (
+                    &wall.contact,
+                    Pair::new(&bi, &wall_body(wall, f64::INFINITY)),
+                    vs,
+                    vs,
+                    wi,
+                    wpi,
+                    1.0,
+                    Some(vs),
+                )
+            }
+            Other::Mesh { wall, tri, weights } => {
+                let wall = &s.walls[wall as usize];
+                let WallShape::Mesh(mesh) = &wall.shape else {
+                    unreachable!()
+                };
+                let nodes = mesh.tris[tri as usize];
+                let mut vs = [0.0; 3];
+                let mut inv = 0.0;
+                for (&a, &wk) in nodes.iter().zip(&weights) {
+                    vs = add(vs, scale(mesh.v[a as usize], wk));
+                    inv += wk * wk * mesh.inverse_mass[a as usize];
+                }
+                (
+                    &wall.contact,
+                    Pair::new(&bi, &wall_body(wall, 1.0 / inv)),
+                    vs,
+                    vs,
+                    wi,
+                    wpi,
+                    1.0,
+                    Some(vs),
+                )
+            }
+        };
+        let kin = Kinematics {
+            velocity_half: sub(own_half, other_half),
+            velocity: sub(own, other),
+            spin_half,
+            spin,
+        };
+        let mut spring = if g.slot == NO_SLOT {
+            Spring::default()
+        } else {
+            sc.old[g.slot as usize].spring
+        };
+        let o = evaluate(model, &pair, n, g.overlap, &kin, &mut spring, h);
+        force = add(force, o.force);
+        torque = add(torque, o.torque);
+        let e = &o.energy;
+        tally.damping += share * e.damping;
+        tally.friction += share * e.friction;
+        tally.rolling += share * e.rolling;
+        tally.cohesion += share * e.cohesion;
+        tally.stiffness_change += share * e.stiffness_change;
+        if let Some(vs) = surface {
+            tally.surface_work -= dot(o.force, vs) * h;
+        }
+        if o.touching {
+            stored += share * e.stored;
+            hist.push(Entry { key: g.key, spring });
+        } else if g.slot != NO_SLOT {
+            release(tally, &sc.old[g.slot as usize].spring, share);
+        }
+        if let Other::Mesh { wall, tri, weights } = g.other {
+            if o.force != [0.0; 3] {
+                sc.hits.push(Hit {
+                    wall,
+                    tri,
+                    id: s.id[i],
+                    weights,
+                    force: neg(o.force),
+                });
+            }
+        }
+    }
+    for (e, &used) in sc.old.iter().zip(&sc.used) {
+        if !used {
+            let share = if surface_of(e.key).is_some() {
+                1.0
+            } else {
+                0.5
+            };
+            release(tally, &e.spring, share);
+        }
+    }
+    tally.stored = stored;
+    (force, torque)
+}
+
+impl DemPart {
+    /// Contact forces of the initial state, if not yet computed.
+    pub(super) fn ensure_forces(&mut self) {
+        if self.forces_current {
+            return;
+        }
+        self.work.v_pred.clone_from(&self.v);
+        self.work.w_pred.clone_from(&self.omega);
+        self.compute_forces(0.0);
+        self.forces_current = true;
+    }
+
+    pub(super) fn substep(&mut self, h: f64) {
+        if self.is_empty() {
+            self.move_walls(h);
+            self.time += h;
+            self.steps += 1;
+            return;
+        }
+        // (not `is_multiple_of`: the workspace's rust-version is 1.82)
+        if self.steps.checked_rem(SORT_INTERVAL) == Some(0) {
+            self.sort_by_cell();
+        }
+        if self.work.ext.len() != self.len() {
+            self.work.ext.clear();
+            self.work.ext.resize(self.len(), [0.0; 3]);
+        }
+        self.ensure_forces();
+        self.first_half(h);
+        self.move_walls(h);
+        self.time += h;
+        self.compute_forces(h);
+        self.second_half(h);
+        self.steps += 1;
+        self.sphere_steps += self.len() as u64;
+    }
+
+    fn move_walls(&mut self, h: f64) {
+        for w in &mut self.walls {
+            match &mut w.shape {
+                WallShape::Plane(p) => {
+                    for k in 0..3 {
+                        p.point[k] += h * p.velocity[k];
+                    }
+                }
+                WallShape::Box(_) => {}
+                WallShape::Mesh(m) => {
+                    for (x, v) in m.x.iter_mut().zip(&m.v) {
+                        for k in 0..3 {
+                            x[k] += h * v[k];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Half-kick and drift; the predicted end-of-step velocities.
+    fn first_half(&mut self, h: f64) {
+        let hh = 0.5 * h;
+        let g = self.gravity;
+        let n = self.len();
+        let w = &mut self.work;
+        w.v_pred.resize(n, [0.0; 3]);
+        w.w_pred.resize(n, [0.0; 3]);
+        self.x
+            .par_iter_mut()
+            .zip(self.v.par_iter_mut())
+            .zip(w.v_pred.par_iter_mut())
+            .zip(self.force.par_iter().zip(w.ext.par_iter()))
+            .zip(self.mass.par_iter().zip(self.tally.par_iter_mut()))
+            .with_min_len(1024)
+            .for_each(|((((x, v), vp), (f, e)), (m, t))| {
+                let inv = 1.0 / m;
+                for k in 0..3 {
+                    let a = (f[k] + e[k]) * inv + g[k];
+                    v[k] += hh * a;
+                    vp[k] = v[k] + hh * a;
+                    x[k] += h * v[k];
+                }
+                t.external_work += dot(*e, *v) * h;
+            });
+        if self.contact.rotations() {
+            self.omega
+                .par_iter_mut()
+                .zip(w.w_pred.par_iter_mut())
+                .zip(self.torque.par_iter().zip(self.inertia.par_iter()))
+                .with_min_len(1024)
+                .for_each(|((o, op), (t, i))| {
+                    let inv = 1.0 / i;
+                    for k in 0..3 {
+                        let a = t[k] * inv;
+                        o[k] += hh * a;
+                        op[k] = o[k] + hh * a;
+                    }
+                });
+        }
+    }
+
+    fn second_half(&mut self, h: f64) {
+        let hh = 0.5 * h;
+        let g = self.gravity;
+        self.v
+            .par_iter_mut()
+            .zip(self.force.par_iter())
+            .zip(self.work.ext.par_iter().zip(self.mass.par_iter()))
+            .with_min_len(1024)
+            .for_each(|((v, f), (e, m))| {
+                let inv = 1.0 / m;
+                for k in 0..3 {
+                    v[k] += hh * ((f[k] + e[k]) * inv + g[k]);
+                }
+            });
+        if self.contact.rotations() {
+            self.omega
+                .par_iter_mut()
+                .zip(self.torque.par_iter().zip(self.inertia.par_iter()))
+                .with_min_len(1024)
+                .for_each(|(o, (t, i))| {
+                    let inv = 1.0 / i;
+                    for k in 0..3 {
+                        o[k] += hh * t[k] * inv;
+                    }
+                });
+        }
+    }
+
+    /// Contact forces and torques at the current positions, springs advanced by `h`
+    /// (0: the initial state), mesh reactions added to the meshes' impulses.
+    pub(super) fn compute_forces(&mut self, h: f64) {
+        let (r_max, reach_pairs, reach_walls) = self.reaches();
+        let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
+        let DemPart {
+            id,
+            x,
+            v,
+            omega,
+            radius,
+            mass,
+            inertia,
+            force,
+            torque,
+            history,
+            tally,
+            walls,
+            contact,
+            material,
+            work,
+            ..
+        } = self;
+        let Work {
+            v_pred,
+            w_pred,
+            cells,
+            chunks,
+            hits,
+            ..
+        } = work;
+        cells.build(x, size);
+        if walls.iter().any(|w| matches!(w.shape, WallShape::Mesh(_))) {
+            cells.bin_triangles(walls, r_max + reach_walls);
+        } else {
+            cells.clear_triangles();
+        }
+        let view = View {
+            id,
+            x,
+            v,
+            w: omega,
+            v_pred,
+            w_pred,
+            radius,
+            mass,
+            inertia,
+            cells,
+            walls,
+            contact,
+            material: *material,
+            reach: reach_pairs,
+            h,
+        };
+        let nch = x.len().div_ceil(CHUNK);
+        if chunks.len() < nch {
+            chunks.resize_with(nch, Default::default);
+        }
+        force
+            .par_chunks_mut(CHUNK)
+            .zip(torque.par_chunks_mut(CHUNK))
+            .zip(history.par_chunks_mut(CHUNK))
+            .zip(tally.par_chunks_mut(CHUNK))
+            .zip(chunks[..nch].par_iter_mut())
+            .enumerate()
+            .for_each(|(k, ((((f, t), hs), ts), sc))| {
+                sc.hits.clear();
+                for (m, (((fi, ti), hi), tai)) in f
+                    .iter_mut()
+                    .zip(t.iter_mut())
+                    .zip(hs.iter_mut())
+                    .zip(ts.iter_mut())
+                    .enumerate()
+                {
+                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, sc, hi, tai);
+                    *fi = a;
+                    *ti = b;
+                }
+            });
+        // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
+        hits.clear();
+        for ch in &chunks[..nch] {
+            hits.extend_from_slice(&ch.hits);
+        }
+        if h > 0.0 && !hits.is_empty() {
+            hits.sort_unstable_by_key(|a| (a.wall, a.tri, a.id));
+            for a in hits.iter() {
+                let WallShape::Mesh(mesh) = &mut walls[a.wall as usize].shape else {
+                    unreachable!()
+                };
+                let nodes = mesh.tris[a.tri as usize];
+                for (&node, &wk) in nodes.iter().zip(&a.weights) {
+                    let j = &mut mesh.impulse[node as usize];
+                    for (jc, fc) in j.iter_mut().zip(a.force) {
+                        *jc += fc * (wk * h);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Largest radius; largest gap a sphere-pair contact and a wall contact act across.
+    pub(super) fn reaches(&self) -> (f64, f64, f64) {
+        let r_max = self.radius.iter().fold(0.0f64, |a, &b| a.max(b));
+        let big = self.body_of_radius(r_max);
+        let pairs = self.contact.range(&big, &big);
+        let walls = self
+            .walls
+            .iter()
+            .map(|w| w.contact.range(&big, &wall_body(w, f64::INFINITY)))
+            .fold(0.0, f64::max);
+        (r_max, pairs, walls)
+    }
+}
