@@ -565,14 +565,19 @@ pub struct Spring {
     pub energy_tangential: f64,
     /// Energy stored in the normal spring, J.
     pub energy_normal: f64,
+    /// Force and torque the contact last applied to this side's body (the trapezoidal work
+    /// of the next step needs them).
+    pub force: Vec3,
+    pub torque: Vec3,
 }
 
-/// Energies of one contact over one step, J: what it stores now, and what it dissipated or
-/// received during the step.
+/// Energies of one contact over one step, J: what it stores now, and first-order estimates
+/// of what its friction, rolling resistance and liquid bridge took during the step (the part
+/// books the exact total from the work of the forces; the dashpots get the rest).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactEnergy {
     pub stored: f64,
-    pub damping: f64,
+    /// Tangential work of a slipping step not stored in the spring.
     pub friction: f64,
     pub rolling: f64,
     /// Energy given to the liquid bridge (minus the bridge force's work on the bodies).
@@ -593,8 +598,11 @@ pub struct Outcome {
     pub torque_other: Vec3,
     /// Magnitude of the repulsive normal force (the clipped spring-dashpot force).
     pub normal_force: f64,
-    /// Whether the bodies touch (the contact keeps a spring); false for a bridge across a gap.
+    /// Whether the bodies touch (the tangential spring lives on).
     pub touching: bool,
+    /// Whether the contact exerts a force (touching, or a liquid bridge across a gap): the
+    /// part keeps its history entry while it does.
+    pub acting: bool,
     pub energy: ContactEnergy,
 }
 
@@ -667,11 +675,19 @@ pub fn evaluate(
     let f_cap = capillary(m, p, overlap);
     out.energy.cohesion = -f_cap * d_overlap;
     if overlap <= 0.0 {
-        // a liquid bridge across a gap: no spring
+        // apart, perhaps held by a liquid bridge: no spring
         out.force = scale(n, f_cap);
+        out.acting = f_cap > 0.0;
+        // a tangential spring left from touching is released: friction
+        out.energy.friction = spring.energy_tangential;
+        *spring = Spring {
+            force: out.force,
+            ..Default::default()
+        };
         return out;
     }
     out.touching = true;
+    out.acting = true;
     let (f_el, u_n, k_n) = elastic(m, p, overlap);
     let (z_n, z_t) = m.damping_ratios();
     let c_n = 2.0 * z_n * (p.mass * k_n).sqrt();
@@ -680,7 +696,6 @@ pub fn evaluate(
         f_n = f_n.max(0.0);
     }
     out.normal_force = f_n.max(0.0);
-    out.energy.damping = (f_n - f_el) * d_overlap;
     out.energy.stored = u_n;
     spring.energy_normal = u_n;
     let mut force = scale(n, f_cap - f_n);
@@ -718,13 +733,14 @@ pub fn evaluate(
         let limit = mu * out.normal_force;
         let ft = norm(f_t);
         if ft > limit && k_t > 0.0 {
-            // slip: the force on Coulomb's limit, the spring to what gives that force
+            // slip: the force on Coulomb's limit, the spring to what gives that force with the
+            // dashpot (which alone may exceed the limit: the spring then pulls back); the
+            // slider dissipates the limit force over the slip
             f_t = scale(f_t, limit / ft);
             let s_new = scale(sub(f_damp, f_t), 1.0 / k_t);
-            out.energy.friction = k_t * dot(s_new, sub(s, s_new));
+            out.energy.friction = limit * norm(sub(s, s_new));
             s = s_new;
         }
-        out.energy.damping += c_t * dot(vt, vt_half) * h;
         let u_t = 0.5 * k_t * dot(s, s);
         out.energy.stored += u_t;
         spring.displacement = s;
@@ -749,6 +765,8 @@ pub fn evaluate(
         }
     }
     out.force = force;
+    spring.force = force;
+    spring.torque = out.torque;
     out
 }
 

@@ -120,6 +120,12 @@ pub struct DemEnergies {
     pub surface_work: f64,
     /// Work of the external impulses on the spheres.
     pub external_work: f64,
+    /// `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres, `F` and `T` the total force
+    /// (contacts and gravity) and torque of the last half-kick, `h` the last step: what the
+    /// velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of the
+    /// forces. It telescopes (stays of order `(w h)^2` of the kinetic energy of the
+    /// colliding spheres and vanishes at rest), so the balance subtracts it.
+    pub verlet: f64,
 }
 
 impl DemEnergies {
@@ -137,6 +143,7 @@ impl DemEnergies {
             + self.surface_work
             - self.stiffness_change
             - self.external_work
+            - self.verlet
     }
 
     /// Damping, friction, rolling and cohesion together.
@@ -175,6 +182,8 @@ pub struct DemPart {
     pub walls: Vec<Wall>,
     pub time: f64,
     pub steps: u64,
+    /// Length of the last step (0 before the first).
+    pub last_step: f64,
     /// Sum over steps of the sphere count.
     pub sphere_steps: u64,
     pub next_id: u64,
@@ -213,6 +222,7 @@ impl DemPart {
             walls: vec![],
             time: 0.0,
             steps: 0,
+            last_step: 0.0,
             sphere_steps: 0,
             next_id: 0,
             forces_current: false,
@@ -434,11 +444,24 @@ impl DemPart {
         let mut order: Vec<usize> = (0..self.len()).collect();
         order.sort_unstable_by_key(|&i| self.id[i]);
         let mut e = DemEnergies::default();
+        let h2 = self.last_step * self.last_step / 8.0;
+        let rot = self.rotations();
         for i in order {
             let (v, w) = (self.v[i], self.omega[i]);
             e.translational += 0.5 * self.mass[i] * dot(v, v);
             e.rotational += 0.5 * self.inertia[i] * dot(w, w);
             e.gravity_potential -= self.mass[i] * dot(self.gravity, self.x[i]);
+            let f = self.force[i];
+            let m = self.mass[i];
+            let ft = [
+                f[0] + m * self.gravity[0],
+                f[1] + m * self.gravity[1],
+                f[2] + m * self.gravity[2],
+            ];
+            e.verlet += h2 * dot(ft, ft) / m;
+            if rot {
+                e.verlet += h2 * dot(self.torque[i], self.torque[i]) / self.inertia[i];
+            }
             let t = &self.tally[i];
             e.spring += t.stored;
             e.damping += t.damping;

@@ -15,7 +15,7 @@
 //! sphere computes all its contacts (sphere pairs from both sides), sorts them by key and
 //! sums them in that order, so that nothing depends on the thread count or sphere order.
 
-use super::contact::{evaluate, Body, Kinematics, Pair, Spring};
+use super::contact::{evaluate, Body, ContactEnergy, Kinematics, Pair, Spring};
 use super::history::{find, sphere_key, surface_key, surface_of, Entry};
 use super::neighbours::Cells;
 use super::walls::{
@@ -144,11 +144,36 @@ impl View<'_> {
     }
 }
 
-/// Book the energy left in a contact's springs when it opens (the spring is dropped).
-#[inline]
-fn release(t: &mut Tally, s: &Spring, share: f64) {
-    t.damping += share * s.energy_normal;
-    t.friction += share * s.energy_tangential;
+/// Book one side's energy of a contact over a step, exactly as the integrator moves it:
+/// the trapezoidal work of the force and torque on this side's body (`prev` and `now`,
+/// over its displacement `dx` and rotation `dth`) and on a wall (over the wall's
+/// displacement `dx_wall` at the contact), less this side's `share` of the change of the
+/// stored energy not caused by a stiffness change, is dissipated. The friction, rolling and
+/// cohesion estimates of the law are booked as they are; damping gets the rest.
+#[allow(clippy::too_many_arguments)]
+fn book(
+    t: &mut Tally,
+    share: f64,
+    prev: &Spring,
+    now: &Spring,
+    e: &ContactEnergy,
+    dx: Vec3,
+    dth: Vec3,
+    dx_wall: Option<Vec3>,
+) {
+    let f = add(prev.force, now.force);
+    let w_body = 0.5 * (dot(f, dx) + dot(add(prev.torque, now.torque), dth));
+    let w_wall = dx_wall.map_or(0.0, |d| -0.5 * dot(f, d));
+    let u_old = prev.energy_normal + prev.energy_tangential;
+    let u_new = now.energy_normal + now.energy_tangential;
+    let d = -w_body - w_wall - share * (u_new - u_old - e.stiffness_change);
+    let est = share * (e.friction + e.rolling + e.cohesion);
+    t.friction += share * e.friction;
+    t.rolling += share * e.rolling;
+    t.cohesion += share * e.cohesion;
+    t.damping += d - est;
+    t.stiffness_change += share * e.stiffness_change;
+    t.surface_work += w_wall;
 }
 
 /// Find sphere `i`'s contacts, evaluate them in key order, update its history and tally;
@@ -314,6 +339,7 @@ fn sphere_contacts(
     // evaluate and sum in key order
     let h = s.h;
     let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let (dx, dth) = (scale(vi, h), scale(wi, h));
     let mut force = [0.0; 3];
     let mut torque = [0.0; 3];
     let mut stored = 0.0;
@@ -384,28 +410,22 @@ fn sphere_contacts(
             spin_half,
             spin,
         };
-        let mut spring = if g.slot == NO_SLOT {
+        let prev = if g.slot == NO_SLOT {
             Spring::default()
         } else {
             sc.old[g.slot as usize].spring
         };
+        let mut spring = prev;
         let o = evaluate(model, &pair, n, g.overlap, &kin, &mut spring, h);
         force = add(force, o.force);
         torque = add(torque, o.torque);
-        let e = &o.energy;
-        tally.damping += share * e.damping;
-        tally.friction += share * e.friction;
-        tally.rolling += share * e.rolling;
-        tally.cohesion += share * e.cohesion;
-        tally.stiffness_change += share * e.stiffness_change;
-        if let Some(vs) = surface {
-            tally.surface_work -= dot(o.force, vs) * h;
+        if h > 0.0 {
+            let dx_wall = surface.map(|vs| scale(vs, h));
+            book(tally, share, &prev, &spring, &o.energy, dx, dth, dx_wall);
         }
-        if o.touching {
-            stored += share * e.stored;
+        if o.acting {
+            stored += share * o.energy.stored;
             hist.push(Entry { key: g.key, spring });
-        } else if g.slot != NO_SLOT {
-            release(tally, &sc.old[g.slot as usize].spring, share);
         }
         if let Other::Mesh { wall, tri, weights } = g.other {
             if o.force != [0.0; 3] {
@@ -419,14 +439,45 @@ fn sphere_contacts(
             }
         }
     }
-    for (e, &used) in sc.old.iter().zip(&sc.used) {
-        if !used {
-            let share = if surface_of(e.key).is_some() {
-                1.0
-            } else {
-                0.5
+    // contacts that ended beyond the search (apart by more than the reach): the last half
+    // of their trapezoid, with the wall's motion at the triangle's centroid for a mesh
+    if h > 0.0 {
+        for (e, &used) in sc.old.iter().zip(&sc.used) {
+            if used {
+                continue;
+            }
+            let (share, dx_wall) = match surface_of(e.key) {
+                None => (0.5, None),
+                Some((w, el)) => {
+                    let vs = match &s.walls[w as usize].shape {
+                        WallShape::Plane(p) => p.velocity,
+                        WallShape::Box(_) => [0.0; 3],
+                        WallShape::Mesh(m) => {
+                            let t = m.tris[el as usize];
+                            let sum = add(
+                                add(m.v[t[0] as usize], m.v[t[1] as usize]),
+                                m.v[t[2] as usize],
+                            );
+                            scale(sum, 1.0 / 3.0)
+                        }
+                    };
+                    (1.0, Some(scale(vs, h)))
+                }
             };
-            release(tally, &e.spring, share);
+            let released = ContactEnergy {
+                friction: e.spring.energy_tangential,
+                ..Default::default()
+            };
+            book(
+                tally,
+                share,
+                &e.spring,
+                &Spring::default(),
+                &released,
+                dx,
+                dth,
+                dx_wall,
+            );
         }
     }
     tally.stored = stored;
@@ -467,6 +518,7 @@ impl DemPart {
         self.compute_forces(h);
         self.second_half(h);
         self.steps += 1;
+        self.last_step = h;
         self.sphere_steps += self.len() as u64;
     }
 

@@ -1,0 +1,703 @@
+//! Physics checks of the DEM spheres (docs/dem-model.md reports the numbers). Each test
+//! states the theory, its tolerance and why. Run with
+//! `cargo test --release -p brisance --test dem_physics -- --nocapture`.
+
+use brisance::dem::*;
+use brisance::geometry::{dot, norm, sub, Vec3};
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+
+const GRAIN: SphereMaterial = SphereMaterial {
+    density: 2700.0,
+    youngs_modulus: 70e9,
+    poisson_ratio: 0.2,
+};
+
+fn sphere_mass(r: f64) -> f64 {
+    GRAIN.density * 4.0 / 3.0 * PI * r.powi(3)
+}
+
+/// Two spheres of radius `r` on the x axis, just apart, approaching at `v_rel`.
+fn head_on(model: ContactModel, r: f64, v_rel: f64) -> DemPart {
+    let mut p = DemPart::new(GRAIN, model, [0.0; 3]).unwrap();
+    let gap = 1e-3 * r;
+    p.add_sphere([-(r + gap), 0.0, 0.0], [0.5 * v_rel, 0.0, 0.0], r);
+    p.add_sphere([r + gap, 0.0, 0.0], [-0.5 * v_rel, 0.0, 0.0], r);
+    p
+}
+
+struct Impact {
+    restitution: f64,
+    contact_time: f64,
+    max_overlap: f64,
+    max_force: f64,
+}
+
+/// Run a head-on impact with step `h` until the spheres are apart again; times of contact
+/// by linear interpolation of the overlap's zero crossings.
+fn impact(mut p: DemPart, h: f64) -> Impact {
+    let ids = (p.id[0], p.id[1]);
+    let overlap = |p: &DemPart| 2.0 * p.radius[0] - norm(sub(p.x[1], p.x[0]));
+    let vrel = |p: &DemPart| {
+        let (a, b) = (p.index_of(ids.0).unwrap(), p.index_of(ids.1).unwrap());
+        p.v[a][0] - p.v[b][0]
+    };
+    let v0 = vrel(&p);
+    let (mut t_in, mut t_out) = (None, None);
+    let (mut d_prev, mut t_prev) = (overlap(&p), 0.0);
+    let (mut dmax, mut fmax) = (0.0f64, 0.0f64);
+    for _ in 0..10_000_000 {
+        p.step(h);
+        let d = overlap(&p);
+        dmax = dmax.max(d);
+        fmax = fmax.max(norm(p.force[0]));
+        if t_in.is_none() && d > 0.0 {
+            t_in = Some(t_prev + h * (-d_prev) / (d - d_prev));
+        }
+        if t_in.is_some() && d <= 0.0 && d_prev > 0.0 {
+            t_out = Some(t_prev + h * d_prev / (d_prev - d));
+            // one more step: the last half-kick of the contact force
+            p.step(h);
+            break;
+        }
+        d_prev = d;
+        t_prev = p.time;
+    }
+    Impact {
+        restitution: -vrel(&p) / v0,
+        contact_time: t_out.unwrap() - t_in.unwrap(),
+        max_overlap: dmax,
+        max_force: fmax,
+    }
+}
+
+fn linear(k: f64, zeta: f64, tension: bool) -> ContactModel {
+    ContactModel {
+        normal: Normal::Linear(LinearStiffness::Direct { stiffness: k }),
+        damping: Damping::CriticalFraction {
+            normal: zeta,
+            tangential: zeta,
+        },
+        tension,
+        ..Default::default()
+    }
+}
+
+/// Test 1: linear spring-dashpot, head-on. With the normal force allowed to pull, the
+/// overlap is a damped oscillator's half period: e = exp(-pi z / sqrt(1 - z^2)),
+/// t_c = pi / (w0 sqrt(1 - z^2)), w0 = sqrt(k / m*). Tolerance 1% (as asked); at 1000 steps
+/// per contact the integrator's error is of order (w0 h)^2 ~ 1e-5, the interpolated crossing
+/// times ~ 1e-6. With the clip at zero (the default) the dashpot cannot pull near
+/// separation, so less energy is lost: e must come out higher than the formula, and the
+/// contact ends earlier.
+#[test]
+fn linear_restitution_and_contact_time() {
+    let (k, r, v) = (1e5, 1e-3, 0.5);
+    let ms = 0.5 * sphere_mass(r);
+    let w0 = (k / ms).sqrt();
+    println!("linear head-on, k {k} N/m, R {r} m, m* {ms:.4e} kg, v_rel {v} m/s");
+    for z in [0.0, 0.1, 0.3, 0.6] {
+        let e_th = (-PI * z / (1.0f64 - z * z).sqrt()).exp();
+        let tc_th = PI / (w0 * (1.0f64 - z * z).sqrt());
+        let h = tc_th / 1000.0;
+        let a = impact(head_on(linear(k, z, true), r, v), h);
+        let b = impact(head_on(linear(k, z, false), r, v), h);
+        println!(
+            "  zeta {z}: e theory {e_th:.5}, tension allowed {:.5} ({:+.2e}), clipped {:.5}; \
+             t_c theory {tc_th:.5e} s, tension allowed {:.5e} ({:+.2e}), clipped {:.5e}",
+            a.restitution,
+            a.restitution / e_th - 1.0,
+            b.restitution,
+            a.contact_time,
+            a.contact_time / tc_th - 1.0,
+            b.contact_time
+        );
+        assert!(
+            (a.restitution / e_th - 1.0).abs() < 0.01,
+            "e {}",
+            a.restitution
+        );
+        assert!(
+            (a.contact_time / tc_th - 1.0).abs() < 0.01,
+            "t_c {}",
+            a.contact_time
+        );
+        if z > 0.0 {
+            assert!(b.restitution > a.restitution, "clip must raise e");
+        } else {
+            assert!((b.restitution - a.restitution).abs() < 1e-12);
+        }
+    }
+}
+
+/// Test 2: Hertz elastic impact of two equal spheres (Johnson, Contact Mechanics, 11.1):
+/// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), F_max = 4/3 E* sqrt(R*) delta_max^(3/2),
+/// t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5). Tolerance 2% (as asked); at 2000 steps per
+/// contact the sampled maxima and the integration are good to ~1e-5.
+#[test]
+fn hertz_impact() {
+    let model = ContactModel {
+        normal: Normal::Hertz,
+        ..Default::default()
+    };
+    let (r, v) = (1e-3, 2.0);
+    let ms = 0.5 * sphere_mass(r);
+    let rs = 0.5 * r;
+    let es = GRAIN.youngs_modulus / (1.0 - GRAIN.poisson_ratio.powi(2)) / 2.0;
+    let dmax = (15.0 * ms * v * v / (16.0 * es * rs.sqrt())).powf(0.4);
+    let fmax = 4.0 / 3.0 * es * rs.sqrt() * dmax.powf(1.5);
+    let tc = 2.868 * (ms * ms / (rs * es * es * v)).powf(0.2);
+    let a = impact(head_on(model, r, v), tc / 2000.0);
+    println!(
+        "Hertz impact, R {r} m, v {v} m/s: delta_max {:.5e} m (theory {dmax:.5e}, {:+.2e}), \
+         F_max {:.5e} N (theory {fmax:.5e}, {:+.2e}), t_c {:.5e} s (theory {tc:.5e}, {:+.2e}), \
+         e {:.6}",
+        a.max_overlap,
+        a.max_overlap / dmax - 1.0,
+        a.max_force,
+        a.max_force / fmax - 1.0,
+        a.contact_time,
+        a.contact_time / tc - 1.0,
+        a.restitution
+    );
+    assert!((a.max_overlap / dmax - 1.0).abs() < 0.02);
+    assert!((a.max_force / fmax - 1.0).abs() < 0.02);
+    assert!((a.contact_time / tc - 1.0).abs() < 0.02);
+    assert!(
+        (a.restitution - 1.0).abs() < 1e-3,
+        "elastic: e {}",
+        a.restitution
+    );
+}
+
+/// Test 2b: the Hertz damping set from a restitution coefficient (the LIGGGHTS relation)
+/// gives a restitution that does not depend on the impact speed (Tsuji et al. 1992: damping
+/// proportional to delta^(1/4)); reported against the input value for e = 0.2, 0.5, 0.9.
+/// Tolerance: the measured e agrees to 1% between 0.5 and 5 m/s (the theory says exactly),
+/// and with the input to 1% (the relation is not proven exact here; it reproduces the input
+/// to about 1e-4, docs/dem-model.md). With the clip at zero, e comes out higher.
+#[test]
+fn hertz_restitution_does_not_depend_on_speed() {
+    let r = 1e-3;
+    let ms = 0.5 * sphere_mass(r);
+    let es = GRAIN.youngs_modulus / (1.0 - GRAIN.poisson_ratio.powi(2)) / 2.0;
+    for e_in in [0.2, 0.5, 0.9] {
+        let model = ContactModel {
+            normal: Normal::Hertz,
+            damping: Damping::Restitution { restitution: e_in },
+            tension: true,
+            ..Default::default()
+        };
+        let mut es_meas = vec![];
+        for v in [0.5, 5.0] {
+            let tc = 2.868 * (ms * ms / (0.5 * r * es * es * v)).powf(0.2);
+            let a = impact(head_on(model, r, v), tc / 2000.0);
+            let clipped = ContactModel {
+                tension: false,
+                ..model
+            };
+            let b = impact(head_on(clipped, r, v), tc / 2000.0);
+            println!(
+                "Hertz, restitution {e_in} asked, v {v} m/s: e {:.5} (tension allowed), {:.5} \
+                 (clipped)",
+                a.restitution, b.restitution
+            );
+            es_meas.push(a.restitution);
+        }
+        assert!((es_meas[0] / es_meas[1] - 1.0).abs() < 0.01);
+        assert!((es_meas[0] / e_in - 1.0).abs() < 0.01);
+    }
+}
+
+/// A part of one sphere of radius `r` resting on the plane z = 0 (overlap at equilibrium),
+/// under gravity `g` tilted by `theta` about y, with friction `mu`.
+fn on_incline(theta: f64, mu: f64, wall: WallShape) -> DemPart {
+    let g = 9.81;
+    let k = 1e5;
+    let mut model = linear(k, 0.5, false);
+    model.tangential = Tangential::History {
+        stiffness: TangentialStiffness::Ratio(2.0 / 7.0),
+        friction_static: mu,
+        friction_dynamic: mu,
+        decay: 0.0,
+    };
+    let grav = [g * theta.sin(), 0.0, -g * theta.cos()];
+    incline_part(model, grav, wall)
+}
+
+fn incline_part(model: ContactModel, grav: Vec3, wall: WallShape) -> DemPart {
+    let r = 1e-3;
+    let mut p = DemPart::new(GRAIN, model, grav).unwrap();
+    let k = match model.normal {
+        Normal::Linear(LinearStiffness::Direct { stiffness }) => stiffness,
+        _ => unreachable!(),
+    };
+    let delta0 = sphere_mass(r) * -grav[2] / k;
+    let x0 = match &wall {
+        WallShape::Mesh(_) => [-10e-3, -6e-3, r - delta0],
+        _ => [0.0, 0.0, r - delta0],
+    };
+    p.add_sphere(x0, [0.0; 3], r);
+    p.add_wall(Wall::rigid("floor", wall, model)).unwrap();
+    p
+}
+
+fn floor_plane() -> WallShape {
+    WallShape::Plane(Plane {
+        point: [0.0; 3],
+        normal: [0.0, 0.0, 1.0],
+        velocity: [0.0; 3],
+    })
+}
+
+/// Least-squares acceleration of x(t) = a0 + a1 t + a2 t^2 / 2 through the samples.
+fn fitted_acceleration(s: &[(f64, f64)]) -> f64 {
+    // normal equations of the quadratic fit, in centred time for conditioning
+    let tm = s.iter().map(|p| p.0).sum::<f64>() / s.len() as f64;
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for &(t, x) in s {
+        let u = t - tm;
+        let phi = [1.0, u, u * u];
+        for i in 0..3 {
+            for j in 0..3 {
+                a[i][j] += phi[i] * phi[j];
+            }
+            b[i] += phi[i] * x;
+        }
+    }
+    // Cramer's rule for the quadratic coefficient
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let mut a2 = a;
+    for (row, bi) in a2.iter_mut().zip(b) {
+        row[2] = bi;
+    }
+    2.0 * det(a2) / det(a)
+}
+
+/// Run a one-sphere part for `t_end`, sampling (t, x along `dir`) after `t_skip`.
+fn roll(p: &mut DemPart, t_end: f64, t_skip: f64, dir: Vec3) -> Vec<(f64, f64)> {
+    let h = p.stable_dt();
+    let mut s = vec![];
+    while p.time < t_end {
+        p.step(h);
+        if p.time > t_skip {
+            s.push((p.time, dot(p.x[0], dir)));
+        }
+    }
+    s
+}
+
+/// Test 3: a sphere on an incline. Below the friction limit (tan theta < 7/2 mu) it rolls
+/// without slipping, a = 5/7 g sin theta, and omega R = v; above it slides,
+/// a = g (sin theta - mu cos theta). Tolerance 1% (as asked): the tangential spring's start
+/// transient is damped (TDAMP 0.5) within the skipped first 5 ms, the rest is the
+/// integrator's O((w h)^2) ~ 1e-3 on an oscillation that averages out.
+#[test]
+fn sphere_on_incline_rolls_or_slides() {
+    let g = 9.81;
+    for (theta_deg, mu, rolls) in [(20.0f64, 0.5, true), (30.0, 0.1, false)] {
+        let th = theta_deg.to_radians();
+        assert_eq!(th.tan() < 3.5 * mu, rolls);
+        let mut p = on_incline(th, mu, floor_plane());
+        let s = roll(&mut p, 0.1, 0.005, [1.0, 0.0, 0.0]);
+        let a = fitted_acceleration(&s);
+        let a_th = if rolls {
+            5.0 / 7.0 * g * th.sin()
+        } else {
+            g * (th.sin() - mu * th.cos())
+        };
+        let (v, w) = (p.v[0][0], p.omega[0][1]);
+        println!(
+            "incline {theta_deg} deg, mu {mu}: a {a:.5} m/s^2 (theory {a_th:.5}, {:+.2e}); \
+             v {v:.5} m/s, omega R {:.5} m/s",
+            a / a_th - 1.0,
+            w * p.radius[0]
+        );
+        assert!((a / a_th - 1.0).abs() < 0.01);
+        if rolls {
+            assert!((w * p.radius[0] / v - 1.0).abs() < 0.01, "no slip");
+        } else {
+            let w_th = 5.0 * mu * g * th.cos() / (2.0 * p.radius[0]) * p.time;
+            assert!((w / w_th - 1.0).abs() < 0.02, "omega {w} {w_th}");
+            assert!(w * p.radius[0] < 0.9 * v, "slips");
+        }
+    }
+}
+
+/// A flat square mesh z = 0 of side 40 mm, two triangles split along the diagonal y = x.
+fn two_triangles() -> WallShape {
+    let l = 20e-3;
+    WallShape::Mesh(TriangleMesh::rigid(
+        vec![[-l, -l, 0.0], [l, -l, 0.0], [l, l, 0.0], [-l, l, 0.0]],
+        vec![[0, 1, 2], [0, 2, 3]],
+    ))
+}
+
+/// Test 4: a sphere rolling on a flat two-triangle mesh, across the shared edge, follows the
+/// same trajectory as on the plane. The face contact uses the face's own normal and signed
+/// distance, so a flat mesh gives the plane's numbers; across the edge one contact is kept
+/// and inherits the spring. Tolerance 1e-12 m on the positions and 1e-9 m/s on the
+/// velocities over 66,000 steps (round-off level; the run gives them bit for bit).
+#[test]
+fn triangle_mesh_is_the_plane() {
+    let th = 20f64.to_radians();
+    let g = 9.81;
+    // downhill along (1, 0.3): from the triangle above the diagonal into the one below
+    let dir = brisance::geometry::normalized([1.0, 0.3, 0.0]);
+    let grav = [g * th.sin() * dir[0], g * th.sin() * dir[1], -g * th.cos()];
+    let mut model = linear(1e5, 0.5, false);
+    model.tangential = Tangential::History {
+        stiffness: TangentialStiffness::Ratio(2.0 / 7.0),
+        friction_static: 0.5,
+        friction_dynamic: 0.5,
+        decay: 0.0,
+    };
+    let mut mesh = incline_part(model, grav, two_triangles());
+    let mut plane = incline_part(model, grav, floor_plane());
+    plane.x[0] = mesh.x[0];
+    let h = mesh.stable_dt();
+    let (mut dx, mut dv, mut crossed) = (0.0f64, 0.0f64, None);
+    let mut steps = 0;
+    while mesh.time < 0.1 {
+        mesh.step(h);
+        plane.step(h);
+        steps += 1;
+        dx = dx.max(norm(sub(mesh.x[0], plane.x[0])));
+        dv = dv.max(norm(sub(mesh.v[0], plane.v[0])));
+        dv = dv.max(norm(sub(mesh.omega[0], plane.omega[0])) * mesh.radius[0]);
+        assert_eq!(mesh.history[0].len(), 1, "one contact at step {steps}");
+        let x = mesh.x[0];
+        if crossed.is_none() && x[1] < x[0] {
+            crossed = Some(steps);
+        }
+    }
+    let x = mesh.x[0];
+    println!(
+        "mesh vs plane: {steps} steps, crossed the shared edge at step {crossed:?}, end \
+         ({:.4}, {:.4}) mm; max |dx| {dx:.3e} m, max |dv| {dv:.3e} m/s",
+        x[0] * 1e3,
+        x[1] * 1e3
+    );
+    assert!(crossed.is_some() && x[0] < 20e-3 && x[1] < 20e-3);
+    assert!(dx < 1e-12 && dv < 1e-9);
+}
+
+/// Spheres of radius `r` (within 5%) on a jittered cubic lattice `n`, 5 to 15% of a radius
+/// apart, in a box open at the top, random velocities up to `v` m/s, under gravity;
+/// `floor_mesh`: the box floor is a two-triangle mesh.
+fn pile(
+    n: [usize; 3],
+    r: f64,
+    v: f64,
+    seed: u64,
+    model: ContactModel,
+    floor_mesh: bool,
+) -> DemPart {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut p = DemPart::new(GRAIN, model, [0.0, 0.0, -9.81]).unwrap();
+    let a = 2.15 * r;
+    let size = [n[0] as f64 * a, n[1] as f64 * a, n[2] as f64 * a];
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let mut x = [
+                    (i as f64 + 0.5) * a,
+                    (j as f64 + 0.5) * a,
+                    (k as f64 + 0.5) * a,
+                ];
+                for c in x.iter_mut() {
+                    *c += (rng.gen::<f64>() - 0.5) * 0.04 * r;
+                }
+                let u: Vec3 = [
+                    v * (rng.gen::<f64>() - 0.5),
+                    v * (rng.gen::<f64>() - 0.5),
+                    v * (rng.gen::<f64>() - 0.5),
+                ];
+                let rr = r * (0.95 + 0.1 * rng.gen::<f64>());
+                p.add_sphere(x, u, rr);
+            }
+        }
+    }
+    let faces = [true, true, true, true, !floor_mesh, false];
+    p.add_wall(Wall::rigid(
+        "box",
+        WallShape::Box(BoxWall {
+            min: [0.0; 3],
+            max: [size[0], size[1], 2.0 * size[2]],
+            faces,
+        }),
+        model,
+    ))
+    .unwrap();
+    if floor_mesh {
+        let (x, y) = (size[0], size[1]);
+        p.add_wall(Wall::rigid(
+            "floor",
+            WallShape::Mesh(TriangleMesh::rigid(
+                vec![[0.0, 0.0, 0.0], [x, 0.0, 0.0], [x, y, 0.0], [0.0, y, 0.0]],
+                vec![[0, 1, 2], [0, 2, 3]],
+            )),
+            model,
+        ))
+        .unwrap();
+    }
+    p
+}
+
+/// The dry-sand law with a soft direct stiffness (1e3 N/m instead of about 2e5), so that a
+/// pile settles within a few thousand steps.
+fn soft_sand() -> ContactModel {
+    ContactModel {
+        normal: Normal::Linear(LinearStiffness::Direct { stiffness: 1e3 }),
+        ..sand_dry().contact
+    }
+}
+
+/// Everything of the state, by sphere id, as bits.
+fn fingerprint(p: &DemPart) -> Vec<(u64, Vec<u64>)> {
+    let mut out: Vec<(u64, Vec<u64>)> = (0..p.len())
+        .map(|i| {
+            let mut b: Vec<u64> = vec![];
+            for v in [p.x[i], p.v[i], p.omega[i], p.force[i], p.torque[i]] {
+                b.extend(v.iter().map(|c| c.to_bits()));
+            }
+            for e in &p.history[i] {
+                b.push(e.key);
+                b.extend(e.spring.displacement.iter().map(|c| c.to_bits()));
+                b.push(e.spring.energy_tangential.to_bits());
+            }
+            let t = p.tally[i];
+            for c in [t.stored, t.damping, t.friction, t.rolling] {
+                b.push(c.to_bits());
+            }
+            (p.id[i], b)
+        })
+        .collect();
+    out.sort_by_key(|e| e.0);
+    out
+}
+
+fn mesh_impulse_bits(p: &DemPart) -> Vec<u64> {
+    p.walls
+        .iter()
+        .filter_map(|w| match &w.shape {
+            WallShape::Mesh(m) => Some(m.impulse.iter().flatten().map(|c| c.to_bits())),
+            _ => None,
+        })
+        .flatten()
+        .collect()
+}
+
+/// Test 5: the contact history survives a re-sort and a checkpoint. A pile of 512 spheres
+/// (the soft sand law: friction, rolling resistance, damping) is run 600 steps straight; again with the spheres put in a random order at step 310;
+/// again through a bincode round trip at step 310. All three end bit for bit alike
+/// (positions, velocities, spins, forces, springs, energy tallies), and contacts with
+/// springs exist at the moment of the permutation.
+#[test]
+fn history_survives_resort_and_checkpoint() {
+    let model = soft_sand();
+    let make = || pile([8, 8, 8], 1e-3, 0.3, 11, model, true);
+    let mut a = make();
+    let h = a.stable_dt();
+    for _ in 0..600 {
+        a.step(h);
+    }
+    let mut b = make();
+    let mut c = make();
+    for _ in 0..310 {
+        b.step(h);
+        c.step(h);
+    }
+    let (pairs, walls) = b.contact_count();
+    let mut order: Vec<u32> = (0..b.len() as u32).collect();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    for i in (1..order.len()).rev() {
+        order.swap(i, rng.gen_range(0..=i));
+    }
+    b.permute(&order);
+    let bytes = bincode::serialize(&c).unwrap();
+    let mut c: DemPart = bincode::deserialize(&bytes).unwrap();
+    for _ in 310..600 {
+        b.step(h);
+        c.step(h);
+    }
+    println!(
+        "at the permutation: {pairs} sphere pairs and {walls} wall contacts touching; \
+         checkpoint {} bytes",
+        bytes.len()
+    );
+    assert!(pairs > 50 && walls > 10);
+    let fa = fingerprint(&a);
+    assert!(fa == fingerprint(&b), "re-sort changed the run");
+    assert!(fa == fingerprint(&c), "checkpoint changed the run");
+    assert_eq!(mesh_impulse_bits(&a), mesh_impulse_bits(&c));
+    assert_eq!(a.energies(), b.energies());
+}
+
+/// Test 6: the same pile of 2,048 spheres settling (the soft sand law, a mesh floor and box
+/// walls), run in rayon pools of 1 and 2 threads, ends bit for bit alike, mesh reactions
+/// included.
+#[test]
+fn thread_count_does_not_change_the_run() {
+    let model = soft_sand();
+    let mut runs = vec![];
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let p = pool.install(|| {
+            let mut p = pile([16, 16, 8], 1e-3, 0.3, 7, model, true);
+            let h = p.stable_dt();
+            for _ in 0..1500 {
+                p.advance(h, h);
+            }
+            p
+        });
+        let (pairs, walls) = p.contact_count();
+        println!("{threads} thread(s): {pairs} pairs, {walls} wall contacts touching");
+        assert!(pairs > 1000 && walls > 200);
+        runs.push((fingerprint(&p), mesh_impulse_bits(&p), p.energies()));
+    }
+    assert!(
+        runs[0].0 == runs[1].0,
+        "state differs between 1 and 2 threads"
+    );
+    assert_eq!(runs[0].1, runs[1].1);
+    assert_eq!(runs[0].2, runs[1].2);
+}
+
+/// Test 7: the energy ledger closes for damped runs with friction and rolling resistance:
+/// 512 spheres thrown into a box under gravity for 0.01 s at the stable step, with the sand
+/// preset (linear), with Hertz-Mindlin contacts (restitution 0.5, whose tangential
+/// stiffness changes with the overlap: booked as `stiffness_change`), and with the sand
+/// preset plus a liquid bridge. Kinetic + springs + gravity potential + dissipated stays at
+/// its initial value within 1e-6 of the energy dissipated by then. Every contact books the
+/// trapezoidal work of its forces, which is what velocity Verlet gives the spheres up to a
+/// telescoping term `h^2 |F|^2 / 8M` per sphere that the balance subtracts (`verlet`;
+/// docs/dem-model.md section 6), so what is left is round-off; a wrong lever arm, a missing
+/// reaction or a force not booked would show at the percent level.
+#[test]
+fn energy_ledger_closes() {
+    let sand = sand_dry().contact;
+    let hertz = ContactModel {
+        normal: Normal::Hertz,
+        damping: Damping::Restitution { restitution: 0.5 },
+        tangential: Tangential::History {
+            stiffness: TangentialStiffness::Mindlin,
+            friction_static: 0.5,
+            friction_dynamic: 0.3,
+            decay: 1.0,
+        },
+        rolling: Rolling::ConstantTorque { coefficient: 0.1 },
+        ..Default::default()
+    };
+    let wet = ContactModel {
+        cohesion: Cohesion::Capillary {
+            surface_tension: 0.072,
+            contact_angle: 0.2,
+            volume_fraction: 1e-3,
+            max_gap: f64::INFINITY,
+        },
+        ..sand
+    };
+    for (name, model) in [("sand_dry", sand), ("hertz", hertz), ("capillary", wet)] {
+        let mut p = pile([8, 8, 8], 1e-3, 1.0, 3, model, false);
+        let h = p.stable_dt();
+        let e0 = p.energies();
+        let b0 = e0.balance();
+        let mut worst = 0.0f64;
+        while p.time < 0.01 {
+            p.advance(h, h);
+            let e = p.energies();
+            if e.dissipated() > 0.01 * (b0 - e0.gravity_potential) {
+                worst = worst.max((e.balance() - b0).abs() / e.dissipated());
+            }
+        }
+        let e = p.energies();
+        println!(
+            "ledger {name}: {} steps of {h:.3e} s; kinetic {:.4e} + {:.4e}, springs {:.4e}, \
+             gravity {:.4e} (from {:.4e}), damping {:.4e}, friction {:.4e}, rolling {:.4e}, \
+             cohesion {:.4e}, stiffness change {:.4e}, verlet {:.3e}; residual {:.3e} J = {:.3e} of the \
+             dissipated (worst {worst:.3e})",
+            p.steps,
+            e.translational,
+            e.rotational,
+            e.spring,
+            e.gravity_potential,
+            e0.gravity_potential,
+            e.damping,
+            e.friction,
+            e.rolling,
+            e.cohesion,
+            e.stiffness_change,
+            e.verlet,
+            e.balance() - b0,
+            (e.balance() - b0) / e.dissipated()
+        );
+        assert!(e.friction > 0.0 && e.rolling > 0.0 && e.damping > 0.0);
+        assert!(worst < 1e-6, "ledger residual {worst}");
+    }
+}
+
+/// Timing (not a test): 64,000 spheres of 2 mm diameter with Hertz contacts settling in a
+/// box, sphere-steps per second at 1 and 2 threads:
+/// `cargo test --release -p brisance --test dem_physics timing -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn timing_64k_hertz_settling() {
+    use std::time::Instant;
+    let model = ContactModel {
+        normal: Normal::Hertz,
+        damping: Damping::Restitution { restitution: 0.5 },
+        tangential: Tangential::History {
+            stiffness: TangentialStiffness::Mindlin,
+            friction_static: 0.5,
+            friction_dynamic: 0.5,
+            decay: 0.0,
+        },
+        rolling: Rolling::ConstantTorque { coefficient: 0.1 },
+        ..Default::default()
+    };
+    let base = {
+        let mut p = pile([40, 40, 40], 1e-3, 0.1, 1, model, false);
+        let h = p.stable_dt();
+        // settle a while first, so that the timed steps see a pile with contacts
+        for _ in 0..3000 {
+            p.advance(h, h);
+        }
+        p
+    };
+    let (pairs, walls) = base.contact_count();
+    println!(
+        "{} spheres, {pairs} touching pairs, {walls} wall contacts, step {:.3e} s",
+        base.len(),
+        base.stable_dt()
+    );
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut p = base.clone();
+        let h = p.stable_dt();
+        let steps = 200;
+        let t = Instant::now();
+        pool.install(|| {
+            for _ in 0..steps {
+                p.advance(h, h);
+            }
+        });
+        let s = t.elapsed().as_secs_f64();
+        println!(
+            "threads {threads}: {steps} steps in {s:.2} s, {:.3e} sphere-steps/s",
+            (steps * p.len()) as f64 / s
+        );
+    }
+}
