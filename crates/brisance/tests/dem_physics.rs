@@ -647,13 +647,15 @@ fn energy_ledger_closes() {
 }
 
 /// Timing (not a test): 64,000 spheres of 2 mm diameter with Hertz contacts settling in a
-/// box, sphere-steps per second at 1 and 2 threads:
+/// box: a simple-cubic stack 40 x 40 x 40, the spheres 2 nm into each other and the floor
+/// (every sphere touching its six neighbours), under gravity; 200 steps from the same state
+/// at 1 and 2 threads, sphere-steps per second (and the same for the dry-sand linear law):
 /// `cargo test --release -p brisance --test dem_physics timing -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_64k_hertz_settling() {
     use std::time::Instant;
-    let model = ContactModel {
+    let hertz = ContactModel {
         normal: Normal::Hertz,
         damping: Damping::Restitution { restitution: 0.5 },
         tangential: Tangential::History {
@@ -665,39 +667,60 @@ fn timing_64k_hertz_settling() {
         rolling: Rolling::ConstantTorque { coefficient: 0.1 },
         ..Default::default()
     };
-    let base = {
-        let mut p = pile([40, 40, 40], 1e-3, 0.1, 1, model, false);
-        let h = p.stable_dt();
-        // settle a while first, so that the timed steps see a pile with contacts
-        for _ in 0..3000 {
-            p.advance(h, h);
-        }
-        p
-    };
-    let (pairs, walls) = base.contact_count();
-    println!(
-        "{} spheres, {pairs} touching pairs, {walls} wall contacts, step {:.3e} s",
-        base.len(),
-        base.stable_dt()
-    );
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let mut p = base.clone();
-        let h = p.stable_dt();
-        let steps = 200;
-        let t = Instant::now();
-        pool.install(|| {
-            for _ in 0..steps {
-                p.advance(h, h);
+    for (name, model) in [("hertz", hertz), ("sand_dry (linear)", sand_dry().contact)] {
+        let (r, n) = (1e-3, 40);
+        let a = 2.0 * r - 2e-9;
+        let mut base = DemPart::new(GRAIN, model, [0.0, 0.0, -9.81]).unwrap();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let x = [
+                        (i as f64 + 0.5) * a,
+                        (j as f64 + 0.5) * a,
+                        r - 2e-9 + k as f64 * a,
+                    ];
+                    base.add_sphere(x, [0.0; 3], r);
+                }
             }
-        });
-        let s = t.elapsed().as_secs_f64();
+        }
+        let l = n as f64 * a;
+        base.add_wall(Wall::rigid(
+            "box",
+            WallShape::Box(BoxWall {
+                min: [0.0; 3],
+                max: [l, l, 2.0 * l],
+                faces: [true, true, true, true, true, false],
+            }),
+            model,
+        ))
+        .unwrap();
+        base.refresh_forces();
+        let h = base.stable_dt();
+        let (pairs, walls) = base.contact_count();
         println!(
-            "threads {threads}: {steps} steps in {s:.2} s, {:.3e} sphere-steps/s",
-            (steps * p.len()) as f64 / s
+            "{name}: {} spheres, {pairs} touching pairs, {walls} wall contacts, step {h:.3e} s",
+            base.len()
         );
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut p = base.clone();
+            let steps = 200;
+            let t = Instant::now();
+            pool.install(|| {
+                for _ in 0..steps {
+                    p.advance(h, h);
+                }
+            });
+            let s = t.elapsed().as_secs_f64();
+            let (pairs, _) = p.contact_count();
+            println!(
+                "  threads {threads}: {steps} steps in {s:.2} s, {:.3e} sphere-steps/s ({pairs} \
+                 touching pairs at the end)",
+                (steps * p.len()) as f64 / s
+            );
+        }
     }
 }

@@ -524,7 +524,46 @@ pub struct Pair {
     pub volume: f64,
 }
 
+/// Constants of one grain material that every sphere pair of a part shares.
+#[derive(Debug, Clone, Copy)]
+pub struct Grain {
+    /// `E / (1 - nu^2) / 2`: `E*` of two grains.
+    pub youngs: f64,
+    /// `G / (2 - nu) / 2`: `G*` of two grains.
+    pub shear: f64,
+    pub bulk_modulus: f64,
+}
+
+impl Grain {
+    pub fn new(youngs_modulus: f64, poisson_ratio: f64) -> Grain {
+        let nu = poisson_ratio;
+        Grain {
+            youngs: 0.5 * youngs_modulus / (1.0 - nu * nu),
+            shear: 0.5 * youngs_modulus / (2.0 * (1.0 + nu) * (2.0 - nu)),
+            bulk_modulus: youngs_modulus / (3.0 * (1.0 - 2.0 * nu)),
+        }
+    }
+}
+
 impl Pair {
+    /// Two spheres of one material (the same values as `Pair::new` up to rounding, with three
+    /// divisions instead of fifteen; symmetric in the two bit for bit).
+    #[inline]
+    pub fn spheres(g: &Grain, a: &Body, b: &Body) -> Pair {
+        let radius = a.radius * b.radius / (a.radius + b.radius);
+        Pair {
+            radius_i: a.radius,
+            radius_j: b.radius,
+            radius,
+            mass: a.mass * b.mass / (a.mass + b.mass),
+            inverse_inertia: (a.inertia + b.inertia) / (a.inertia * b.inertia),
+            youngs: g.youngs,
+            shear: g.shear,
+            bulk_radius: g.bulk_modulus * radius,
+            volume: 4.0 / 3.0 * PI * a.radius.min(b.radius).powi(3),
+        }
+    }
+
     pub fn new(a: &Body, b: &Body) -> Pair {
         let e = |x: &Body| x.youngs_modulus / (1.0 - x.poisson_ratio * x.poisson_ratio);
         let g =
@@ -667,6 +706,22 @@ pub fn evaluate(
     spring: &mut Spring,
     h: f64,
 ) -> Outcome {
+    evaluate_with(m, m.damping_ratios(), p, normal, overlap, k, spring, h)
+}
+
+/// [`evaluate`] with the law's damping ratios given (`m.damping_ratios()`, computed once).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn evaluate_with(
+    m: &ContactModel,
+    (z_n, z_t): (f64, f64),
+    p: &Pair,
+    normal: Vec3,
+    overlap: f64,
+    k: &Kinematics,
+    spring: &mut Spring,
+    h: f64,
+) -> Outcome {
     let n = normal;
     let mut out = Outcome::default();
     let rate_half = dot(k.velocity_half, n);
@@ -689,7 +744,6 @@ pub fn evaluate(
     out.touching = true;
     out.acting = true;
     let (f_el, u_n, k_n) = elastic(m, p, overlap);
-    let (z_n, z_t) = m.damping_ratios();
     let c_n = 2.0 * z_n * (p.mass * k_n).sqrt();
     let mut f_n = f_el + c_n * rate;
     if !m.tension {
@@ -718,9 +772,9 @@ pub fn evaluate(
         // the spring, turned into the current tangent plane at constant length
         let s0 = spring.displacement;
         let mut s = sub(s0, scale(n, dot(s0, n)));
-        let (l0, l1) = (norm(s0), norm(s));
+        let l1 = dot(s, s);
         if l1 > 0.0 {
-            s = scale(s, l0 / l1);
+            s = scale(s, (dot(s0, s0) / l1).sqrt());
         }
         let u_turned = 0.5 * k_t * dot(s, s);
         out.energy.stiffness_change = u_turned - spring.energy_tangential;
@@ -728,8 +782,11 @@ pub fn evaluate(
         let c_t = 2.0 * z_t * (p.mass * k_t).sqrt();
         let f_damp = scale(vt, -c_t);
         let mut f_t = sub(f_damp, scale(s, k_t));
-        let mu =
-            friction_dynamic + (friction_static - friction_dynamic) * (-decay * norm(vt)).exp();
+        let mu = if decay == 0.0 || friction_static == friction_dynamic {
+            friction_static
+        } else {
+            friction_dynamic + (friction_static - friction_dynamic) * (-decay * norm(vt)).exp()
+        };
         let limit = mu * out.normal_force;
         let ft = norm(f_t);
         if ft > limit && k_t > 0.0 {

@@ -15,8 +15,8 @@
 //! sphere computes all its contacts (sphere pairs from both sides), sorts them by key and
 //! sums them in that order, so that nothing depends on the thread count or sphere order.
 
-use super::contact::{evaluate, Body, ContactEnergy, Kinematics, Pair, Spring};
-use super::history::{find, sphere_key, surface_key, surface_of, Entry};
+use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
+use super::history::{sphere_key, surface_key, surface_of, Entry};
 use super::neighbours::Cells;
 use super::walls::{
     filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
@@ -82,6 +82,7 @@ pub(super) struct Work {
     pub cells: Cells,
     chunks: Vec<ChunkScratch>,
     hits: Vec<Hit>,
+    zeta_walls: Vec<(f64, f64)>,
     pub spare_v: Vec<Vec3>,
     pub spare_f: Vec<f64>,
     pub spare_u: Vec<u64>,
@@ -126,6 +127,10 @@ struct View<'a> {
     walls: &'a [Wall],
     contact: &'a ContactModel,
     material: SphereMaterial,
+    grain: Grain,
+    /// Damping ratios of the sphere law and of each wall's.
+    zeta: (f64, f64),
+    zeta_walls: &'a [(f64, f64)],
     /// Largest gap a sphere-pair contact acts across.
     reach: f64,
     h: f64,
@@ -293,13 +298,18 @@ fn sphere_contacts(
     sc.geo.sort_unstable_by_key(|g| g.key);
 
     // springs from the old history
-    sc.old.clear();
-    sc.old.extend_from_slice(hist);
+    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
+    std::mem::swap(&mut sc.old, hist);
     hist.clear();
     sc.used.clear();
     sc.used.resize(sc.old.len(), false);
+    // both sorted by key: a merge
+    let mut k = 0;
     for g in sc.geo.iter_mut() {
-        if let Some(k) = find(&sc.old, g.key) {
+        while k < sc.old.len() && sc.old[k].key < g.key {
+            k += 1;
+        }
+        if k < sc.old.len() && sc.old[k].key == g.key {
             g.slot = k as u32;
             sc.used[k] = true;
         }
@@ -345,18 +355,20 @@ fn sphere_contacts(
     let mut stored = 0.0;
     for g in &sc.geo {
         let n = g.normal;
-        let own_half = add(vi, cross(scale(wi, ri), n));
-        let own = add(vpi, cross(scale(wpi, ri), n));
-        let (model, pair, other_half, other, spin_half, spin, share, surface) = match g.other {
+        // relative velocity at the contact: (v_i - v_o) + (R_i w_i + R_o w_o) x n, both
+        // mid-step and predicted (for a sphere pair exactly the negative of the partner's)
+        let (model, zeta, pair, v_half, v_pred, spin_half, spin, share, surface) = match g.other {
             Other::Sphere(j) => {
                 let j = j as usize;
                 let rj = s.radius[j];
-                let nj = neg(n);
+                let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
+                let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
                 (
                     s.contact,
-                    Pair::new(&bi, &s.body(j)),
-                    add(s.v[j], cross(scale(s.w[j], rj), nj)),
-                    add(s.v_pred[j], cross(scale(s.w_pred[j], rj), nj)),
+                    s.zeta,
+                    Pair::spheres(&s.grain, &bi, &s.body(j)),
+                    add(sub(vi, s.v[j]), cross(arm_half, n)),
+                    add(sub(vpi, s.v_pred[j]), cross(arm, n)),
                     sub(wi, s.w[j]),
                     sub(wpi, s.w_pred[j]),
                     0.5,
@@ -371,17 +383,22 @@ fn sphere_contacts(
                 };
                 (
                     &wall.contact,
+                    s.zeta_walls[w as usize],
                     Pair::new(&bi, &wall_body(wall, f64::INFINITY)),
-                    vs,
-                    vs,
+                    add(sub(vi, vs), cross(scale(wi, ri), n)),
+                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
                     wi,
                     wpi,
                     1.0,
                     Some(vs),
                 )
             }
-            Other::Mesh { wall, tri, weights } => {
-                let wall = &s.walls[wall as usize];
+            Other::Mesh {
+                wall: w,
+                tri,
+                weights,
+            } => {
+                let wall = &s.walls[w as usize];
                 let WallShape::Mesh(mesh) = &wall.shape else {
                     unreachable!()
                 };
@@ -394,9 +411,10 @@ fn sphere_contacts(
                 }
                 (
                     &wall.contact,
+                    s.zeta_walls[w as usize],
                     Pair::new(&bi, &wall_body(wall, 1.0 / inv)),
-                    vs,
-                    vs,
+                    add(sub(vi, vs), cross(scale(wi, ri), n)),
+                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
                     wi,
                     wpi,
                     1.0,
@@ -405,8 +423,8 @@ fn sphere_contacts(
             }
         };
         let kin = Kinematics {
-            velocity_half: sub(own_half, other_half),
-            velocity: sub(own, other),
+            velocity_half: v_half,
+            velocity: v_pred,
             spin_half,
             spin,
         };
@@ -416,7 +434,7 @@ fn sphere_contacts(
             sc.old[g.slot as usize].spring
         };
         let mut spring = prev;
-        let o = evaluate(model, &pair, n, g.overlap, &kin, &mut spring, h);
+        let o = evaluate_with(model, zeta, &pair, n, g.overlap, &kin, &mut spring, h);
         force = add(force, o.force);
         torque = add(torque, o.torque);
         if h > 0.0 {
@@ -641,8 +659,11 @@ impl DemPart {
             cells,
             chunks,
             hits,
+            zeta_walls,
             ..
         } = work;
+        zeta_walls.clear();
+        zeta_walls.extend(walls.iter().map(|w| w.contact.damping_ratios()));
         cells.build(x, size);
         if walls.iter().any(|w| matches!(w.shape, WallShape::Mesh(_))) {
             cells.bin_triangles(walls, r_max + reach_walls);
@@ -663,6 +684,9 @@ impl DemPart {
             walls,
             contact,
             material: *material,
+            grain: Grain::new(material.youngs_modulus, material.poisson_ratio),
+            zeta: contact.damping_ratios(),
+            zeta_walls,
             reach: reach_pairs,
             h,
         };
