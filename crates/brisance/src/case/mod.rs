@@ -1,6 +1,8 @@
 //! Reading, overriding and validating case files. A bad case is reported with the file,
 //! line, key, the value given and what is allowed, and nothing runs.
 
+mod dem;
+mod dem_schema;
 pub mod presets;
 pub mod schema;
 mod shell_schema;
@@ -13,6 +15,8 @@ pub use source::locate;
 use source::{apply_set, key_on_line, line_of};
 pub use validate::validate;
 
+pub use dem::{soil_laws, SoilLaws};
+pub use dem_schema::*;
 pub use schema::*;
 
 use crate::geometry::Shape;
@@ -74,6 +78,23 @@ pub fn load_file(path: &Path, ov: &Overrides) -> Result<Case, CaseError> {
                 });
             }
             *m = p.display().to_string();
+        }
+    }
+    if let Some(d) = case.dem.as_mut() {
+        if let Some(f) = d.packing.as_mut() {
+            let p = base.join(&*f);
+            if !p.is_file() {
+                return Err(CaseError {
+                    file: file.clone(),
+                    line: locate(&text, "dem.packing"),
+                    key: "dem.packing".into(),
+                    message: format!(
+                        "packing file {} not found (`brisance pack` writes it)",
+                        p.display()
+                    ),
+                });
+            }
+            *f = p.display().to_string();
         }
     }
     // a mesh file is input too: its errors (with its own file and line) stop the run here
@@ -183,6 +204,9 @@ fn fill_defaults(case: &mut Case) {
     }
     for sh in &mut case.shells {
         fill_material(&mut sh.material);
+    }
+    if let Some(d) = case.dem.as_mut() {
+        dem::fill_dem(d);
     }
     if case.output.history_interval == 0.0 {
         case.output.history_interval = case.run.end_time / 200.0;

@@ -2,6 +2,7 @@
 //! required; `case.resolved.toml` is this structure serialised after defaults are filled.
 
 pub use super::shell_schema::*;
+use super::Dem;
 use crate::geometry::{GasSide, Shape, Vec3};
 use crate::units::*;
 use serde::{Deserialize, Serialize};
@@ -22,6 +23,9 @@ pub struct Case {
     pub walls: Vec<Wall>,
     #[serde(default)]
     pub shells: Vec<Shell>,
+    /// The soil as discrete element spheres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dem: Option<Dem>,
     #[serde(default)]
     pub sensors: Vec<Sensor>,
     pub front: Option<Front>,

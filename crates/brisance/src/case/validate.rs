@@ -120,6 +120,9 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         )?;
         part_names.push(&sh.name);
     }
+    if let Some(dm) = &case.dem {
+        super::dem::validate_dem(dm, d)?;
+    }
     validate_sensors(case, &names, &part_names)?;
     validate_front(case)?;
     validate_output(case)

@@ -45,6 +45,8 @@ pub struct GasState {
     pub dropped_energy: f64,
     /// Energy the gas gave to shell parts by its impacts, J (their work on the gas, negated).
     pub work_on_shells: f64,
+    /// Energy the gas gave to DEM spheres by its impacts, J.
+    pub work_on_spheres: f64,
     pub collisions: u64,
     pub candidates: u64,
     /// Mean collision frequency of co-volume particles in the last step, 1/s.
@@ -215,6 +217,7 @@ impl GasPart {
         s.outflow_explosive_mass += total.outflow_explosive_mass;
         s.removed += total.removed;
         s.work_on_shells += total.work_on_shells;
+        s.work_on_spheres += total.work_on_spheres;
         total
     }
 

@@ -3,6 +3,7 @@
 //! the order of the pipeline: detonate, drift against every surface, inject, sort, collide.
 //! Output and checkpoints are the driver's (`crate::driver`), not this module's.
 
+pub mod dem;
 pub mod setup;
 pub mod shells;
 
@@ -10,6 +11,7 @@ use crate::couple::{CellLists, FacetPart, SphereSet, Surfaces};
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::{GasPart, GasState};
 use crate::geometry::Vec3;
+use dem::DemBody;
 use serde::{Deserialize, Serialize};
 pub use setup::Model;
 use shells::ShellBody;
@@ -30,6 +32,7 @@ pub struct Timing {
     pub sort: f64,
     pub collide: f64,
     pub shells: f64,
+    pub dem: f64,
     pub sense: f64,
     pub output: f64,
 }
@@ -41,16 +44,18 @@ impl Timing {
             + self.sort
             + self.collide
             + self.shells
+            + self.dem
             + self.sense
             + self.output
     }
-    pub fn phases(&self) -> [(&'static str, f64); 7] {
+    pub fn phases(&self) -> [(&'static str, f64); 8] {
         [
             ("detonate", self.detonate),
             ("drift+walls", self.drift),
             ("cell sort", self.sort),
             ("collisions", self.collide),
             ("shells", self.shells),
+            ("dem", self.dem),
             ("sensors+diagnostics", self.sense),
             ("output", self.output),
         ]
@@ -99,6 +104,8 @@ pub struct SimState {
     pub blast_over: bool,
     pub done: bool,
     pub shell_substeps: u64,
+    pub dem: Option<DemBody>,
+    pub dem_substeps: u64,
 }
 
 #[derive(Debug)]
@@ -150,6 +157,10 @@ pub struct Sim {
     pub done: bool,
     /// Shell sub-steps taken so far.
     pub shell_substeps: u64,
+    /// The soil, if the case has one.
+    pub dem: Option<DemBody>,
+    /// DEM sub-steps taken so far.
+    pub dem_substeps: u64,
     facets: FacetScratch,
     spheres: SphereScratch,
 }
@@ -168,6 +179,8 @@ impl Sim {
             sensor_impulse: vec![0.0; model.sensors.len()],
             gas: GasPart::new(gas),
             shells: init.shells,
+            dem: init.dem,
+            dem_substeps: 0,
             blast_over: false,
             done: false,
             shell_substeps: 0,
@@ -194,6 +207,8 @@ impl Sim {
             blast_over: self.blast_over,
             done: self.done,
             shell_substeps: self.shell_substeps,
+            dem: self.dem.clone(),
+            dem_substeps: self.dem_substeps,
         }
     }
 
@@ -209,6 +224,8 @@ impl Sim {
         self.blast_over = s.blast_over;
         self.done = s.done;
         self.shell_substeps = s.shell_substeps;
+        self.dem = s.dem;
+        self.dem_substeps = s.dem_substeps;
     }
 
     /// Whether the gas takes part in the step: not after the blast phase, and only while
@@ -234,11 +251,18 @@ impl Sim {
         self.model.case.run.end_time
     }
 
-    /// The step of the schedule: the gas step while the gas is active (the shells
-    /// sub-cycle inside it), the shells' own step after.
+    /// The DEM's stable step (infinite without spheres).
+    fn dem_dt(&self) -> f64 {
+        self.dem
+            .as_ref()
+            .map_or(f64::INFINITY, |d| d.part.stable_dt())
+    }
+
+    /// The step of the schedule: the gas step while the gas is active (the shells and the
+    /// DEM sub-cycle inside it), the shells' or the DEM's own step after.
     pub fn stable_dt(&self) -> f64 {
         if !self.gas_active() {
-            return self.shell_dt();
+            return self.shell_dt().min(self.dem_dt());
         }
         let g = self.gas.stable_dt(&self.model.grid, &self.model.case.run);
         let h = self.shell_dt();
@@ -297,20 +321,42 @@ impl Sim {
         // (the gas takes part or not for the whole step: the shells do not change that)
         let gas = self.gas_active();
         self.facets.parts.clear();
+        let mut shell_x0 = vec![];
         for b in &mut self.shells {
-            if gas {
-                let x0 = b.part.x.clone();
-                self.shell_substeps += b.advance(t0, dt, max_sub);
-                self.facets.parts.push(b.facets(x0, dt));
-            } else {
-                self.shell_substeps += b.advance(t0, dt, max_sub);
+            let x0 = (gas || self.dem.is_some()).then(|| b.part.x.clone());
+            self.shell_substeps += b.advance(t0, dt, max_sub);
+            if let Some(x0) = x0 {
+                if gas {
+                    self.facets.parts.push(b.facets(x0.clone(), dt));
+                }
+                shell_x0.push(x0);
             }
         }
         self.timing.shells += clock.elapsed().as_secs_f64();
+        // then the soil, against the shells' facets moving over the step
+        let mut sphere_x0 = vec![];
+        if let Some(d) = self.dem.as_mut() {
+            let clock = Instant::now();
+            if gas {
+                sphere_x0 = d.positions_by_id();
+            }
+            self.dem_substeps += d.advance(dt, &mut self.shells, &shell_x0);
+            if gas {
+                d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
+                dem::list_spheres(
+                    &self.model.grid,
+                    &self.spheres.set,
+                    dt,
+                    &mut self.spheres.lists,
+                );
+            }
+            self.timing.dem += clock.elapsed().as_secs_f64();
+        }
         if gas {
             self.gas_step(t0, t1)?;
         }
         if self.blast_over
+            && self.dem.is_none()
             && self.shells.iter().all(|b| {
                 b.kinetic_energy() <= self.model.case.run.ring_down_fraction * b.peak_kinetic
             })
@@ -378,6 +424,9 @@ impl Sim {
         let tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
         for (acc, d) in self.sensor_impulse.iter_mut().zip(&tally.sensor) {
             *acc += d;
+        }
+        if let Some(d) = self.dem.as_mut() {
+            d.take_gas_impulses(&tally.sphere_impulses);
         }
         for &(p, i, j) in &tally.node_impulses {
             let b = &mut self.shells[p as usize];
@@ -461,6 +510,31 @@ impl Sim {
             v.push(term("to_shells_J", g.work_on_shells, Role::Detail));
             v.push(term("dropped_J", g.dropped_energy, Role::Sink));
         }
+        if let Some(d) = &self.dem {
+            let e = d.part.energies();
+            v.push(term("to_spheres_J", g.work_on_spheres, Role::Detail));
+            v.push(term("dem_translational_J", e.translational, Role::Stored));
+            v.push(term("dem_rotational_J", e.rotational, Role::Stored));
+            v.push(term("dem_spring_J", e.spring, Role::Stored));
+            v.push(term(
+                "dem_gravity_potential_J",
+                e.gravity_potential,
+                Role::Stored,
+            ));
+            v.push(term("dem_damping_J", e.damping, Role::Sink));
+            v.push(term("dem_friction_J", e.friction, Role::Sink));
+            v.push(term("dem_rolling_J", e.rolling, Role::Sink));
+            v.push(term("dem_cohesion_J", e.cohesion, Role::Sink));
+            // what the velocity-Verlet kicks give beyond the forces' trapezoidal work, and
+            // what a change of tangential stiffness adds to the springs: not work of a force
+            v.push(term("dem_verlet_J", e.verlet, Role::Source));
+            v.push(term(
+                "dem_stiffness_change_J",
+                e.stiffness_change,
+                Role::Source,
+            ));
+            v.push(term("dem_on_surfaces_J", e.surface_work, Role::Detail));
+        }
         for b in &self.shells {
             let e = b.part.energies();
             let n = &b.name;
@@ -503,7 +577,8 @@ impl Sim {
         let initial = self
             .shells
             .iter()
-            .fold(self.gas.state.initial_energy, |a, b| a + b.initial_energy);
+            .fold(self.gas.state.initial_energy, |a, b| a + b.initial_energy)
+            + self.dem.as_ref().map_or(0.0, |d| d.initial_energy);
         let reference = initial + sum(Role::Source);
         if reference > 0.0 {
             (stored + sinks - reference) / reference
@@ -513,7 +588,7 @@ impl Sim {
     }
 
     pub fn ledger_tolerance(&self) -> f64 {
-        if self.shells.is_empty() {
+        if self.shells.is_empty() && self.dem.is_none() {
             LEDGER_TOLERANCE
         } else {
             COUPLED_LEDGER_TOLERANCE

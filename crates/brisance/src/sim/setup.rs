@@ -55,6 +55,7 @@ pub struct Initial {
     /// The first particle id not used by the seeding.
     pub next_id: u32,
     pub shells: Vec<super::shells::ShellBody>,
+    pub dem: Option<super::dem::DemBody>,
 }
 
 pub fn build(case: &Case) -> Result<(Model, Initial), String> {
@@ -76,6 +77,20 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             gas_side: w.gas_side,
         })
         .collect();
+    let shells = case
+        .shells
+        .iter()
+        .map(|s| {
+            super::shells::ShellBody::from_case(s, std::path::Path::new(""))
+                .map_err(|e| format!("shell `{}`: {e}", s.name))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    // the soil, from its packing: the air is seeded outside its spheres
+    let dem = match &case.dem {
+        Some(_) => Some(super::dem::DemBody::from_case(case, &shells)?),
+        None => None,
+    };
+    let spheres = dem.as_ref().map(|d| super::dem::SphereLookup::new(&d.part));
     let seed = case.run.seed;
     let mut species: Vec<Species> = vec![];
     let mut pending: Vec<Pending> = vec![];
@@ -183,6 +198,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
                 && in_gas(x)
                 && !charges.iter().any(|c| c.contains(x))
                 && !exclude.iter().any(|e| e.contains(x))
+                && !spheres.as_ref().is_some_and(|l| l.inside(x))
         };
         let (lo, hi) = clip_box(region.bounding_box(), d.min, d.max);
         let si = species.len() as u8;
@@ -244,15 +260,6 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         .iter()
         .map(|s| (s.name.clone(), s.mass, s.diameter))
         .collect();
-
-    let shells = case
-        .shells
-        .iter()
-        .map(|s| {
-            super::shells::ShellBody::from_case(s, std::path::Path::new(""))
-                .map_err(|e| format!("shell `{}`: {e}", s.name))
-        })
-        .collect::<Result<Vec<_>, String>>()?;
 
     let mut sensors = vec![];
     for s in &case.sensors {
@@ -344,6 +351,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             air_energy,
             next_id,
             shells,
+            dem,
         },
     ))
 }

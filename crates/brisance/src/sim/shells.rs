@@ -31,6 +31,8 @@ pub struct ShellBody {
     pub impulse_decay_time: f64,
     /// Impulse the gas has given the part so far, N s.
     pub impulse: Vec3,
+    /// Impulse the DEM spheres have given the part so far, N s.
+    pub dem_impulse: Vec3,
     /// Back pressure now (0 after the blast phase), Pa.
     pub back_pressure: f64,
     /// Prescribed pressure: value (Pa) and [time s, factor] curve. Plain numbers (not the
@@ -200,6 +202,7 @@ impl ShellBody {
             smooth_radius: s.smooth_radius,
             impulse_decay_time: s.impulse_decay_time,
             impulse: [0.0; 3],
+            dem_impulse: [0.0; 3],
             back_pressure: s.back_pressure,
             pressure: s.pressure.as_ref().map(|p| (p.value, p.curve.clone())),
             prescribed_work: 0.0,
@@ -220,6 +223,11 @@ impl ShellBody {
 
     pub fn stable_dt(&self) -> f64 {
         self.part.stable_dt()
+    }
+
+    /// The impulse of the gas and the spheres on the part, along its normal (magnitude), N s.
+    pub fn normal_impulse(&self) -> f64 {
+        dot(add(self.impulse, self.dem_impulse), self.normal).abs()
     }
 
     /// Displacement of the reference node along the part's normal, m.

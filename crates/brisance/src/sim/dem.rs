@@ -1,0 +1,321 @@
+//! The soil part in the schedule: each gas step, after the shells have advanced, the DEM
+//! advances over the step in sub-steps of its own stable size, loaded by the gas impulses of
+//! the previous gas step (a constant force over the step) and touching the shells' facets as
+//! they move from where they were to where they now are; the reactions of the spheres on a
+//! shell's nodes wait for the shell's next step, as the gas impulses do. The gas then drifts
+//! against the spheres moving from where they were to where they are.
+
+use crate::case::{soil_laws, Case, Dem};
+use crate::couple::{CellLists, SphereSet};
+use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
+use crate::geometry::{add, scale, sub, Vec3};
+use crate::grid::Grid;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::f64::consts::PI;
+use std::path::Path;
+
+use super::shells::ShellBody;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DemBody {
+    pub part: DemPart,
+    /// Per shell part: the index of its facets among the part's walls.
+    pub plate_walls: Vec<u32>,
+    /// Impulse the gas has given the spheres so far, N s.
+    pub gas_impulse: Vec3,
+    /// Sphere density after the scaling to the soil mass, kg/m^3.
+    pub sphere_density: f64,
+    /// Energy the spheres held at the start (gravity potential, motion, springs), J.
+    pub initial_energy: f64,
+}
+
+/// Header of a packing file: one sphere a line, centre and radius in metres.
+pub const PACKING_HEADER: &str = "x_m,y_m,z_m,radius_m";
+
+/// Read a packing file written by `write_packing`: (centre, radius) of each sphere.
+pub fn read_packing(path: &Path) -> Result<Vec<(Vec3, f64)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = vec![];
+    for (n, line) in text.lines().enumerate() {
+        if n == 0 {
+            if line.trim() != PACKING_HEADER {
+                return Err(format!(
+                    "{}:1: not a packing file (first line `{PACKING_HEADER}` expected)",
+                    path.display()
+                ));
+            }
+            continue;
+        }
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}:{}: {e}", path.display(), n + 1))?;
+        if v.len() != 4 || !v.iter().all(|x| x.is_finite()) || v[3] <= 0.0 {
+            return Err(format!(
+                "{}:{}: expected x, y, z and a radius > 0, found `{line}`",
+                path.display(),
+                n + 1
+            ));
+        }
+        out.push(([v[0], v[1], v[2]], v[3]));
+    }
+    Ok(out)
+}
+
+/// Write the spheres of a part, in id order, with every digit of their positions.
+pub fn write_packing(path: &Path, part: &DemPart) -> Result<(), String> {
+    let mut order: Vec<usize> = (0..part.len()).collect();
+    order.sort_unstable_by_key(|&i| part.id[i]);
+    let mut s = String::with_capacity(80 * part.len() + 32);
+    s.push_str(PACKING_HEADER);
+    s.push('\n');
+    for i in order {
+        let x = part.x[i];
+        s.push_str(&format!(
+            "{:e},{:e},{:e},{:e}\n",
+            x[0], x[1], x[2], part.radius[i]
+        ));
+    }
+    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Volume of the soil: its box less the charges' volume inside it (the cavity).
+pub fn soil_volume(case: &Case, d: &Dem) -> f64 {
+    let s = &d.soil;
+    let box_volume: f64 = (0..3).map(|k| s.max[k] - s.min[k]).product();
+    let cavity: f64 = case
+        .charges
+        .iter()
+        .filter(|c| {
+            let x = c.geometry.center();
+            (0..3).all(|k| x[k] > s.min[k] && x[k] < s.max[k])
+        })
+        .map(|c| c.geometry.volume())
+        .sum();
+    box_volume - cavity
+}
+
+impl DemBody {
+    /// An empty soil part with the case's material, laws, gravity and walls (the sand box
+    /// and one mesh per shell part), and a given sphere density.
+    pub fn empty(
+        case: &Case,
+        shells: &[ShellBody],
+        sphere_density: f64,
+    ) -> Result<DemBody, String> {
+        let d = case.dem.as_ref().ok_or("the case has no [dem] table")?;
+        let laws = soil_laws(d).map_err(|(k, m)| format!("{k}: {m}"))?;
+        let material = SphereMaterial {
+            density: sphere_density,
+            youngs_modulus: d.youngs_modulus.unwrap_or(70e9),
+            poisson_ratio: d.poisson_ratio.unwrap_or(0.2),
+        };
+        let mut part = DemPart::new(material, laws.contact, d.gravity)?;
+        if d.box_walls {
+            part.add_wall(Wall::rigid(
+                "soil_box",
+                WallShape::Box(BoxWall {
+                    min: d.soil.min,
+                    max: d.soil.max,
+                    faces: [true, true, true, true, true, false],
+                }),
+                laws.box_contact,
+            ))?;
+        }
+        let mut plate_walls = vec![];
+        for b in shells {
+            let n = b.part.x.len();
+            let mesh = TriangleMesh {
+                x: b.part.x.clone(),
+                v: vec![[0.0; 3]; n],
+                tris: b.tris.clone(),
+                inverse_mass: inverse_masses(b),
+                half_thickness: 0.5 * b.part.mesh.thickness.iter().cloned().fold(0.0, f64::max),
+                impulse: vec![[0.0; 3]; n],
+            };
+            let mut w = Wall::rigid(&b.name, WallShape::Mesh(mesh), laws.plate_contact.clone());
+            let (crate::shell::Material::Elastic {
+                youngs_modulus,
+                poisson_ratio,
+                ..
+            }
+            | crate::shell::Material::ModifiedJohnsonCook {
+                youngs_modulus,
+                poisson_ratio,
+                ..
+            }) = b.part.material;
+            w.youngs_modulus = youngs_modulus;
+            w.poisson_ratio = poisson_ratio;
+            plate_walls.push(part.add_wall(w)?);
+        }
+        Ok(DemBody {
+            part,
+            plate_walls,
+            gas_impulse: [0.0; 3],
+            sphere_density,
+            initial_energy: 0.0,
+        })
+    }
+
+    /// The case's soil from its packing file, the sphere density scaled so that the
+    /// spheres' mass is the bulk density times the soil volume.
+    pub fn from_case(case: &Case, shells: &[ShellBody]) -> Result<DemBody, String> {
+        let d = case.dem.as_ref().ok_or("the case has no [dem] table")?;
+        let file = d
+            .packing
+            .as_ref()
+            .ok_or("dem.packing: missing: `brisance pack CASE` writes a packing to load")?;
+        let spheres = read_packing(Path::new(file))?;
+        if spheres.is_empty() {
+            return Err(format!("dem.packing: {file} holds no sphere"));
+        }
+        let sphere_volume: f64 = spheres.iter().map(|s| 4.0 / 3.0 * PI * s.1.powi(3)).sum();
+        let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
+        let mut body = DemBody::empty(case, shells, density)?;
+        for (x, r) in spheres {
+            body.part.add_sphere(x, [0.0; 3], r);
+        }
+        body.set_initial_energy();
+        Ok(body)
+    }
+
+    /// Take the energy the spheres hold now as their initial energy (for the ledger).
+    pub fn set_initial_energy(&mut self) {
+        self.part.refresh_forces();
+        let e = self.part.energies();
+        self.initial_energy = e.translational + e.rotational + e.spring + e.gravity_potential;
+    }
+
+    /// Positions indexed by sphere id (ids are dense from 0), to follow the spheres across
+    /// the re-sorts of an advance.
+    pub fn positions_by_id(&self) -> Vec<Vec3> {
+        let p = &self.part;
+        let mut out = vec![[0.0; 3]; p.next_id as usize];
+        for i in 0..p.len() {
+            out[p.id[i] as usize] = p.x[i];
+        }
+        out
+    }
+
+    /// Advance over a gas step of length `dt`, the shells' facets moving linearly from
+    /// `shell_x0` (their nodes at the start) to where the shells now are; the spheres'
+    /// reactions on each shell's nodes go to its pending impulses, and are added to
+    /// `dem_impulse` of the shell. Returns the sub-steps taken.
+    pub fn advance(&mut self, dt: f64, shells: &mut [ShellBody], shell_x0: &[Vec<Vec3>]) -> u64 {
+        for (s, b) in shells.iter().enumerate() {
+            let w = self.plate_walls[s] as usize;
+            let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
+            let x0 = &shell_x0[s];
+            for (i, x1) in b.part.x.iter().enumerate() {
+                m.x[i] = x0[i];
+                m.v[i] = scale(sub(*x1, x0[i]), 1.0 / dt);
+            }
+        }
+        let max_sub = self.part.stable_dt();
+        let n = self.part.advance(dt, max_sub);
+        for (s, b) in shells.iter_mut().enumerate() {
+            let w = self.plate_walls[s] as usize;
+            let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
+            for (i, j) in m.impulse.iter_mut().enumerate() {
+                let q = &mut b.pending_impulse[i];
+                *q = add(*q, *j);
+                b.dem_impulse = add(b.dem_impulse, *j);
+                *j = [0.0; 3];
+            }
+            // the mesh ends where the shell is (not where its velocity took it, to round-off)
+            m.x.clone_from(&b.part.x);
+        }
+        n
+    }
+
+    /// The spheres as the gas sees them over a step of length `dt` that moved them from
+    /// `x0_by_id` to where they are; their contact radius against a gas particle is their
+    /// radius.
+    pub fn sphere_set(&self, x0_by_id: &[Vec3], dt: f64, out: &mut SphereSet) {
+        let p = &self.part;
+        out.x0.clear();
+        out.vel.clear();
+        out.radius.clear();
+        out.inv_mass.clear();
+        for i in 0..p.len() {
+            let x0 = x0_by_id[p.id[i] as usize];
+            out.x0.push(x0);
+            out.vel.push(scale(sub(p.x[i], x0), 1.0 / dt));
+            out.radius.push(p.radius[i]);
+            out.inv_mass.push(1.0 / p.mass[i]);
+        }
+    }
+
+    /// Give the spheres the gas impulses of a drift: (index in the sphere set, impulse).
+    pub fn take_gas_impulses(&mut self, impulses: &[(u32, Vec3)]) {
+        for &(i, j) in impulses {
+            self.part.add_impulse(i as usize, j);
+            self.gas_impulse = add(self.gas_impulse, j);
+        }
+    }
+}
+
+fn inverse_masses(b: &ShellBody) -> Vec<f64> {
+    b.part
+        .mass
+        .iter()
+        .zip(&b.part.fixed)
+        .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
+        .collect()
+}
+
+/// The spheres listed by the cells of `grid` they sweep over a step.
+pub fn list_spheres(grid: &Grid, set: &SphereSet, dt: f64, lists: &mut CellLists) {
+    lists.build(
+        grid,
+        (0..set.len()).map(|i| set.swept_box(i, dt)),
+        &|_, _, _| true,
+    );
+}
+
+/// Whether points lie inside any sphere of a packing, by a hash of cells of the largest
+/// diameter (for seeding the air outside the spheres).
+pub struct SphereLookup {
+    cell: f64,
+    cells: HashMap<[i64; 3], Vec<(Vec3, f64)>>,
+}
+
+impl SphereLookup {
+    pub fn new(part: &DemPart) -> SphereLookup {
+        let r_max = part.radius.iter().cloned().fold(0.0, f64::max);
+        let cell = (2.0 * r_max).max(f64::MIN_POSITIVE);
+        let mut cells: HashMap<[i64; 3], Vec<(Vec3, f64)>> = HashMap::new();
+        for i in 0..part.len() {
+            let x = part.x[i];
+            cells
+                .entry(x.map(|c| (c / cell).floor() as i64))
+                .or_default()
+                .push((x, part.radius[i]));
+        }
+        SphereLookup { cell, cells }
+    }
+
+    pub fn inside(&self, x: Vec3) -> bool {
+        let c = x.map(|v| (v / self.cell).floor() as i64);
+        for i in -1..=1 {
+            for j in -1..=1 {
+                for k in -1..=1 {
+                    if let Some(list) = self.cells.get(&[c[0] + i, c[1] + j, c[2] + k]) {
+                        for (s, r) in list {
+                            let d = sub(x, *s);
+                            if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < r * r {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
