@@ -72,6 +72,18 @@ enum Command {
         #[arg(long)]
         resolution: Option<f64>,
     },
+    /// Fill a case's soil box with spheres (gravity deposition, cut at the surface,
+    /// settling) and write the packing its runs load (`dem.packing`).
+    Pack {
+        case: PathBuf,
+        /// The packing file to write (default: the case's `dem.packing`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Version, presets with their sources, and the machine's thread count.
     Info,
     /// Benchmarks (`brisance bench gas`).
@@ -262,6 +274,72 @@ where
                 output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
             );
             println!("# {}: valid", case.display());
+            Ok(())
+        }
+        Command::Pack {
+            case,
+            out,
+            threads: n,
+            set,
+        } => {
+            let text = std::fs::read_to_string(&case)
+                .with_context(|| format!("cannot read {}", case.display()))?;
+            let ov = Overrides {
+                set,
+                resolution: None,
+            };
+            let c = match brisance::load_str(&text, &case.display().to_string(), &ov) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    std::process::exit(2);
+                }
+            };
+            let Some(d) = c.dem.as_ref() else {
+                eprintln!(
+                    "error: {}: the case has no [dem] table to pack",
+                    case.display()
+                );
+                std::process::exit(2);
+            };
+            let base = case.parent().unwrap_or(std::path::Path::new(""));
+            let out = match (out, &d.packing) {
+                (Some(o), _) => o,
+                (None, Some(p)) => base.join(p),
+                (None, None) => {
+                    eprintln!(
+                        "error: {}: give --out FILE or dem.packing for the packing to write",
+                        case.display()
+                    );
+                    std::process::exit(2);
+                }
+            };
+            let pool = threads(n)?;
+            let clock = std::time::Instant::now();
+            let mut last = std::time::Instant::now();
+            let (body, report) = pool
+                .install(|| {
+                    brisance::sim::packing::pack(&c, &mut |phase, t, ke| {
+                        if last.elapsed().as_secs_f64() > 5.0 {
+                            eprintln!("  {phase}: t = {t:.3} s, kinetic energy {ke:.3e} J");
+                            last = std::time::Instant::now();
+                        }
+                    })
+                })
+                .map_err(|e| anyhow!("{e}"))?;
+            brisance::sim::dem::write_packing(&out, &body.part).map_err(|e| anyhow!(e))?;
+            println!(
+                "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
+                report.spheres,
+                out.display(),
+                report.packing_fraction,
+                report.sphere_density,
+                report.deposition_time,
+                report.settling_time,
+                report.steps,
+                clock.elapsed().as_secs_f64(),
+                pool.current_num_threads()
+            );
             Ok(())
         }
         Command::Info => {

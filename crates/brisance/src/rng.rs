@@ -15,6 +15,7 @@ pub enum Stream {
     Detonation = 3,
     Collisions = 4,
     Injection = 5,
+    Packing = 6,
 }
 
 #[inline]

@@ -24,26 +24,33 @@ fn packing(name: &str, spheres: &[([f64; 3], f64)]) -> PathBuf {
     f
 }
 
-/// One free sphere (R = 5 mm, mass 100 gas particles) in air at rest in a closed box, no
-/// gravity, for 2 ms. The gas rebounds off it elastically, so kinetic theory gives:
-/// - equipartition: the sphere's mean translational energy tends to 3/2 kT, with kT the
-///   gas particles' m <c^2> / 3; averaged over the last 1.5 ms (about 170 relaxation
-///   times, so a sampling error near 5%), within 20%;
+/// Eight free spheres (R = 5 mm, each of the mass of 100 gas particles, 50 mm apart) in air
+/// at rest in a closed box, no gravity, for 2 ms. The gas rebounds off them elastically, so
+/// kinetic theory gives:
+/// - equipartition: a sphere's mean translational energy tends to 3/2 kT, with kT the gas
+///   particles' m <c^2> / 3. Averaged over the spheres and the last 1.5 ms (about 70
+///   relaxation times each, so a sampling error near 4%), within 12%. The gas impulses reach
+///   a sphere one gas step late, which heats it by about dt / tau (here 3%; measured on one
+///   sphere: +6% at M = 100 m, +20% at M = 25 m, where dt / tau = 0.13);
 /// - Brownian motion, no drift: with Epstein's drag for specular reflection,
 ///   gamma = 4 pi / 3 R^2 rho c_mean, the diffusion coefficient is D = kT / gamma and the
-///   displacement after T has rms sqrt(6 D T); the sphere must stay within 4 of those.
+///   displacement after T has rms sqrt(6 D T); the mean square displacement of the eight
+///   must lie within a factor 3 of 6 D T.
 #[test]
-fn free_sphere_in_gas_at_rest_takes_the_gas_temperature_and_does_not_drift() {
+fn free_spheres_in_gas_at_rest_take_the_gas_temperature_and_do_not_drift() {
     let r = 5e-3;
-    let c = [0.05, 0.05, 0.05];
-    let file = packing("free", &[(c, r)]);
-    let n_gas = 200000.0;
+    let starts: Vec<[f64; 3]> = (0..8)
+        .map(|k| [k & 1, (k >> 1) & 1, (k >> 2) & 1].map(|b| 0.025 + 0.05 * b as f64))
+        .collect();
+    let spheres: Vec<([f64; 3], f64)> = starts.iter().map(|&c| (c, r)).collect();
+    let file = packing("free", &spheres);
+    let n_gas = 100000.0;
     let rho = 1.275;
     let volume: f64 = 1e-3;
     let m_gas = rho * volume / n_gas;
     let big_m = 100.0 * m_gas;
-    // the sphere's mass is the bulk density times the soil box's volume (the whole box)
-    let bulk = big_m / volume;
+    // the spheres' mass is the bulk density times the soil box's volume (the whole box)
+    let bulk = 8.0 * big_m / volume;
     let text = format!(
         r#"
 [run]
@@ -64,7 +71,7 @@ bulk_density = {bulk}
 box_walls = false
 gravity = [0, 0, 0]
 [output]
-history_interval = "10 us"
+history_interval = "5 us"
 vtk = false
 "#,
         file.display()
@@ -72,28 +79,56 @@ vtk = false
     let d = run(&text);
     let dem = d.sim.dem.as_ref().unwrap();
     let m = dem.part.mass[0];
-    assert!((m / big_m - 1.0).abs() < 1e-9, "sphere mass {m} against {big_m}");
+    assert!(
+        (m / big_m - 1.0).abs() < 1e-9,
+        "sphere mass {m} against {big_m}"
+    );
     let p0 = d.sim.model.derived.air_pressure;
     let kt = p0 / (n_gas / volume);
     let cols = &d.hist.energy_columns;
-    let k = cols.iter().position(|c| c == "dem_translational_J").unwrap();
-    let rows: Vec<&Vec<f64>> = d.hist.energy_rows.iter().filter(|r| r[0] >= 0.5e-3).collect();
-    let mean_ke = rows.iter().map(|r| r[k + 1]).sum::<f64>() / rows.len() as f64;
+    let k = cols
+        .iter()
+        .position(|c| c == "dem_translational_J")
+        .unwrap();
+    let rows: Vec<&Vec<f64>> = d
+        .hist
+        .energy_rows
+        .iter()
+        .filter(|r| r[0] >= 0.5e-3)
+        .collect();
+    let mean_ke = rows.iter().map(|r| r[k + 1]).sum::<f64>() / rows.len() as f64 / 8.0;
     let c_mean = (8.0 * kt / (std::f64::consts::PI * m_gas)).sqrt();
     let gamma = 4.0 * std::f64::consts::PI / 3.0 * r * r * rho * c_mean;
     let diffusion = kt / gamma;
-    let x = dem.part.x[0];
-    let dx = ((x[0] - c[0]).powi(2) + (x[1] - c[1]).powi(2) + (x[2] - c[2]).powi(2)).sqrt();
-    let rms = (6.0 * diffusion * d.sim.t).sqrt();
+    let msd = (0..8)
+        .map(|i| {
+            let x = dem.part.x[i];
+            let c = starts[dem.part.id[i] as usize];
+            (0..3).map(|a| (x[a] - c[a]).powi(2)).sum::<f64>()
+        })
+        .sum::<f64>()
+        / 8.0;
+    let expected = 6.0 * diffusion * d.sim.t;
     println!(
-        "free sphere: mean translational energy {mean_ke:.4e} J against 3/2 kT = {:.4e} J; displacement {dx:.3e} m against rms {rms:.3e} m (relaxation time {:.2e} s); gas impulse {:?}",
+        "free spheres: mean translational energy {mean_ke:.4e} J against 3/2 kT = {:.4e} J ({:+.1}%); mean square displacement {msd:.3e} m^2 against 6 D T = {expected:.3e} m^2 (relaxation time {:.2e} s, step {:.2e} s)",
         1.5 * kt,
+        100.0 * (mean_ke / (1.5 * kt) - 1.0),
         m / gamma,
-        dem.gas_impulse
+        d.sim.t / d.sim.step as f64
     );
-    assert!((mean_ke / (1.5 * kt) - 1.0).abs() < 0.2, "mean energy {mean_ke}");
-    assert!(dx < 4.0 * rms, "displacement {dx} m");
-    assert!(d.hist.max_ledger_residual < 1e-3, "ledger {}", d.hist.max_ledger_residual);
+    assert!(
+        (mean_ke / (1.5 * kt) - 1.0).abs() < 0.12,
+        "mean energy {mean_ke}"
+    );
+    assert!(
+        msd < 3.0 * expected && msd > expected / 3.0,
+        "mean square displacement {msd}"
+    );
+    assert!(
+        d.hist.max_ledger_residual < 1e-3,
+        "ledger {}",
+        d.hist.max_ledger_residual
+    );
 }
 
 /// A 5 mm sphere of 10 g falls (gravity 100 g, to keep the run short) from 5 mm onto a free
@@ -143,7 +178,13 @@ vtk = false
     let t = d.sim.t;
     let m = dem.part.mass[0];
     assert!((m / big_m - 1.0).abs() < 1e-9, "sphere mass {m}");
-    let plate_p: f64 = b.part.v.iter().zip(&b.part.mass).map(|(v, m)| v[2] * m).sum();
+    let plate_p: f64 = b
+        .part
+        .v
+        .iter()
+        .zip(&b.part.mass)
+        .map(|(v, m)| v[2] * m)
+        .sum();
     let held: f64 = b.pending_impulse.iter().map(|j| j[2]).sum();
     let j = b.dem_impulse[2];
     let sphere_p = m * dem.part.v[0][2];
@@ -155,6 +196,12 @@ vtk = false
         dem.part.x[0][2]
     );
     assert!(j < -m * v_impact && j > -2.0 * m * v_impact, "impulse {j}");
-    assert!(((plate_p + held) - j).abs() < 1e-9 * j.abs(), "plate {plate_p} + {held} against {j}");
-    assert!((sphere_p - (-m * g * t - j)).abs() < 1e-9 * j.abs(), "sphere {sphere_p}");
+    assert!(
+        ((plate_p + held) - j).abs() < 1e-9 * j.abs(),
+        "plate {plate_p} + {held} against {j}"
+    );
+    assert!(
+        (sphere_p - (-m * g * t - j)).abs() < 1e-9 * j.abs(),
+        "sphere {sphere_p}"
+    );
 }

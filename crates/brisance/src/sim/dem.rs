@@ -5,7 +5,7 @@
 //! shell's nodes wait for the shell's next step, as the gas impulses do. The gas then drifts
 //! against the spheres moving from where they were to where they are.
 
-use crate::case::{soil_laws, Case, Dem};
+use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereSet};
 use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, scale, sub, Vec3};
@@ -116,13 +116,58 @@ impl DemBody {
             poisson_ratio: d.poisson_ratio.unwrap_or(0.2),
         };
         let mut part = DemPart::new(material, laws.contact, d.gravity)?;
+        let dom = &case.domain;
+        // every reflecting face of the domain that the sand box does not cover is a mirror
+        // for the spheres too: a frictionless plane
+        for f in 0..6 {
+            let k = f / 2;
+            let covered = d.box_walls
+                && f != 5
+                && if f % 2 == 0 {
+                    d.soil.min[k] == dom.min[k]
+                } else {
+                    d.soil.max[k] == dom.max[k]
+                };
+            if dom.faces.get(f).reflects() && !covered {
+                let mut normal = [0.0; 3];
+                normal[k] = if f % 2 == 0 { 1.0 } else { -1.0 };
+                part.add_wall(Wall::plane(
+                    &format!("domain_{}", crate::case::FACE_NAMES[f]),
+                    if f % 2 == 0 { dom.min } else { dom.max },
+                    normal,
+                    frictionless(&laws.box_contact),
+                ))?;
+            }
+        }
         if d.box_walls {
+            // a box face on a symmetry face of the domain is a mirror: a frictionless
+            // plane there instead of the box's frictional face
+            let mut faces = [true, true, true, true, true, false];
+            for (f, open) in faces.iter_mut().enumerate() {
+                let k = f / 2;
+                let (at, bound) = if f % 2 == 0 {
+                    (d.soil.min[k], dom.min[k])
+                } else {
+                    (d.soil.max[k], dom.max[k])
+                };
+                if *open && at == bound && dom.faces.get(f) == FaceCondition::Symmetry {
+                    *open = false;
+                    let mut normal = [0.0; 3];
+                    normal[k] = if f % 2 == 0 { 1.0 } else { -1.0 };
+                    part.add_wall(Wall::plane(
+                        &format!("symmetry_{}", crate::case::FACE_NAMES[f]),
+                        if f % 2 == 0 { d.soil.min } else { d.soil.max },
+                        normal,
+                        frictionless(&laws.box_contact),
+                    ))?;
+                }
+            }
             part.add_wall(Wall::rigid(
                 "soil_box",
                 WallShape::Box(BoxWall {
                     min: d.soil.min,
                     max: d.soil.max,
-                    faces: [true, true, true, true, true, false],
+                    faces,
                 }),
                 laws.box_contact,
             ))?;
@@ -260,6 +305,17 @@ impl DemBody {
     }
 }
 
+/// The law without friction or rolling resistance (a mirror plane).
+fn frictionless(c: &crate::dem::ContactModel) -> crate::dem::ContactModel {
+    let mut t = c.keywords();
+    t.insert("tangential".into(), "none".into());
+    for k in ["sheark", "frics", "fricd", "dc", "fricr"] {
+        t.remove(k);
+    }
+    t.insert("rolling".into(), "none".into());
+    crate::dem::ContactModel::from_keywords(&t).unwrap_or_else(|_| c.clone())
+}
+
 fn inverse_masses(b: &ShellBody) -> Vec<f64> {
     b.part
         .mass
@@ -269,13 +325,14 @@ fn inverse_masses(b: &ShellBody) -> Vec<f64> {
         .collect()
 }
 
-/// The spheres listed by the cells of `grid` they sweep over a step.
+/// The spheres listed by the cells of `grid` they sweep over a step (a sphere outside the
+/// grid, thrown out of the domain, is listed nowhere: the gas no longer sees it).
 pub fn list_spheres(grid: &Grid, set: &SphereSet, dt: f64, lists: &mut CellLists) {
-    lists.build(
-        grid,
-        (0..set.len()).map(|i| set.swept_box(i, dt)),
-        &|_, _, _| true,
-    );
+    let boxes: Vec<(Vec3, Vec3)> = (0..set.len()).map(|i| set.swept_box(i, dt)).collect();
+    lists.build(grid, boxes.iter().copied(), &|i, lo, hi| {
+        let (a, b) = boxes[i as usize];
+        (0..3).all(|k| a[k] <= hi[k] && b[k] >= lo[k])
+    });
 }
 
 /// Whether points lie inside any sphere of a packing, by a hash of cells of the largest

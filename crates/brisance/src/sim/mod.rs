@@ -4,6 +4,7 @@
 //! Output and checkpoints are the driver's (`crate::driver`), not this module's.
 
 pub mod dem;
+pub mod packing;
 pub mod setup;
 pub mod shells;
 

@@ -1,0 +1,259 @@
+//! `brisance pack`: fill the soil box of a case with spheres by gravity deposition, cut the
+//! packing flat at the sand surface, settle it again, and write it for later runs
+//! (docs/dem-model.md, "Packing"). Users settle a sand box once and blast it many times.
+//!
+//! The spheres start on a jittered cubic lattice over the box, extended upwards as far as
+//! their number needs, their radii drawn uniformly within the case's spread; the charges
+//! are rigid triangulated obstacles meanwhile, so their cavity stays open. Deposition runs
+//! with the low `packing_friction` (to reach a dense packing), the final settling with the
+//! case's own laws.
+
+use super::dem::DemBody;
+use crate::case::{Case, Dem};
+use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
+use crate::geometry::{add, cross, normalized, scale, Shape, Vec3};
+use crate::rng::{stream, Stream};
+use rand::Rng;
+use std::f64::consts::PI;
+
+/// Packing fraction the lattice count aims at once settled (the sand's typical 0.58-0.62).
+pub const TARGET_PACKING_FRACTION: f64 = 0.60;
+
+/// What the packing reached.
+#[derive(Debug, Clone)]
+pub struct PackingReport {
+    pub spheres: usize,
+    /// Sphere volume inside the soil box over the soil volume (the box less the cavity).
+    pub packing_fraction: f64,
+    /// The sphere density that gives the case's bulk density, kg/m^3.
+    pub sphere_density: f64,
+    pub deposition_time: f64,
+    pub settling_time: f64,
+    pub steps: u64,
+}
+
+/// Points and triangles of a closed surface approximating `shape` (sphere or cylinder).
+pub fn surface_mesh(shape: &Shape, segments: usize) -> Option<(Vec<Vec3>, Vec<[u32; 3]>)> {
+    let n = segments.max(8);
+    match *shape {
+        Shape::Cylinder {
+            center,
+            axis,
+            radius,
+            length,
+        } => {
+            let a = normalized(axis);
+            let t = if a[0].abs() < 0.9 {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
+            let u = normalized(cross(a, t));
+            let v = cross(a, u);
+            let mut x = vec![];
+            for end in [-0.5, 0.5] {
+                let c = add(center, scale(a, end * length));
+                x.push(c);
+                for k in 0..n {
+                    let phi = 2.0 * PI * k as f64 / n as f64;
+                    x.push(add(
+                        c,
+                        add(scale(u, radius * phi.cos()), scale(v, radius * phi.sin())),
+                    ));
+                }
+            }
+            let ring = |e: usize, k: usize| (e * (n + 1) + 1 + k % n) as u32;
+            let mut tris = vec![];
+            for k in 0..n {
+                tris.push([0, ring(0, k + 1), ring(0, k)]);
+                tris.push([(n + 1) as u32, ring(1, k), ring(1, k + 1)]);
+                tris.push([ring(0, k), ring(0, k + 1), ring(1, k + 1)]);
+                tris.push([ring(0, k), ring(1, k + 1), ring(1, k)]);
+            }
+            Some((x, tris))
+        }
+        Shape::Sphere { center, radius } => {
+            let rings = n / 2;
+            let mut x = vec![add(center, [0.0, 0.0, -radius])];
+            for i in 1..rings {
+                let th = PI * i as f64 / rings as f64 - 0.5 * PI;
+                for k in 0..n {
+                    let phi = 2.0 * PI * k as f64 / n as f64;
+                    x.push(add(
+                        center,
+                        scale(
+                            [th.cos() * phi.cos(), th.cos() * phi.sin(), th.sin()],
+                            radius,
+                        ),
+                    ));
+                }
+            }
+            x.push(add(center, [0.0, 0.0, radius]));
+            let at = |i: usize, k: usize| (1 + (i - 1) * n + k % n) as u32;
+            let top = (x.len() - 1) as u32;
+            let mut tris = vec![];
+            for k in 0..n {
+                tris.push([0, at(1, k + 1), at(1, k)]);
+                tris.push([top, at(rings - 1, k), at(rings - 1, k + 1)]);
+                for i in 1..rings - 1 {
+                    tris.push([at(i, k), at(i, k + 1), at(i + 1, k + 1)]);
+                    tris.push([at(i, k), at(i + 1, k + 1), at(i + 1, k)]);
+                }
+            }
+            Some((x, tris))
+        }
+        _ => None,
+    }
+}
+
+fn with_friction(c: &ContactModel, mu: f64) -> ContactModel {
+    let mut t = c.keywords();
+    if t.contains_key("frics") {
+        t.insert("frics".into(), mu.into());
+        t.insert("fricd".into(), mu.into());
+    }
+    ContactModel::from_keywords(&t).unwrap_or_else(|_| c.clone())
+}
+
+/// Pack the case's soil. `progress` gets (phase, simulated time, kinetic energy).
+pub fn pack(
+    case: &Case,
+    progress: &mut dyn FnMut(&str, f64, f64),
+) -> Result<(DemBody, PackingReport), String> {
+    let d: &Dem = case.dem.as_ref().ok_or("the case has no [dem] table")?;
+    let soil = &d.soil;
+    let volume = super::dem::soil_volume(case, d);
+    let (r, s) = (d.radius, d.radius_spread);
+    let mean_r3 = r.powi(3) * (1.0 + s * s); // mean of R^3 for R uniform in r (1 +- s)
+    let count = (TARGET_PACKING_FRACTION * volume / (4.0 / 3.0 * PI * mean_r3)).round() as usize;
+    // the spheres' own density first: the scaled one is set once the packing is known
+    let grain = d.bulk_density.unwrap_or(1620.0) / TARGET_PACKING_FRACTION;
+    let mut body = DemBody::empty(case, &[], grain)?;
+    // deposition: low friction between spheres, charges as obstacles, side walls raised
+    let sphere_law = body.part.contact.clone();
+    body.part.contact = with_friction(&sphere_law, d.packing_friction);
+    let a = 2.0 * r * (1.0 + s) * 1.02;
+    let nx = ((soil.max[0] - soil.min[0]) / a).floor().max(1.0) as usize;
+    let ny = ((soil.max[1] - soil.min[1]) / a).floor().max(1.0) as usize;
+    let layers = count.div_ceil(nx * ny) + 1;
+    let top = soil.min[2] + (layers as f64 + 1.0) * a;
+    for w in &mut body.part.walls {
+        if let WallShape::Box(b) = &mut w.shape {
+            b.max[2] = b.max[2].max(top);
+        }
+    }
+    let obstacle_law = with_friction(&body.part.contact, d.packing_friction);
+    for (i, c) in case.charges.iter().enumerate() {
+        if let Some((x, tris)) = surface_mesh(&c.geometry, 48) {
+            body.part.add_wall(Wall::rigid(
+                &format!("cavity{i}"),
+                WallShape::Mesh(TriangleMesh::rigid(x, tris)),
+                obstacle_law.clone(),
+            ))?;
+        }
+    }
+    let margin = r * (1.0 + s);
+    let mut placed = 0;
+    'fill: for layer in 0..layers * 3 {
+        for j in 0..ny {
+            for i in 0..nx {
+                if placed == count {
+                    break 'fill;
+                }
+                let k = (layer * ny + j) * nx + i;
+                let mut rng = stream(case.run.seed, Stream::Packing, k as u64, 0);
+                let jit = 0.01 * a;
+                let x = [
+                    soil.min[0] + (i as f64 + 0.5) * a + rng.gen_range(-jit..jit),
+                    soil.min[1] + (j as f64 + 0.5) * a + rng.gen_range(-jit..jit),
+                    soil.min[2] + (layer as f64 + 0.5) * a,
+                ];
+                // not in or touching a charge
+                if case.charges.iter().any(|c| {
+                    let g = &c.geometry;
+                    g.contains(x)
+                        || (0..6).any(|q| {
+                            let mut p = x;
+                            p[q / 2] += if q % 2 == 0 { margin } else { -margin };
+                            g.contains(p)
+                        })
+                }) {
+                    continue;
+                }
+                let radius = r * (1.0 + rng.gen_range(-s..=s));
+                body.part.add_sphere(x, [0.0; 3], radius);
+                placed += 1;
+            }
+        }
+    }
+    // settle until the spheres are at rest: kinetic energy per sphere below 1e-6 of
+    // M g R, or a time bound of 20 free-fall times over the column
+    let g = d
+        .gravity
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt()
+        .max(1e-12);
+    let fall = (2.0 * (top - soil.min[2]) / g).sqrt();
+    let mean_mass = grain * 4.0 / 3.0 * PI * mean_r3;
+    let rest = 1e-6 * mean_mass * g * r * body.part.len() as f64;
+    let mut settle = |body: &mut DemBody, phase: &str, bound: f64| -> f64 {
+        let mut t = 0.0;
+        let check = 0.25 * fall.min(0.05);
+        while t < bound {
+            let dt = check;
+            let h = body.part.stable_dt();
+            if std::env::var("BRISANCE_DEBUG").is_ok() {
+                eprintln!(
+                    "{phase}: t {t:.4} dt {dt:.3e} h {h:.3e} n {}",
+                    body.part.len()
+                );
+            }
+            body.part.advance(dt, h);
+            t += dt;
+            let e = body.part.energies();
+            let ke = e.translational + e.rotational;
+            progress(phase, t, ke);
+            if t > 0.5 * fall && ke < rest {
+                break;
+            }
+        }
+        t
+    };
+    let deposition_time = settle(&mut body, "deposition", 20.0 * fall);
+    // cut flat at the surface, restore the laws and the walls, settle again
+    let keep: Vec<u32> = (0..body.part.len() as u32)
+        .filter(|&i| body.part.x[i as usize][2] <= soil.max[2])
+        .collect();
+    body = rebuilt(case, &body, &keep, sphere_law)?;
+    let settling_time = settle(&mut body, "settling", 10.0 * fall);
+    let sphere_volume: f64 = body
+        .part
+        .radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * PI * r.powi(3))
+        .sum();
+    let phi = sphere_volume / volume;
+    let report = PackingReport {
+        spheres: body.part.len(),
+        packing_fraction: phi,
+        sphere_density: d.bulk_density.unwrap_or(1620.0) / phi,
+        deposition_time,
+        settling_time,
+        steps: body.part.steps,
+    };
+    Ok((body, report))
+}
+
+/// A fresh soil part (the case's walls and laws) holding the spheres `keep` of `old`, at rest.
+fn rebuilt(case: &Case, old: &DemBody, keep: &[u32], law: ContactModel) -> Result<DemBody, String> {
+    let mut b = DemBody::empty(case, &[], old.sphere_density)?;
+    b.part.contact = law;
+    for &i in keep {
+        let i = i as usize;
+        b.part
+            .add_sphere(old.part.x[i], [0.0; 3], old.part.radius[i]);
+    }
+    Ok(b)
+}
