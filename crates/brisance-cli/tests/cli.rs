@@ -519,3 +519,101 @@ fn bad_shell_input_is_refused() {
         assert!(!out.exists(), "{name}: a results folder was created");
     }
 }
+
+/// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
+/// 100 g) and pile on it, blown down by a small charge above them. The histories are the same
+/// bit for bit with one and two threads, and after a stop in mid-contact and a resume (the
+/// contacts' tangential springs travel in the checkpoint).
+#[test]
+fn sand_run_identical_with_any_thread_count_and_after_resume() {
+    let base = tmp("sand-case");
+    std::fs::create_dir_all(&base).unwrap();
+    let r = 4e-3;
+    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
+    for k in 0..64 {
+        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
+        let x = [
+            -0.0123 + 2.05 * r * i as f64,
+            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
+            0.001 + 0.002 + r + 2.05 * r * l as f64,
+        ];
+        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
+    }
+    std::fs::write(base.join("pile.csv"), packing).unwrap();
+    let case = base.join("sand.toml");
+    std::fs::write(
+        &case,
+        r#"
+[run]
+end_time = "4 ms"
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.1]
+[[charges]]
+explosive = "M46"
+geometry = { shape = "sphere", center = [0, 0, 0.07], radius = "5 mm" }
+n_particles = 2000
+[[shells]]
+name = "plate"
+thickness = "2 mm"
+material = { model = "elastic", density = 7850, youngs_modulus = "210 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0, min = [-0.04, -0.04], max = [0.04, 0.04], elements = [8, 8] }
+[dem]
+preset = "sand_dry"
+packing = "pile.csv"
+soil = { min = [-0.02, -0.02, 0.002], max = [0.02, 0.02, 0.04] }
+radius = "4 mm"
+box_walls = false
+gravity = [0, 0, -981]
+[output]
+history_interval = "0.05 ms"
+vtk = false
+"#,
+    )
+    .unwrap();
+    let (a, b, split) = (tmp("sand1"), tmp("sand2"), tmp("sand-split"));
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_ok(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            n,
+        ]);
+    }
+    run_ok(&[
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        split.to_str().unwrap(),
+        "--quiet",
+        "--stop-at",
+        "3.2e-3",
+    ]);
+    run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "nodes.csv"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f}: 1 and 2 threads differ"
+        );
+        assert_eq!(
+            read(&a.join(f)),
+            read(&split.join(f)),
+            "{f} differs after resume"
+        );
+    }
+    // the comparison is of a run with contacts: the spheres touch each other and the plate
+    let s: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
+    let contacts = s["dem"]["contacts"].as_u64().unwrap();
+    let on_plate = s["dem"]["wall_contacts"].as_u64().unwrap();
+    let j_dem = s["plate_impulse_dem_Ns"].as_f64().unwrap();
+    let j_gas = s["dem"]["gas_impulse_Ns"][2].as_f64().unwrap();
+    println!("sand: {contacts} sphere contacts, {on_plate} on the plate at the end, plate impulse from the sand {j_dem:.4e} N s, gas impulse on the sand {j_gas:.4e} N s");
+    assert!(
+        contacts > 4 && on_plate > 0 && j_dem > 0.0 && j_gas < 0.0,
+        "{s}"
+    );
+}

@@ -200,7 +200,8 @@ impl Writer {
         Ok(())
     }
 
-    /// The particles and every shell part at this time, one file each; returns their names.
+    /// The particles, every shell part and the spheres at this time, one file each; returns
+    /// their names.
     pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<Vec<String>, String> {
         let mut names = vec![format!("snapshots/particles_{index:05}.vtp")];
         let p = self.dir.join(&names[0]);
@@ -214,10 +215,18 @@ impl Writer {
             vtk::write_shell(BufWriter::new(f), &b.part, sim.t).map_err(io(&p))?;
             names.push(name);
         }
+        if let Some(d) = &sim.dem {
+            let name = format!("snapshots/spheres_{index:05}.vtp");
+            let p = self.dir.join(&name);
+            let f = File::create(&p).map_err(io(&p))?;
+            vtk::write_spheres(BufWriter::new(f), &d.part, sim.t).map_err(io(&p))?;
+            names.push(name);
+        }
         Ok(names)
     }
 
-    /// The .pvd series: at each time, the particles (part 0) and the shells (1, 2, ...).
+    /// The .pvd series: at each time, the particles (part 0), the shells (1, 2, ...) and
+    /// the spheres (last).
     pub fn write_series(&self, snaps: &[(f64, Vec<String>)]) -> Result<(), String> {
         let p = self.dir.join("particles.pvd");
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");

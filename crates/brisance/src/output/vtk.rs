@@ -580,3 +580,31 @@ pub fn write_shell<W: Write>(w: W, part: &crate::shell::ShellPart, t: f64) -> io
         ],
     )
 }
+
+/// The DEM spheres at time `t` as a point cloud: radius (m), velocity (m/s), angular
+/// velocity (rad/s), contact count (touching partners and walls) and id. In ParaView,
+/// the Glyph filter with a sphere scaled by `radius` draws them at their size.
+pub fn write_spheres<W: Write>(w: W, part: &crate::dem::DemPart, t: f64) -> io::Result<()> {
+    let f32s = |v: &[[f64; 3]]| -> Vec<[f32; 3]> {
+        v.iter()
+            .map(|a| [a[0] as f32, a[1] as f32, a[2] as f32])
+            .collect()
+    };
+    let radius: Vec<f32> = part.radius.iter().map(|&r| r as f32).collect();
+    let velocity = f32s(&part.v);
+    let omega = f32s(&part.omega);
+    let contacts: Vec<u32> = part.history.iter().map(|h| h.len() as u32).collect();
+    let id: Vec<u32> = part.id.iter().map(|&i| i as u32).collect();
+    write_points(
+        w,
+        t,
+        &part.x,
+        &[
+            Field::scalar("radius", Data::F32(&radius)),
+            Field::vector("velocity", &velocity),
+            Field::vector("angular_velocity", &omega),
+            Field::scalar("contacts", Data::U32(&contacts)),
+            Field::scalar("id", Data::U32(&id)),
+        ],
+    )
+}

@@ -186,8 +186,9 @@ pub fn pack(
             }
         }
     }
-    // settle until the spheres are at rest: kinetic energy per sphere below 1e-6 of
-    // M g R, or a time bound of 20 free-fall times over the column
+    // settle until the spheres are at rest: kinetic energy per sphere below 1e-4 of
+    // M g R (a speed of about 1.4% of sqrt(g R)), or a time bound of 20 free-fall times
+    // over the column
     let g = d
         .gravity
         .iter()
@@ -197,19 +198,13 @@ pub fn pack(
         .max(1e-12);
     let fall = (2.0 * (top - soil.min[2]) / g).sqrt();
     let mean_mass = grain * 4.0 / 3.0 * PI * mean_r3;
-    let rest = 1e-6 * mean_mass * g * r * body.part.len() as f64;
+    let rest = 1e-4 * mean_mass * g * r * body.part.len() as f64;
     let mut settle = |body: &mut DemBody, phase: &str, bound: f64| -> f64 {
         let mut t = 0.0;
         let check = 0.25 * fall.min(0.05);
         while t < bound {
             let dt = check;
             let h = body.part.stable_dt();
-            if std::env::var("BRISANCE_DEBUG").is_ok() {
-                eprintln!(
-                    "{phase}: t {t:.4} dt {dt:.3e} h {h:.3e} n {}",
-                    body.part.len()
-                );
-            }
             body.part.advance(dt, h);
             t += dt;
             let e = body.part.energies();
