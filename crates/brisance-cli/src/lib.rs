@@ -217,6 +217,9 @@ where
                         std::process::exit(2);
                     }
                 };
+                for w in &sim.sim.model.derived.warnings {
+                    eprintln!("warning: {w}");
+                }
                 if !quiet {
                     print!(
                         "{}",

@@ -105,6 +105,12 @@ pub fn resolved_toml(model: &Model) -> Result<String, String> {
             "# derived: species {n}: particle mass {m:.6e} kg, collision diameter {dia:.4e} m\n"
         );
     }
+    for n in &d.notes {
+        head += &format!("# derived: {n}\n");
+    }
+    for w in &d.warnings {
+        head += &format!("# warning: {w}\n");
+    }
     Ok(head + "\n" + &body)
 }
 

@@ -45,6 +45,10 @@ pub struct Derived {
     pub cell_size_m: f64,
     pub cells: [usize; 3],
     pub species: Vec<(String, f64, f64)>,
+    /// Further derived numbers of the parts (the DEM's), one line each.
+    pub notes: Vec<String>,
+    /// What the user should know before the run, one line each.
+    pub warnings: Vec<String>,
 }
 
 /// The initial state that setup produces.
@@ -241,6 +245,36 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
     } else {
         species.first().map_or(0.0, |s| s.mass)
     };
+    if let Some(b) = &dem {
+        let p = &b.part;
+        let n = p.len().max(1) as f64;
+        let mean_mass = p.mass.iter().sum::<f64>() / n;
+        let mean_radius = p.radius.iter().sum::<f64>() / n;
+        derived.notes.push(format!(
+            "dem: {} spheres, mean radius {mean_radius:.4e} m, sphere density {:.1} kg/m^3 (soil mass {:.4e} kg), stable step {:.3e} s",
+            p.len(),
+            b.sphere_density,
+            mean_mass * n,
+            p.stable_dt()
+        ));
+        // docs/soil-coupling.md: a hit moves a sphere by 2 m / M of the particle's
+        // velocity; far below 1e-3 the sphere hardly feels single hits, far above 10 the
+        // particle barely rebounds
+        for sp in &species {
+            let ratio = sp.mass / mean_mass;
+            if !(1e-3..=10.0).contains(&ratio) {
+                derived.warnings.push(format!(
+                    "the {} particles are {ratio:.2e} of a sphere's mass, outside 1e-3 .. 10: a single hit {} (docs/soil-coupling.md)",
+                    sp.name,
+                    if ratio < 1e-3 {
+                        "barely moves a sphere; the load on the sand is then a fine-grained average"
+                    } else {
+                        "throws a sphere; the particles barely rebound"
+                    }
+                ));
+            }
+        }
+    }
     let total = derived.n_explosive + derived.n_air;
     let vdom: f64 = (0..3).map(|k| d.max[k] - d.min[k]).product();
     let h = match case.gas.cell_size {
