@@ -295,13 +295,14 @@ fn roll(p: &mut DemPart, t_end: f64, t_skip: f64, dir: Vec3) -> Vec<(f64, f64)> 
 
 /// Test 3: a sphere on an incline. Below the friction limit (tan theta < 7/2 mu) it rolls
 /// without slipping, a = 5/7 g sin theta, and omega R = v; above it slides,
-/// a = g (sin theta - mu cos theta). Tolerance 1% (as asked): the tangential spring's start
+/// a = g (sin theta - mu cos theta); with mu = 0 (FRICS = 0) the sphere does not turn at
+/// all (3 DOF). Tolerance 1% (as asked): the tangential spring's start
 /// transient is damped (TDAMP 0.5) within the skipped first 5 ms, the rest is the
 /// integrator's O((w h)^2) ~ 1e-3 on an oscillation that averages out.
 #[test]
 fn sphere_on_incline_rolls_or_slides() {
     let g = 9.81;
-    for (theta_deg, mu, rolls) in [(20.0f64, 0.5, true), (30.0, 0.1, false)] {
+    for (theta_deg, mu, rolls) in [(20.0f64, 0.5, true), (30.0, 0.1, false), (20.0, 0.0, false)] {
         let th = theta_deg.to_radians();
         assert_eq!(th.tan() < 3.5 * mu, rolls);
         let mut p = on_incline(th, mu, floor_plane());
@@ -320,13 +321,172 @@ fn sphere_on_incline_rolls_or_slides() {
             w * p.radius[0]
         );
         assert!((a / a_th - 1.0).abs() < 0.01);
-        if rolls {
+        if mu == 0.0 {
+            // FRICS = 0: 3 DOF, the spheres do not turn
+            assert!(!p.rotations() && p.omega[0] == [0.0; 3]);
+        } else if rolls {
             assert!((w * p.radius[0] / v - 1.0).abs() < 0.01, "no slip");
         } else {
             let w_th = 5.0 * mu * g * th.cos() / (2.0 * p.radius[0]) * p.time;
             assert!((w / w_th - 1.0).abs() < 0.02, "omega {w} {w_th}");
             assert!(w * p.radius[0] < 0.9 * v, "slips");
         }
+    }
+}
+
+/// Test 3b: rolling resistance. A sphere rolling on a flat plane at 0.2 m/s with FRICR 0.1
+/// decelerates at a = 5/7 FRICR g (the constant torque FRICR M g R against a sphere rolling
+/// without slip: a = M_r R / (I + M R^2)) and stops at t = v0 / a. Tolerance 1% on a. After
+/// the stop the sphere creeps back at a speed of order h T / I R, T the torque of the
+/// tangential spring still loaded from the braking: the constant-torque model cannot hold a
+/// static torque (the cap only keeps it from reversing the spin within a step), a known
+/// first-order artefact of that model (docs/dem-model.md). Asserted: below 1e-5 v0.
+#[test]
+fn rolling_resistance_stops_a_rolling_sphere() {
+    let (g, fricr, v0) = (9.81, 0.1, 0.2);
+    let mut model = linear(1e5, 0.5, false);
+    model.tangential = Tangential::History {
+        stiffness: TangentialStiffness::Ratio(2.0 / 7.0),
+        friction_static: 0.5,
+        friction_dynamic: 0.5,
+        decay: 0.0,
+    };
+    model.rolling = Rolling::ConstantTorque { coefficient: fricr };
+    let mut p = incline_part(model, [0.0, 0.0, -g], floor_plane());
+    let r = p.radius[0];
+    p.v[0] = [v0, 0.0, 0.0];
+    p.omega[0] = [0.0, v0 / r, 0.0];
+    let a_th = 5.0 / 7.0 * fricr * g;
+    let t_stop = v0 / a_th;
+    let h = p.stable_dt();
+    let (mut samples, mut x_max) = (vec![], f64::NEG_INFINITY);
+    while p.time < 1.5 * t_stop {
+        p.step(h);
+        if p.time > 0.05 * t_stop && p.time < 0.9 * t_stop {
+            samples.push((p.time, p.x[0][0]));
+        }
+        x_max = x_max.max(p.x[0][0]);
+    }
+    let a = -fitted_acceleration(&samples);
+    println!(
+        "rolling resistance FRICR {fricr}: deceleration {a:.5} m/s^2 (theory {a_th:.5}, \
+         {:+.2e}); at 1.5 t_stop v {:.2e} m/s, omega R {:.2e} m/s, rolled back {:.2e} m",
+        a / a_th - 1.0,
+        p.v[0][0],
+        p.omega[0][1] * r,
+        x_max - p.x[0][0]
+    );
+    assert!((a / a_th - 1.0).abs() < 0.01);
+    assert!(p.v[0][0].abs() < 1e-5 * v0 && (p.omega[0][1] * r).abs() < 1e-5 * v0);
+}
+
+/// Test 3c: a capillary bridge on a wall (Rabinovich et al. 2005 at zero gap, with the
+/// effective radius 2R* = 2R against a plane): a sphere resting on a floor sinks to the
+/// overlap (M g + 4 pi R gamma cos theta) / k; the bridge force across a gap follows the
+/// Rabinovich expression and vanishes beyond the rupture distance (1 + theta/2) V^(1/3)
+/// (Lian et al. 1993). Tolerances: 1e-6 on the settled overlap (the damped settling has
+/// decayed by e^-40), 1e-12 on the force (the same formula).
+#[test]
+fn capillary_bridge_on_a_wall() {
+    let (g, gamma, theta, vol, k) = (9.81, 0.072, 0.3, 1e-3, 1e5);
+    let model = ContactModel {
+        cohesion: Cohesion::Capillary {
+            surface_tension: gamma,
+            contact_angle: theta,
+            volume_fraction: vol,
+            max_gap: f64::INFINITY,
+        },
+        ..linear(k, 0.5, false)
+    };
+    let mut p = incline_part(model, [0.0, 0.0, -g], floor_plane());
+    let r = p.radius[0];
+    let m = p.mass[0];
+    let f0 = 4.0 * PI * r * gamma * theta.cos();
+    let h = p.stable_dt();
+    while p.time < 0.01 {
+        p.step(h);
+    }
+    let d_eq = (m * g + f0) / k;
+    let d = r - p.x[0][2];
+    println!(
+        "capillary: settled overlap {d:.6e} m (theory {d_eq:.6e}, {:+.2e}); bridge force at \
+         contact {f0:.4e} N = {:.2} M g",
+        d / d_eq - 1.0,
+        f0 / (m * g)
+    );
+    assert!((d / d_eq - 1.0).abs() < 1e-6);
+    // across a gap, without gravity
+    let vb = vol * 4.0 / 3.0 * PI * r.powi(3);
+    let rupture = (1.0 + 0.5 * theta) * vb.cbrt();
+    for (gap, acts) in [
+        (0.3 * rupture, true),
+        (0.99 * rupture, true),
+        (1.01 * rupture, false),
+    ] {
+        let mut q = DemPart::new(GRAIN, model, [0.0; 3]).unwrap();
+        q.add_sphere([0.0, 0.0, r + gap], [0.0; 3], r);
+        q.add_wall(Wall::plane("floor", [0.0; 3], [0.0, 0.0, 1.0], model))
+            .unwrap();
+        q.refresh_forces();
+        let f = -q.force[0][2];
+        let rr = 2.0 * r;
+        let want = if acts {
+            let qq = (1.0 + 2.0 * vb / (PI * rr * gap * gap)).sqrt() - 1.0;
+            f0 / (1.0 + 1.0 / qq)
+        } else {
+            0.0
+        };
+        println!(
+            "  gap {:.3} rupture distance: force {f:.5e} N",
+            gap / rupture
+        );
+        assert!((f - want).abs() <= 1e-12 * f0, "{f} {want}");
+        assert_eq!(f > 0.0, acts);
+    }
+}
+
+/// Test 4b: the reaction of a triangle contact goes to the triangle's nodes by the
+/// barycentric weights of the contact point, and balances the sphere's momentum change. A
+/// sphere falls (no gravity) at 0.5 m/s onto a fixed triangle at barycentric point
+/// (0.2, 0.3, 0.5) and bounces (elastic: e = 1 within 1e-3 at 220 steps per contact); the
+/// node impulses add up to minus the sphere's momentum change (1e-12 relative: each force is
+/// given once to each side) and split 0.2, 0.3, 0.5 (1e-12).
+#[test]
+fn mesh_reactions_by_barycentric_weights() {
+    let model = linear(1e5, 0.0, false);
+    let (a, b, c) = ([0.0, 0.0, 0.0], [10e-3, 0.0, 0.0], [0.0, 10e-3, 0.0]);
+    let w = [0.2, 0.3, 0.5];
+    let pt: Vec3 = [w[1] * b[0] + w[2] * c[0], w[1] * b[1] + w[2] * c[1], 0.0];
+    let mut p = DemPart::new(GRAIN, model, [0.0; 3]).unwrap();
+    let r = 1e-3;
+    p.add_sphere([pt[0], pt[1], r + 1e-6], [0.0, 0.0, -0.5], r);
+    p.add_wall(Wall::rigid(
+        "tri",
+        WallShape::Mesh(TriangleMesh::rigid(vec![a, b, c], vec![[0, 1, 2]])),
+        model,
+    ))
+    .unwrap();
+    let p0 = p.mass[0] * p.v[0][2];
+    let h = p.stable_dt() / 10.0;
+    while p.time < 1e-4 {
+        p.step(h);
+    }
+    let dp = p.mass[0] * p.v[0][2] - p0;
+    let mass = p.mass[0];
+    let m = p.mesh_mut(0).unwrap();
+    let total: f64 = m.impulse.iter().map(|j| j[2]).sum();
+    println!(
+        "mesh reactions: sphere dp {dp:.6e} N s, node impulses {:?}, sum {total:.6e}",
+        m.impulse.iter().map(|j| j[2]).collect::<Vec<_>>()
+    );
+    assert!(
+        (dp - 2.0 * 0.5 * mass).abs() < 1e-3 * dp,
+        "elastic bounce"
+    );
+    assert!((total + dp).abs() < 1e-12 * dp.abs());
+    for (j, wk) in m.impulse.iter().zip(w) {
+        assert!((j[2] / total - wk).abs() < 1e-12);
+        assert!(j[0] == 0.0 && j[1] == 0.0);
     }
 }
 
