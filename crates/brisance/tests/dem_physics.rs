@@ -479,15 +479,65 @@ fn mesh_reactions_by_barycentric_weights() {
         "mesh reactions: sphere dp {dp:.6e} N s, node impulses {:?}, sum {total:.6e}",
         m.impulse.iter().map(|j| j[2]).collect::<Vec<_>>()
     );
-    assert!(
-        (dp - 2.0 * 0.5 * mass).abs() < 1e-3 * dp,
-        "elastic bounce"
-    );
+    assert!((dp - 2.0 * 0.5 * mass).abs() < 1e-3 * dp, "elastic bounce");
     assert!((total + dp).abs() < 1e-12 * dp.abs());
     for (j, wk) in m.impulse.iter().zip(w) {
         assert!((j[2] / total - wk).abs() < 1e-12);
         assert!(j[0] == 0.0 && j[1] == 0.0);
     }
+}
+
+/// Test 3d: fast sliding with the dry-sand law. A sphere resting on a plane and sliding at
+/// 5 m/s decelerates at mu g and spins up at (mu - FRICR) M g R / I = 5 (mu - FRICR) g / 2R
+/// (friction and rolling resistance; the force stays on Coulomb's limit although the
+/// tangential dashpot alone, c_t v_t = 5.6 N, is 10^5 times that limit); tolerance 1%. The slip rule of docs/physics.md 12.3 (spring + dashpot = the limit) then
+/// loads the spring backwards, storing (c_t v_t - mu f_n)^2 / 2 k_t (asserted to 1e-6; here
+/// comparable to the sphere's kinetic energy: an artefact of that rule, docs/dem-model.md
+/// section 4), and the ledger, started after the initial force evaluation, closes to 1e-10.
+#[test]
+fn fast_sliding_on_a_plane() {
+    let (g, v0, r) = (9.81, 5.0, 1e-3);
+    let sand = sand_dry();
+    let model = sand.contact;
+    let mut p = DemPart::new(GRAIN, model, [0.0, 0.0, -g]).unwrap();
+    let m = sphere_mass(r);
+    let kn = 0.01 * GRAIN.youngs_modulus / (3.0 * (1.0 - 2.0 * GRAIN.poisson_ratio)) * r;
+    p.add_sphere([0.0, 0.0, r - m * g / kn], [v0, 0.0, 0.0], r);
+    p.add_wall(Wall::plane("floor", [0.0; 3], [0.0, 0.0, 1.0], model))
+        .unwrap();
+    p.refresh_forces();
+    let b0 = p.energies().balance();
+    let h = p.stable_dt();
+    let mut s = vec![];
+    while p.time < 0.01 {
+        p.advance(h, h);
+        if p.time > 1e-3 {
+            s.push((p.time, p.x[0][0], p.omega[0][1]));
+        }
+    }
+    let a = fitted_acceleration(&s.iter().map(|q| (q.0, q.1)).collect::<Vec<_>>());
+    let n = s.len() - 1;
+    let alpha = (s[n].2 - s[0].2) / (s[n].0 - s[0].0);
+    let (mu, fricr) = (0.5, 0.1);
+    let alpha_th = 5.0 * (mu - fricr) * g / (2.0 * r);
+    let e = p.energies();
+    let kt = 2.0 / 7.0 * kn;
+    let ct = 2.0 * 0.5 * (m * kt).sqrt();
+    let vt = p.v[0][0] - p.omega[0][1] * r;
+    let u_rule = (ct * vt - mu * m * g).powi(2) / (2.0 * kt);
+    println!(
+        "fast slide: a {a:.5} (theory {:.5}), spin-up {alpha:.5e} (theory {:.5e}); spring \
+         energy {:.4e} J (rule {u_rule:.4e}), kinetic {:.4e} J; ledger residual {:.2e} J",
+        -mu * g,
+        alpha_th,
+        e.spring,
+        e.translational + e.rotational,
+        e.balance() - b0
+    );
+    assert!((a / (-mu * g) - 1.0).abs() < 0.01);
+    assert!((alpha / alpha_th - 1.0).abs() < 0.01);
+    assert!((e.spring / u_rule - 1.0).abs() < 1e-6);
+    assert!((e.balance() - b0).abs() < 1e-10 * (e.translational + e.dissipated()));
 }
 
 /// A flat square mesh z = 0 of side 40 mm, two triangles split along the diagonal y = x.
@@ -736,13 +786,16 @@ fn thread_count_does_not_change_the_run() {
 /// Test 7: the energy ledger closes for damped runs with friction and rolling resistance:
 /// 512 spheres thrown into a box under gravity for 0.01 s at the stable step, with the sand
 /// preset (linear), with Hertz-Mindlin contacts (restitution 0.5, whose tangential
-/// stiffness changes with the overlap: booked as `stiffness_change`), and with the sand
-/// preset plus a liquid bridge. Kinetic + springs + gravity potential + dissipated stays at
-/// its initial value within 1e-6 of the energy dissipated by then. Every contact books the
-/// trapezoidal work of its forces, which is what velocity Verlet gives the spheres up to a
-/// telescoping term `h^2 |F|^2 / 8M` per sphere that the balance subtracts (`verlet`;
-/// docs/dem-model.md section 6), so what is left is round-off; a wrong lever arm, a missing
-/// reaction or a force not booked would show at the percent level.
+/// stiffness changes with the overlap: booked as `stiffness_change`), with the sand preset
+/// plus a liquid bridge, and with the sand preset driven as the gas will drive it: advances
+/// of random length (1 to 3 stable steps, in whole sub-steps) with upward impulses on a
+/// random 5% of the spheres before each. Kinetic + springs + gravity potential + dissipated
+/// minus external work stays at its initial value within 1e-8 of the energy dissipated or
+/// received by then, at every advance. Every contact books the trapezoidal work of its
+/// forces, which is what velocity Verlet gives the spheres up to a telescoping
+/// `h^2 |F|^2 / 8M` per sphere that the balance subtracts (`verlet`; docs/dem-model.md
+/// section 7), so what is left is round-off; a wrong lever arm, a missing reaction or a
+/// force not booked would show at the percent level.
 #[test]
 fn energy_ledger_closes() {
     let sand = sand_dry().contact;
@@ -767,25 +820,45 @@ fn energy_ledger_closes() {
         },
         ..sand
     };
-    for (name, model) in [("sand_dry", sand), ("hertz", hertz), ("capillary", wet)] {
+    let cases = [
+        ("sand_dry", sand, false),
+        ("hertz", hertz, false),
+        ("capillary", wet, false),
+        ("sand_dry, impulses", sand, true),
+    ];
+    for (name, model, kicked) in cases {
         let mut p = pile([8, 8, 8], 1e-3, 1.0, 3, model, false);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         let h = p.stable_dt();
         let e0 = p.energies();
         let b0 = e0.balance();
+        let ke0 = e0.translational + e0.rotational;
         let mut worst = 0.0f64;
         while p.time < 0.01 {
-            p.advance(h, h);
+            let dt = if kicked {
+                for i in 0..p.len() {
+                    if rng.gen::<f64>() < 0.05 {
+                        let m = p.mass[i];
+                        p.add_impulse(i, [0.0, 0.0, m * 0.2 * rng.gen::<f64>()]);
+                    }
+                }
+                h * (1.0 + 2.0 * rng.gen::<f64>())
+            } else {
+                h
+            };
+            p.advance(dt, h);
             let e = p.energies();
-            if e.dissipated() > 0.01 * (b0 - e0.gravity_potential) {
-                worst = worst.max((e.balance() - b0).abs() / e.dissipated());
+            let scale = e.dissipated() + e.external_work.abs();
+            if scale > 0.01 * ke0 {
+                worst = worst.max((e.balance() - b0).abs() / scale);
             }
         }
         let e = p.energies();
         println!(
-            "ledger {name}: {} steps of {h:.3e} s; kinetic {:.4e} + {:.4e}, springs {:.4e}, \
-             gravity {:.4e} (from {:.4e}), damping {:.4e}, friction {:.4e}, rolling {:.4e}, \
-             cohesion {:.4e}, stiffness change {:.4e}, verlet {:.3e}; residual {:.3e} J = {:.3e} of the \
-             dissipated (worst {worst:.3e})",
+            "ledger {name}: {} steps of {h:.3e} s or shorter; kinetic {:.4e} + {:.4e}, springs \
+             {:.4e}, gravity {:.4e} (from {:.4e}), damping {:.4e}, friction {:.4e}, rolling \
+             {:.4e}, cohesion {:.4e}, stiffness change {:.4e}, external work {:.4e}, verlet \
+             {:.3e}; residual {:.3e} J (worst over the run {worst:.3e} of dissipated + received)",
             p.steps,
             e.translational,
             e.rotational,
@@ -797,12 +870,12 @@ fn energy_ledger_closes() {
             e.rolling,
             e.cohesion,
             e.stiffness_change,
+            e.external_work,
             e.verlet,
             e.balance() - b0,
-            (e.balance() - b0) / e.dissipated()
         );
         assert!(e.friction > 0.0 && e.rolling > 0.0 && e.damping > 0.0);
-        assert!(worst < 1e-6, "ledger residual {worst}");
+        assert!(worst < 1e-8, "ledger residual {worst}");
     }
 }
 

@@ -616,7 +616,7 @@ pub struct Spring {
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactEnergy {
     pub stored: f64,
-    /// Tangential work of a slipping step not stored in the spring.
+    /// Coulomb limit times the sliding distance of a slipping step.
     pub friction: f64,
     pub rolling: f64,
     /// Energy given to the liquid bridge (minus the bridge force's work on the bodies).
@@ -733,8 +733,7 @@ pub fn evaluate_with(
         // apart, perhaps held by a liquid bridge: no spring
         out.force = scale(n, f_cap);
         out.acting = f_cap > 0.0;
-        // a tangential spring left from touching is released: friction
-        out.energy.friction = spring.energy_tangential;
+        // the springs' energy is released (booked by the part with the dashpots)
         *spring = Spring {
             force: out.force,
             ..Default::default()
@@ -792,11 +791,10 @@ pub fn evaluate_with(
         if ft > limit && k_t > 0.0 {
             // slip: the force on Coulomb's limit, the spring to what gives that force with the
             // dashpot (which alone may exceed the limit: the spring then pulls back); the
-            // slider dissipates the limit force over the slip
+            // slider dissipates the limit force over the step's sliding
             f_t = scale(f_t, limit / ft);
-            let s_new = scale(sub(f_damp, f_t), 1.0 / k_t);
-            out.energy.friction = limit * norm(sub(s, s_new));
-            s = s_new;
+            s = scale(sub(f_damp, f_t), 1.0 / k_t);
+            out.energy.friction = limit * norm(vt_half) * h;
         }
         let u_t = 0.5 * k_t * dot(s, s);
         out.energy.stored += u_t;

@@ -94,6 +94,9 @@ pub struct Tally {
     pub surface_work: f64,
     /// Work of the external impulses on the sphere.
     pub external_work: f64,
+    /// Sum of the jumps of the sphere's Verlet term where the step or the external force
+    /// changed (see [`DemEnergies::verlet`]).
+    pub verlet_shift: f64,
 }
 
 /// Energy account of a part, J.
@@ -120,11 +123,11 @@ pub struct DemEnergies {
     pub surface_work: f64,
     /// Work of the external impulses on the spheres.
     pub external_work: f64,
-    /// `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres, `F` and `T` the total force
-    /// (contacts and gravity) and torque of the last half-kick, `h` the last step: what the
-    /// velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of the
-    /// forces. It telescopes (stays of order `(w h)^2` of the kinetic energy of the
-    /// colliding spheres and vanishes at rest), so the balance subtracts it.
+    /// What the velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of
+    /// the forces: `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres (`F`, `T` the total
+    /// force, gravity included, and torque of the last half-kick, `h` the last step), less
+    /// the jumps of that sum where the step or the external force changed. It telescopes:
+    /// of order `(w h)^2` of the kinetic energy of colliding spheres, zero at rest.
     pub verlet: f64,
 }
 
@@ -424,8 +427,18 @@ impl DemPart {
                 .iter()
                 .map(|j| [j[0] / dt, j[1] / dt, j[2] / dt]),
         );
+        let loaded = self.impulse.iter().any(|j| *j != [0.0; 3]);
+        if !self.is_empty() {
+            self.ensure_forces();
+            if loaded || h != self.last_step {
+                self.shift_verlet((self.last_step, false), (h, loaded));
+            }
+        }
         for _ in 0..n_sub {
             self.substep(h);
+        }
+        if loaded {
+            self.shift_verlet((h, true), (h, false));
         }
         self.impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
         self.work.ext.iter_mut().for_each(|f| *f = [0.0; 3]);
@@ -436,6 +449,12 @@ impl DemPart {
     pub fn step(&mut self, h: f64) {
         self.work.ext.clear();
         self.work.ext.resize(self.len(), [0.0; 3]);
+        if !self.is_empty() {
+            self.ensure_forces();
+            if h != self.last_step {
+                self.shift_verlet((self.last_step, false), (h, false));
+            }
+        }
         self.substep(h);
     }
 
@@ -444,25 +463,13 @@ impl DemPart {
         let mut order: Vec<usize> = (0..self.len()).collect();
         order.sort_unstable_by_key(|&i| self.id[i]);
         let mut e = DemEnergies::default();
-        let h2 = self.last_step * self.last_step / 8.0;
-        let rot = self.rotations();
         for i in order {
             let (v, w) = (self.v[i], self.omega[i]);
             e.translational += 0.5 * self.mass[i] * dot(v, v);
             e.rotational += 0.5 * self.inertia[i] * dot(w, w);
             e.gravity_potential -= self.mass[i] * dot(self.gravity, self.x[i]);
-            let f = self.force[i];
-            let m = self.mass[i];
-            let ft = [
-                f[0] + m * self.gravity[0],
-                f[1] + m * self.gravity[1],
-                f[2] + m * self.gravity[2],
-            ];
-            e.verlet += h2 * dot(ft, ft) / m;
-            if rot {
-                e.verlet += h2 * dot(self.torque[i], self.torque[i]) / self.inertia[i];
-            }
             let t = &self.tally[i];
+            e.verlet += self.verlet_term(i, self.last_step, [0.0; 3]) - t.verlet_shift;
             e.spring += t.stored;
             e.damping += t.damping;
             e.friction += t.friction;
@@ -473,6 +480,32 @@ impl DemPart {
             e.external_work += t.external_work;
         }
         e
+    }
+
+    /// `h^2 |a|^2 M / 8 + h^2 |alpha|^2 I / 8` of sphere `i` with the external force `ext`.
+    fn verlet_term(&self, i: usize, h: f64, ext: Vec3) -> f64 {
+        let (f, m) = (self.force[i], self.mass[i]);
+        let mut ft = [0.0; 3];
+        for (k, c) in ft.iter_mut().enumerate() {
+            *c = f[k] + ext[k] + m * self.gravity[k];
+        }
+        let mut v = dot(ft, ft) / m;
+        if self.rotations() {
+            v += dot(self.torque[i], self.torque[i]) / self.inertia[i];
+        }
+        0.125 * h * h * v
+    }
+
+    /// Book the jump of the Verlet terms when the kicks change from step `h0` (with the
+    /// external forces of `work.ext` if `e0`, else none) to `h1` (with them if `e1`).
+    fn shift_verlet(&mut self, (h0, e0): (f64, bool), (h1, e1): (f64, bool)) {
+        let zero = [0.0; 3];
+        for i in 0..self.len() {
+            let ext = self.work.ext.get(i).copied().unwrap_or(zero);
+            let a = self.verlet_term(i, h0, if e0 { ext } else { zero });
+            let b = self.verlet_term(i, h1, if e1 { ext } else { zero });
+            self.tally[i].verlet_shift += b - a;
+        }
     }
 
     /// Number of touching contacts (sphere pairs once, wall contacts once).

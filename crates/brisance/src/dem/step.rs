@@ -482,10 +482,8 @@ fn sphere_contacts(
                     (1.0, Some(scale(vs, h)))
                 }
             };
-            let released = ContactEnergy {
-                friction: e.spring.energy_tangential,
-                ..Default::default()
-            };
+            // the springs' energy is released: the dashpots' share (by the remainder rule)
+            let released = ContactEnergy::default();
             book(
                 tally,
                 share,
