@@ -131,7 +131,7 @@ fn linear_restitution_and_contact_time() {
     }
 }
 
-/// Test 2: Hertz elastic impact of two equal spheres (Johnson, Contact Mechanics, 11.1):
+/// Test 2: Hertz elastic impact of two equal spheres (Johnson, Contact Mechanics, ch. 11):
 /// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), F_max = 4/3 E* sqrt(R*) delta_max^(3/2),
 /// t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5). Tolerance 2% (as asked); at 2000 steps per
 /// contact the sampled maxima and the integration are good to ~1e-5.

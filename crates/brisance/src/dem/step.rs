@@ -6,9 +6,8 @@
 //!    the predicted `v* = v^{n+1/2} + h/2 a^n`;
 //! 2. walls move with their velocities;
 //! 3. contacts at `x^{n+1}`: springs incremented by the relative motion `h v^{n+1/2}`,
-//!    dashpots, friction decay and rolling resistance driven by `v*` (first order in `h`
-//!    from the true end-of-step velocity squared, instead of first order in `h` for
-//!    `v^{n+1/2}`);
+//!    dashpots, friction decay and rolling resistance driven by `v*` (which is off the true
+//!    end-of-step velocity by O(h^2), where `v^{n+1/2}` is off by O(h));
 //! 4. `v^{n+1} = v^{n+1/2} + h/2 a^{n+1}`.
 //!
 //! `a = (f + f_ext) / M + g`. The contact pass runs in parallel over chunks of spheres; a
@@ -470,14 +469,13 @@ fn sphere_contacts(
                     let vs = match &s.walls[w as usize].shape {
                         WallShape::Plane(p) => p.velocity,
                         WallShape::Box(_) => [0.0; 3],
-                        WallShape::Mesh(m) => {
-                            let t = m.tris[el as usize];
+                        WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
                             let sum = add(
                                 add(m.v[t[0] as usize], m.v[t[1] as usize]),
                                 m.v[t[2] as usize],
                             );
                             scale(sum, 1.0 / 3.0)
-                        }
+                        }),
                     };
                     (1.0, Some(scale(vs, h)))
                 }
