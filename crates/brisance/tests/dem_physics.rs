@@ -941,19 +941,47 @@ fn timing_64k_hertz_settling() {
                 .unwrap();
             let mut p = base.clone();
             let steps = 200;
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_seconds());
             pool.install(|| {
                 for _ in 0..steps {
                     p.advance(h, h);
                 }
             });
-            let s = t.elapsed().as_secs_f64();
+            let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
             let (pairs, _) = p.contact_count();
+            let work = (steps * p.len()) as f64;
             println!(
-                "  threads {threads}: {steps} steps in {s:.2} s, {:.3e} sphere-steps/s ({pairs} \
-                 touching pairs at the end)",
-                (steps * p.len()) as f64 / s
+                "  threads {threads}: {steps} steps in {s:.2} s wall, {cpu:.2} s CPU: {:.3e} \
+                 sphere-steps/s, {:.3e} per CPU second ({pairs} touching pairs at the end); \
+                 load average {}",
+                work / s,
+                work / cpu,
+                load_average()
             );
         }
     }
+}
+
+/// CPU time of this process so far (all threads), s: utime + stime of /proc/self/stat, in
+/// clock ticks of 1/100 s (Linux); NaN elsewhere.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // the fields after the command name (in parentheses, which may hold spaces)
+    let rest = &stat[stat.rfind(')').map_or(0, |k| k + 2)..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |k: usize| {
+        f.get(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    // utime and stime are fields 14 and 15 of the whole line, 11 and 12 after the name
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().next().unwrap_or("?").to_string())
+        .unwrap_or_else(|_| "?".into())
 }
