@@ -131,7 +131,7 @@ fn linear_restitution_and_contact_time() {
     }
 }
 
-/// Test 2: Hertz elastic impact of two equal spheres (Johnson, Contact Mechanics, 11.1):
+/// Test 2: Hertz elastic impact of two equal spheres (Johnson, Contact Mechanics, ch. 11):
 /// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), F_max = 4/3 E* sqrt(R*) delta_max^(3/2),
 /// t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5). Tolerance 2% (as asked); at 2000 steps per
 /// contact the sampled maxima and the integration are good to ~1e-5.
@@ -295,13 +295,14 @@ fn roll(p: &mut DemPart, t_end: f64, t_skip: f64, dir: Vec3) -> Vec<(f64, f64)> 
 
 /// Test 3: a sphere on an incline. Below the friction limit (tan theta < 7/2 mu) it rolls
 /// without slipping, a = 5/7 g sin theta, and omega R = v; above it slides,
-/// a = g (sin theta - mu cos theta). Tolerance 1% (as asked): the tangential spring's start
+/// a = g (sin theta - mu cos theta); with mu = 0 (FRICS = 0) the sphere does not turn at
+/// all (3 DOF). Tolerance 1% (as asked): the tangential spring's start
 /// transient is damped (TDAMP 0.5) within the skipped first 5 ms, the rest is the
 /// integrator's O((w h)^2) ~ 1e-3 on an oscillation that averages out.
 #[test]
 fn sphere_on_incline_rolls_or_slides() {
     let g = 9.81;
-    for (theta_deg, mu, rolls) in [(20.0f64, 0.5, true), (30.0, 0.1, false)] {
+    for (theta_deg, mu, rolls) in [(20.0f64, 0.5, true), (30.0, 0.1, false), (20.0, 0.0, false)] {
         let th = theta_deg.to_radians();
         assert_eq!(th.tan() < 3.5 * mu, rolls);
         let mut p = on_incline(th, mu, floor_plane());
@@ -320,7 +321,10 @@ fn sphere_on_incline_rolls_or_slides() {
             w * p.radius[0]
         );
         assert!((a / a_th - 1.0).abs() < 0.01);
-        if rolls {
+        if mu == 0.0 {
+            // FRICS = 0: 3 DOF, the spheres do not turn
+            assert!(!p.rotations() && p.omega[0] == [0.0; 3]);
+        } else if rolls {
             assert!((w * p.radius[0] / v - 1.0).abs() < 0.01, "no slip");
         } else {
             let w_th = 5.0 * mu * g * th.cos() / (2.0 * p.radius[0]) * p.time;
@@ -328,6 +332,212 @@ fn sphere_on_incline_rolls_or_slides() {
             assert!(w * p.radius[0] < 0.9 * v, "slips");
         }
     }
+}
+
+/// Test 3b: rolling resistance. A sphere rolling on a flat plane at 0.2 m/s with FRICR 0.1
+/// decelerates at a = 5/7 FRICR g (the constant torque FRICR M g R against a sphere rolling
+/// without slip: a = M_r R / (I + M R^2)) and stops at t = v0 / a. Tolerance 1% on a. After
+/// the stop the sphere creeps back at a speed of order h T / I R, T the torque of the
+/// tangential spring still loaded from the braking: the constant-torque model cannot hold a
+/// static torque (the cap only keeps it from reversing the spin within a step), a known
+/// first-order artefact of that model (docs/dem-model.md). Asserted: below 1e-5 v0.
+#[test]
+fn rolling_resistance_stops_a_rolling_sphere() {
+    let (g, fricr, v0) = (9.81, 0.1, 0.2);
+    let mut model = linear(1e5, 0.5, false);
+    model.tangential = Tangential::History {
+        stiffness: TangentialStiffness::Ratio(2.0 / 7.0),
+        friction_static: 0.5,
+        friction_dynamic: 0.5,
+        decay: 0.0,
+    };
+    model.rolling = Rolling::ConstantTorque { coefficient: fricr };
+    let mut p = incline_part(model, [0.0, 0.0, -g], floor_plane());
+    let r = p.radius[0];
+    p.v[0] = [v0, 0.0, 0.0];
+    p.omega[0] = [0.0, v0 / r, 0.0];
+    let a_th = 5.0 / 7.0 * fricr * g;
+    let t_stop = v0 / a_th;
+    let h = p.stable_dt();
+    let (mut samples, mut x_max) = (vec![], f64::NEG_INFINITY);
+    while p.time < 1.5 * t_stop {
+        p.step(h);
+        if p.time > 0.05 * t_stop && p.time < 0.9 * t_stop {
+            samples.push((p.time, p.x[0][0]));
+        }
+        x_max = x_max.max(p.x[0][0]);
+    }
+    let a = -fitted_acceleration(&samples);
+    println!(
+        "rolling resistance FRICR {fricr}: deceleration {a:.5} m/s^2 (theory {a_th:.5}, \
+         {:+.2e}); at 1.5 t_stop v {:.2e} m/s, omega R {:.2e} m/s, rolled back {:.2e} m",
+        a / a_th - 1.0,
+        p.v[0][0],
+        p.omega[0][1] * r,
+        x_max - p.x[0][0]
+    );
+    assert!((a / a_th - 1.0).abs() < 0.01);
+    assert!(p.v[0][0].abs() < 1e-5 * v0 && (p.omega[0][1] * r).abs() < 1e-5 * v0);
+}
+
+/// Test 3c: a capillary bridge on a wall (Rabinovich et al. 2005 at zero gap, with the
+/// effective radius 2R* = 2R against a plane): a sphere resting on a floor sinks to the
+/// overlap (M g + 4 pi R gamma cos theta) / k; the bridge force across a gap follows the
+/// Rabinovich expression and vanishes beyond the rupture distance (1 + theta/2) V^(1/3)
+/// (Lian et al. 1993). Tolerances: 1e-6 on the settled overlap (the damped settling has
+/// decayed by e^-40), 1e-12 on the force (the same formula).
+#[test]
+fn capillary_bridge_on_a_wall() {
+    let (g, gamma, theta, vol, k) = (9.81, 0.072, 0.3, 1e-3, 1e5);
+    let model = ContactModel {
+        cohesion: Cohesion::Capillary {
+            surface_tension: gamma,
+            contact_angle: theta,
+            volume_fraction: vol,
+            max_gap: f64::INFINITY,
+        },
+        ..linear(k, 0.5, false)
+    };
+    let mut p = incline_part(model, [0.0, 0.0, -g], floor_plane());
+    let r = p.radius[0];
+    let m = p.mass[0];
+    let f0 = 4.0 * PI * r * gamma * theta.cos();
+    let h = p.stable_dt();
+    while p.time < 0.01 {
+        p.step(h);
+    }
+    let d_eq = (m * g + f0) / k;
+    let d = r - p.x[0][2];
+    println!(
+        "capillary: settled overlap {d:.6e} m (theory {d_eq:.6e}, {:+.2e}); bridge force at \
+         contact {f0:.4e} N = {:.2} M g",
+        d / d_eq - 1.0,
+        f0 / (m * g)
+    );
+    assert!((d / d_eq - 1.0).abs() < 1e-6);
+    // across a gap, without gravity
+    let vb = vol * 4.0 / 3.0 * PI * r.powi(3);
+    let rupture = (1.0 + 0.5 * theta) * vb.cbrt();
+    for (gap, acts) in [
+        (0.3 * rupture, true),
+        (0.99 * rupture, true),
+        (1.01 * rupture, false),
+    ] {
+        let mut q = DemPart::new(GRAIN, model, [0.0; 3]).unwrap();
+        q.add_sphere([0.0, 0.0, r + gap], [0.0; 3], r);
+        q.add_wall(Wall::plane("floor", [0.0; 3], [0.0, 0.0, 1.0], model))
+            .unwrap();
+        q.refresh_forces();
+        let f = -q.force[0][2];
+        let rr = 2.0 * r;
+        let want = if acts {
+            let qq = (1.0 + 2.0 * vb / (PI * rr * gap * gap)).sqrt() - 1.0;
+            f0 / (1.0 + 1.0 / qq)
+        } else {
+            0.0
+        };
+        println!(
+            "  gap {:.3} rupture distance: force {f:.5e} N",
+            gap / rupture
+        );
+        assert!((f - want).abs() <= 1e-12 * f0, "{f} {want}");
+        assert_eq!(f > 0.0, acts);
+    }
+}
+
+/// Test 4b: the reaction of a triangle contact goes to the triangle's nodes by the
+/// barycentric weights of the contact point, and balances the sphere's momentum change. A
+/// sphere falls (no gravity) at 0.5 m/s onto a fixed triangle at barycentric point
+/// (0.2, 0.3, 0.5) and bounces (elastic: e = 1 within 1e-3 at 220 steps per contact); the
+/// node impulses add up to minus the sphere's momentum change (1e-12 relative: each force is
+/// given once to each side) and split 0.2, 0.3, 0.5 (1e-12).
+#[test]
+fn mesh_reactions_by_barycentric_weights() {
+    let model = linear(1e5, 0.0, false);
+    let (a, b, c) = ([0.0, 0.0, 0.0], [10e-3, 0.0, 0.0], [0.0, 10e-3, 0.0]);
+    let w = [0.2, 0.3, 0.5];
+    let pt: Vec3 = [w[1] * b[0] + w[2] * c[0], w[1] * b[1] + w[2] * c[1], 0.0];
+    let mut p = DemPart::new(GRAIN, model, [0.0; 3]).unwrap();
+    let r = 1e-3;
+    p.add_sphere([pt[0], pt[1], r + 1e-6], [0.0, 0.0, -0.5], r);
+    p.add_wall(Wall::rigid(
+        "tri",
+        WallShape::Mesh(TriangleMesh::rigid(vec![a, b, c], vec![[0, 1, 2]])),
+        model,
+    ))
+    .unwrap();
+    let p0 = p.mass[0] * p.v[0][2];
+    let h = p.stable_dt() / 10.0;
+    while p.time < 1e-4 {
+        p.step(h);
+    }
+    let dp = p.mass[0] * p.v[0][2] - p0;
+    let mass = p.mass[0];
+    let m = p.mesh_mut(0).unwrap();
+    let total: f64 = m.impulse.iter().map(|j| j[2]).sum();
+    println!(
+        "mesh reactions: sphere dp {dp:.6e} N s, node impulses {:?}, sum {total:.6e}",
+        m.impulse.iter().map(|j| j[2]).collect::<Vec<_>>()
+    );
+    assert!((dp - 2.0 * 0.5 * mass).abs() < 1e-3 * dp, "elastic bounce");
+    assert!((total + dp).abs() < 1e-12 * dp.abs());
+    for (j, wk) in m.impulse.iter().zip(w) {
+        assert!((j[2] / total - wk).abs() < 1e-12);
+        assert!(j[0] == 0.0 && j[1] == 0.0);
+    }
+}
+
+/// Test 3d: fast sliding with the dry-sand law. A sphere resting on a plane and sliding at
+/// 5 m/s decelerates at mu g and spins up at (mu - FRICR) M g R / I = 5 (mu - FRICR) g / 2R
+/// (friction and rolling resistance; the force stays on Coulomb's limit although the
+/// tangential dashpot alone, c_t v_t = 5.6 N, is 10^5 times that limit); tolerance 1%. The slip rule of docs/physics.md 12.3 (spring + dashpot = the limit) then
+/// loads the spring backwards, storing (c_t v_t - mu f_n)^2 / 2 k_t (asserted to 1e-6; here
+/// comparable to the sphere's kinetic energy: an artefact of that rule, docs/dem-model.md
+/// section 4), and the ledger, started after the initial force evaluation, closes to 1e-10.
+#[test]
+fn fast_sliding_on_a_plane() {
+    let (g, v0, r) = (9.81, 5.0, 1e-3);
+    let sand = sand_dry();
+    let model = sand.contact;
+    let mut p = DemPart::new(GRAIN, model, [0.0, 0.0, -g]).unwrap();
+    let m = sphere_mass(r);
+    let kn = 0.01 * GRAIN.youngs_modulus / (3.0 * (1.0 - 2.0 * GRAIN.poisson_ratio)) * r;
+    p.add_sphere([0.0, 0.0, r - m * g / kn], [v0, 0.0, 0.0], r);
+    p.add_wall(Wall::plane("floor", [0.0; 3], [0.0, 0.0, 1.0], model))
+        .unwrap();
+    p.refresh_forces();
+    let b0 = p.energies().balance();
+    let h = p.stable_dt();
+    let mut s = vec![];
+    while p.time < 0.01 {
+        p.advance(h, h);
+        if p.time > 1e-3 {
+            s.push((p.time, p.x[0][0], p.omega[0][1]));
+        }
+    }
+    let a = fitted_acceleration(&s.iter().map(|q| (q.0, q.1)).collect::<Vec<_>>());
+    let n = s.len() - 1;
+    let alpha = (s[n].2 - s[0].2) / (s[n].0 - s[0].0);
+    let (mu, fricr) = (0.5, 0.1);
+    let alpha_th = 5.0 * (mu - fricr) * g / (2.0 * r);
+    let e = p.energies();
+    let kt = 2.0 / 7.0 * kn;
+    let ct = 2.0 * 0.5 * (m * kt).sqrt();
+    let vt = p.v[0][0] - p.omega[0][1] * r;
+    let u_rule = (ct * vt - mu * m * g).powi(2) / (2.0 * kt);
+    println!(
+        "fast slide: a {a:.5} (theory {:.5}), spin-up {alpha:.5e} (theory {:.5e}); spring \
+         energy {:.4e} J (rule {u_rule:.4e}), kinetic {:.4e} J; ledger residual {:.2e} J",
+        -mu * g,
+        alpha_th,
+        e.spring,
+        e.translational + e.rotational,
+        e.balance() - b0
+    );
+    assert!((a / (-mu * g) - 1.0).abs() < 0.01);
+    assert!((alpha / alpha_th - 1.0).abs() < 0.01);
+    assert!((e.spring / u_rule - 1.0).abs() < 1e-6);
+    assert!((e.balance() - b0).abs() < 1e-10 * (e.translational + e.dissipated()));
 }
 
 /// A flat square mesh z = 0 of side 40 mm, two triangles split along the diagonal y = x.
@@ -576,13 +786,16 @@ fn thread_count_does_not_change_the_run() {
 /// Test 7: the energy ledger closes for damped runs with friction and rolling resistance:
 /// 512 spheres thrown into a box under gravity for 0.01 s at the stable step, with the sand
 /// preset (linear), with Hertz-Mindlin contacts (restitution 0.5, whose tangential
-/// stiffness changes with the overlap: booked as `stiffness_change`), and with the sand
-/// preset plus a liquid bridge. Kinetic + springs + gravity potential + dissipated stays at
-/// its initial value within 1e-6 of the energy dissipated by then. Every contact books the
-/// trapezoidal work of its forces, which is what velocity Verlet gives the spheres up to a
-/// telescoping term `h^2 |F|^2 / 8M` per sphere that the balance subtracts (`verlet`;
-/// docs/dem-model.md section 6), so what is left is round-off; a wrong lever arm, a missing
-/// reaction or a force not booked would show at the percent level.
+/// stiffness changes with the overlap: booked as `stiffness_change`), with the sand preset
+/// plus a liquid bridge, and with the sand preset driven as the gas will drive it: advances
+/// of random length (1 to 3 stable steps, in whole sub-steps) with upward impulses on a
+/// random 5% of the spheres before each. Kinetic + springs + gravity potential + dissipated
+/// minus external work stays at its initial value within 1e-8 of the energy dissipated or
+/// received by then, at every advance. Every contact books the trapezoidal work of its
+/// forces, which is what velocity Verlet gives the spheres up to a telescoping
+/// `h^2 |F|^2 / 8M` per sphere that the balance subtracts (`verlet`; docs/dem-model.md
+/// section 7), so what is left is round-off; a wrong lever arm, a missing reaction or a
+/// force not booked would show at the percent level.
 #[test]
 fn energy_ledger_closes() {
     let sand = sand_dry().contact;
@@ -607,25 +820,45 @@ fn energy_ledger_closes() {
         },
         ..sand
     };
-    for (name, model) in [("sand_dry", sand), ("hertz", hertz), ("capillary", wet)] {
+    let cases = [
+        ("sand_dry", sand, false),
+        ("hertz", hertz, false),
+        ("capillary", wet, false),
+        ("sand_dry, impulses", sand, true),
+    ];
+    for (name, model, kicked) in cases {
         let mut p = pile([8, 8, 8], 1e-3, 1.0, 3, model, false);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
         let h = p.stable_dt();
         let e0 = p.energies();
         let b0 = e0.balance();
+        let ke0 = e0.translational + e0.rotational;
         let mut worst = 0.0f64;
         while p.time < 0.01 {
-            p.advance(h, h);
+            let dt = if kicked {
+                for i in 0..p.len() {
+                    if rng.gen::<f64>() < 0.05 {
+                        let m = p.mass[i];
+                        p.add_impulse(i, [0.0, 0.0, m * 0.2 * rng.gen::<f64>()]);
+                    }
+                }
+                h * (1.0 + 2.0 * rng.gen::<f64>())
+            } else {
+                h
+            };
+            p.advance(dt, h);
             let e = p.energies();
-            if e.dissipated() > 0.01 * (b0 - e0.gravity_potential) {
-                worst = worst.max((e.balance() - b0).abs() / e.dissipated());
+            let scale = e.dissipated() + e.external_work.abs();
+            if scale > 0.01 * ke0 {
+                worst = worst.max((e.balance() - b0).abs() / scale);
             }
         }
         let e = p.energies();
         println!(
-            "ledger {name}: {} steps of {h:.3e} s; kinetic {:.4e} + {:.4e}, springs {:.4e}, \
-             gravity {:.4e} (from {:.4e}), damping {:.4e}, friction {:.4e}, rolling {:.4e}, \
-             cohesion {:.4e}, stiffness change {:.4e}, verlet {:.3e}; residual {:.3e} J = {:.3e} of the \
-             dissipated (worst {worst:.3e})",
+            "ledger {name}: {} steps of {h:.3e} s or shorter; kinetic {:.4e} + {:.4e}, springs \
+             {:.4e}, gravity {:.4e} (from {:.4e}), damping {:.4e}, friction {:.4e}, rolling \
+             {:.4e}, cohesion {:.4e}, stiffness change {:.4e}, external work {:.4e}, verlet \
+             {:.3e}; residual {:.3e} J (worst over the run {worst:.3e} of dissipated + received)",
             p.steps,
             e.translational,
             e.rotational,
@@ -637,12 +870,12 @@ fn energy_ledger_closes() {
             e.rolling,
             e.cohesion,
             e.stiffness_change,
+            e.external_work,
             e.verlet,
             e.balance() - b0,
-            (e.balance() - b0) / e.dissipated()
         );
         assert!(e.friction > 0.0 && e.rolling > 0.0 && e.damping > 0.0);
-        assert!(worst < 1e-6, "ledger residual {worst}");
+        assert!(worst < 1e-8, "ledger residual {worst}");
     }
 }
 
@@ -708,19 +941,47 @@ fn timing_64k_hertz_settling() {
                 .unwrap();
             let mut p = base.clone();
             let steps = 200;
-            let t = Instant::now();
+            let (t, c) = (Instant::now(), cpu_seconds());
             pool.install(|| {
                 for _ in 0..steps {
                     p.advance(h, h);
                 }
             });
-            let s = t.elapsed().as_secs_f64();
+            let (s, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
             let (pairs, _) = p.contact_count();
+            let work = (steps * p.len()) as f64;
             println!(
-                "  threads {threads}: {steps} steps in {s:.2} s, {:.3e} sphere-steps/s ({pairs} \
-                 touching pairs at the end)",
-                (steps * p.len()) as f64 / s
+                "  threads {threads}: {steps} steps in {s:.2} s wall, {cpu:.2} s CPU: {:.3e} \
+                 sphere-steps/s, {:.3e} per CPU second ({pairs} touching pairs at the end); \
+                 load average {}",
+                work / s,
+                work / cpu,
+                load_average()
             );
         }
     }
+}
+
+/// CPU time of this process so far (all threads), s: utime + stime of /proc/self/stat, in
+/// clock ticks of 1/100 s (Linux); NaN elsewhere.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // the fields after the command name (in parentheses, which may hold spaces)
+    let rest = &stat[stat.rfind(')').map_or(0, |k| k + 2)..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |k: usize| {
+        f.get(k)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    // utime and stime are fields 14 and 15 of the whole line, 11 and 12 after the name
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().next().unwrap_or("?").to_string())
+        .unwrap_or_else(|_| "?".into())
 }
