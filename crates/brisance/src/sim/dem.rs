@@ -28,6 +28,8 @@ pub struct DemBody {
     pub sphere_density: f64,
     /// Energy the spheres held at the start (gravity potential, motion, springs), J.
     pub initial_energy: f64,
+    /// Held still since the end of the blast phase: no more steps, no load on the shells.
+    pub frozen: bool,
 }
 
 /// Header of a packing file: one sphere a line, centre and radius in metres.
@@ -204,6 +206,7 @@ impl DemBody {
             gas_impulse: [0.0; 3],
             sphere_density,
             initial_energy: 0.0,
+            frozen: false,
         })
     }
 

@@ -254,9 +254,10 @@ impl Sim {
 
     /// The DEM's stable step (infinite without spheres).
     fn dem_dt(&self) -> f64 {
-        self.dem
-            .as_ref()
-            .map_or(f64::INFINITY, |d| d.part.stable_dt())
+        match &self.dem {
+            Some(d) if !d.frozen => d.part.stable_dt(),
+            _ => f64::INFINITY,
+        }
     }
 
     /// The step of the schedule: the gas step while the gas is active (the shells and the
@@ -292,6 +293,11 @@ impl Sim {
                 self.gas.state.dropped_energy += b.reservoir_energy();
             }
             b.start_ring_down(start);
+        }
+        // the sand's load ends with the gas's: the spheres are held where they are and no
+        // longer touch the plate, which rings down alone
+        if let Some(d) = self.dem.as_mut() {
+            d.frozen = true;
         }
         self.blast_over = true;
     }
@@ -336,7 +342,7 @@ impl Sim {
         self.timing.shells += clock.elapsed().as_secs_f64();
         // then the soil, against the shells' facets moving over the step
         let mut sphere_x0 = vec![];
-        if let Some(d) = self.dem.as_mut() {
+        if let Some(d) = self.dem.as_mut().filter(|d| !d.frozen) {
             let clock = Instant::now();
             if gas {
                 sphere_x0 = d.positions_by_id();
@@ -357,7 +363,6 @@ impl Sim {
             self.gas_step(t0, t1)?;
         }
         if self.blast_over
-            && self.dem.is_none()
             && self.shells.iter().all(|b| {
                 b.kinetic_energy() <= self.model.case.run.ring_down_fraction * b.peak_kinetic
             })

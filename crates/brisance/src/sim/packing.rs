@@ -186,9 +186,9 @@ pub fn pack(
             }
         }
     }
-    // settle until the spheres are at rest: kinetic energy per sphere below 1e-4 of
-    // M g R (a speed of about 1.4% of sqrt(g R)), or a time bound of 20 free-fall times
-    // over the column
+    // settle until the spheres are at rest: kinetic energy below 1e-3 of its peak (the
+    // fall's), or per sphere below 1e-4 of M g R (a speed of about 1.4% of sqrt(g R)), or
+    // a time bound of 20 free-fall times over the column
     let g = d
         .gravity
         .iter()
@@ -201,6 +201,7 @@ pub fn pack(
     let rest = 1e-4 * mean_mass * g * r * body.part.len() as f64;
     let mut settle = |body: &mut DemBody, phase: &str, bound: f64| -> f64 {
         let mut t = 0.0;
+        let mut peak: f64 = 0.0;
         let check = 0.25 * fall.min(0.05);
         while t < bound {
             let dt = check;
@@ -210,7 +211,8 @@ pub fn pack(
             let e = body.part.energies();
             let ke = e.translational + e.rotational;
             progress(phase, t, ke);
-            if t > 0.5 * fall && ke < rest {
+            peak = peak.max(ke);
+            if t > 0.5 * fall && (ke < rest || ke < 1e-3 * peak) {
                 break;
             }
         }
