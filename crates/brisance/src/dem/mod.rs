@@ -5,7 +5,8 @@
 //! - `contact.rs`: the one contact law, slot by slot (normal, damping, tangential, rolling,
 //!   cohesion), for spheres and walls alike;
 //! - `walls.rs`: planes, boxes and triangle meshes, and their sphere-contact geometry;
-//! - `neighbours.rs`: the cell grid and counting sort of the neighbour search;
+//! - `neighbours.rs`: the cell grid and counting sort of the neighbour search, and the Verlet
+//!   list of sphere pairs (contact distance plus a skin) the contact pass takes them from;
 //! - `history.rs`: the tangential springs, per sphere, keyed by the partner's id;
 //! - `step.rs`: the velocity-Verlet step and the contact pass;
 //! - `presets.rs`: dry and saturated sand.
@@ -42,7 +43,8 @@ pub const LINEAR_STEP_FACTOR: f64 = 0.2;
 pub const RAYLEIGH_STEP_FACTOR: f64 = 0.2;
 /// ...and at most the Hertz contact time at the fastest approach over this many steps.
 pub const HERTZ_STEPS_PER_CONTACT: f64 = 20.0;
-/// Steps between two sorts of the spheres into cell order (results do not depend on it).
+/// Fewest steps between two sorts of the spheres into cell order, which happen when the
+/// Verlet list is rebuilt (results do not depend on it).
 pub const SORT_INTERVAL: u64 = 20;
 
 /// The grain material of a part.
@@ -475,6 +477,12 @@ impl DemPart {
         e
     }
 
+    /// Builds of the Verlet list of sphere pairs since the part was made or loaded (a
+    /// diagnostic: results do not depend on when the list is rebuilt).
+    pub fn neighbour_builds(&self) -> u64 {
+        self.work.verlet.builds
+    }
+
     /// Number of touching contacts (sphere pairs once, wall contacts once).
     pub fn contact_count(&self) -> (usize, usize) {
         let mut pairs = 0;
@@ -510,6 +518,15 @@ impl DemPart {
         if w.ext.len() == order.len() {
             step::gather(&mut w.ext, &mut w.spare_v, order);
         }
+        // (the predicted velocities: a sort may come between the drift and the contact pass)
+        if w.v_pred.len() == order.len() {
+            step::gather(&mut w.v_pred, &mut w.spare_v, order);
+        }
+        if w.w_pred.len() == order.len() {
+            step::gather(&mut w.w_pred, &mut w.spare_v, order);
+        }
+        // the Verlet list names spheres by index
+        w.verlet.valid = false;
         w.spare_h.clear();
         w.spare_h.extend(
             order

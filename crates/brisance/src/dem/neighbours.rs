@@ -5,8 +5,15 @@
 //! meshes are listed in every cell their bounding box, padded by the largest contact
 //! distance, meets, so a sphere looks only at its own cell's list.
 //!
+//! Sphere pairs come from a Verlet list: each sphere's candidates are the spheres whose
+//! centres were nearer than the contact distance plus a skin when the list was built, found
+//! through cells of that size. The list is rebuilt when a sphere has moved by half the skin
+//! since (or the spheres, their order or the contact distance changed), so that every pair
+//! nearer than the contact distance is always in it; the contact pass then tests the
+//! candidates' distances exactly as it would test the cells' spheres.
+//!
 //! What the search finds depends only on the positions (the cut-off is a distance test), not
-//! on the sphere order, the grid or the thread count.
+//! on the sphere order, the grid, the skin or the thread count.
 
 use super::walls::{Wall, WallShape};
 use crate::geometry::Vec3;
@@ -30,6 +37,95 @@ pub struct Cells {
     pub tri_start: Vec<u32>,
     pub tri_items: Vec<(u32, u32)>,
     tri_cells: Vec<(u32, u32, u32)>,
+}
+
+/// The skin of the Verlet list, as a fraction of the contact distance.
+pub const SKIN_FRACTION: f64 = 0.1;
+
+/// The state of the Verlet list (the candidates themselves are kept per chunk of the
+/// contact pass).
+#[derive(Debug, Default, Clone)]
+pub struct Verlet {
+    /// Cells of edge `size + skin` over the positions of the build.
+    pub cells: Cells,
+    /// Positions and ids of the spheres at the build.
+    pub x_ref: Vec<Vec3>,
+    pub id_ref: Vec<u64>,
+    /// Contact distance and skin of the build, m.
+    pub size: f64,
+    pub skin: f64,
+    /// False: rebuild at the next contact pass.
+    pub valid: bool,
+    /// Builds since the part was made (or loaded).
+    pub builds: u64,
+    /// Step of the last sort into cell order.
+    pub last_sort: Option<u64>,
+}
+
+impl Verlet {
+    /// Whether the list no longer holds every pair nearer than `size` (conservatively: a
+    /// sphere moved by almost half the skin, or anything else changed).
+    pub fn stale(&self, x: &[Vec3], id: &[u64], size: f64) -> bool {
+        if !self.valid || x.len() != self.x_ref.len() || id.len() != x.len() || size > self.size {
+            return true;
+        }
+        // a margin of 0.1% of the skin against the rounding of the distances
+        let lim = 0.5 * self.skin * 0.999;
+        let lim2 = lim * lim;
+        x.par_iter()
+            .zip(self.x_ref.par_iter())
+            .zip(id.par_iter().zip(self.id_ref.par_iter()))
+            .with_min_len(4096)
+            .any(|((a, b), (i, j))| {
+                let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                // (a NaN position rebuilds too)
+                i != j || d2.is_nan() || d2 >= lim2
+            })
+    }
+
+    /// Record a build at positions `x` for the contact distance `size`, the spheres binned in
+    /// cells of edge `size + skin` (the candidates are then gathered chunk by chunk).
+    pub fn rebuild(&mut self, x: &[Vec3], id: &[u64], size: f64) {
+        self.skin = SKIN_FRACTION * size;
+        self.size = size;
+        self.cells.build(x, size + self.skin);
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(x);
+        self.id_ref.clear();
+        self.id_ref.extend_from_slice(id);
+        self.valid = true;
+        self.builds += 1;
+    }
+
+    /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact
+    /// distance plus the skin at the build): those of sphere `lo + m` are
+    /// `items[start[m]..start[m + 1]]`, in cell order.
+    pub fn candidates(&self, lo: usize, hi: usize, start: &mut Vec<u32>, items: &mut Vec<u32>) {
+        let cut = self.size + self.skin;
+        let cut2 = cut * cut;
+        let x = &self.x_ref;
+        start.clear();
+        items.clear();
+        start.push(0);
+        let mut runs = [(0u32, 0u32); 9];
+        for i in lo..hi {
+            let xi = x[i];
+            let m = self
+                .cells
+                .neighbour_runs(self.cells.cell[i] as usize, &mut runs);
+            for &(a, b) in &runs[..m] {
+                for &j in &self.cells.items[a as usize..b as usize] {
+                    let xj = x[j as usize];
+                    let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+                    if j as usize != i && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                        items.push(j);
+                    }
+                }
+            }
+            start.push(items.len() as u32);
+        }
+    }
 }
 
 /// A grid of cells of edge at least `size` over the box `lo..hi`, with at most

@@ -17,7 +17,7 @@
 
 use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
 use super::history::{sphere_key, surface_key, surface_of, Entry};
-use super::neighbours::Cells;
+use super::neighbours::{Cells, Verlet};
 use super::walls::{
     filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
 };
@@ -70,6 +70,9 @@ struct ChunkScratch {
     tri_hits: Vec<TriangleHit>,
     keep: Vec<bool>,
     hits: Vec<Hit>,
+    /// Verlet-list candidates of the chunk's spheres (see `Verlet::candidates`).
+    nbr_start: Vec<u32>,
+    nbr: Vec<u32>,
 }
 
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
@@ -79,7 +82,10 @@ pub(super) struct Work {
     pub w_pred: Vec<Vec3>,
     /// External force of the current `advance`.
     pub ext: Vec<Vec3>,
+    /// Cells of the current positions: the sort into cell order, and the triangles of meshes.
     pub cells: Cells,
+    /// The Verlet list of the sphere pairs.
+    pub verlet: Verlet,
     chunks: Vec<ChunkScratch>,
     hits: Vec<Hit>,
     zeta_walls: Vec<(f64, f64)>,
@@ -124,6 +130,8 @@ struct View<'a> {
     mass: &'a [f64],
     inertia: &'a [f64],
     cells: &'a Cells,
+    /// Whether `cells` lists meshes' triangles (and is built at the current positions).
+    meshes: bool,
     walls: &'a [Wall],
     contact: &'a ContactModel,
     material: SphereMaterial,
@@ -194,32 +202,26 @@ fn sphere_contacts(
     let bi = s.body(i);
     sc.geo.clear();
 
-    // spheres in the 27 cells around
-    let c = s.cells.cell[i] as usize;
-    let mut runs = [(0u32, 0u32); 9];
-    let m = s.cells.neighbour_runs(c, &mut runs);
-    for &(a, b) in &runs[..m] {
-        for &j in &s.cells.items[a as usize..b as usize] {
-            let j = j as usize;
-            if j == i {
-                continue;
-            }
-            let d = sub(s.x[j], xi);
-            let d2 = dot(d, d);
-            let rr = ri + s.radius[j];
-            let cut = rr + s.reach;
-            if d2 >= cut * cut || d2 == 0.0 {
-                continue;
-            }
-            let dist = d2.sqrt();
-            sc.geo.push(Geo {
-                key: sphere_key(s.id[j]),
-                other: Other::Sphere(j as u32),
-                normal: scale(d, 1.0 / dist),
-                overlap: rr - dist,
-                slot: NO_SLOT,
-            });
+    // spheres among the Verlet-list candidates
+    let m = i % CHUNK;
+    let (a, b) = (sc.nbr_start[m] as usize, sc.nbr_start[m + 1] as usize);
+    for &j in &sc.nbr[a..b] {
+        let j = j as usize;
+        let d = sub(s.x[j], xi);
+        let d2 = dot(d, d);
+        let rr = ri + s.radius[j];
+        let cut = rr + s.reach;
+        if d2 >= cut * cut || d2 == 0.0 {
+            continue;
         }
+        let dist = d2.sqrt();
+        sc.geo.push(Geo {
+            key: sphere_key(s.id[j]),
+            other: Other::Sphere(j as u32),
+            normal: scale(d, 1.0 / dist),
+            overlap: rr - dist,
+            slot: NO_SLOT,
+        });
     }
 
     // planes and box faces
@@ -256,7 +258,11 @@ fn sphere_contacts(
     }
 
     // triangles listed in the sphere's cell, mesh by mesh
-    let tris = s.cells.triangles(c);
+    let tris = if s.meshes {
+        s.cells.triangles(s.cells.cell[i] as usize)
+    } else {
+        &[]
+    };
     let mut k = 0;
     while k < tris.len() {
         let w = tris[k].0;
@@ -521,10 +527,6 @@ impl DemPart {
             self.steps += 1;
             return;
         }
-        // (not `is_multiple_of`: the workspace's rust-version is 1.82)
-        if self.steps.checked_rem(SORT_INTERVAL) == Some(0) {
-            self.sort_by_cell();
-        }
         if self.work.ext.len() != self.len() {
             self.work.ext.clear();
             self.work.ext.resize(self.len(), [0.0; 3]);
@@ -635,6 +637,35 @@ impl DemPart {
     pub(super) fn compute_forces(&mut self, h: f64) {
         let (r_max, reach_pairs, reach_walls) = self.reaches();
         let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
+        let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
+        if rebuild {
+            // sort into cell order when the list is rebuilt anyway, at most every
+            // SORT_INTERVAL steps
+            if self
+                .work
+                .verlet
+                .last_sort
+                .is_none_or(|s| self.steps >= s + SORT_INTERVAL)
+            {
+                self.sort_by_cell();
+                self.work.verlet.last_sort = Some(self.steps);
+            }
+            self.work.verlet.rebuild(&self.x, &self.id, size);
+        }
+        let nch = self.x.len().div_ceil(CHUNK);
+        if self.work.chunks.len() < nch {
+            self.work.chunks.resize_with(nch, Default::default);
+        }
+        if rebuild {
+            let (verlet, n) = (&self.work.verlet, self.x.len());
+            self.work.chunks[..nch]
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, sc)| {
+                    let lo = k * CHUNK;
+                    verlet.candidates(lo, n.min(lo + CHUNK), &mut sc.nbr_start, &mut sc.nbr);
+                });
+        }
         let DemPart {
             id,
             x,
@@ -664,8 +695,9 @@ impl DemPart {
         } = work;
         zeta_walls.clear();
         zeta_walls.extend(walls.iter().map(|w| w.contact.damping_ratios()));
-        cells.build(x, size);
-        if walls.iter().any(|w| matches!(w.shape, WallShape::Mesh(_))) {
+        let meshes = walls.iter().any(|w| matches!(w.shape, WallShape::Mesh(_)));
+        if meshes {
+            cells.build(x, size);
             cells.bin_triangles(walls, r_max + reach_walls);
         } else {
             cells.clear_triangles();
@@ -681,6 +713,7 @@ impl DemPart {
             mass,
             inertia,
             cells,
+            meshes,
             walls,
             contact,
             material: *material,
@@ -690,10 +723,6 @@ impl DemPart {
             reach: reach_pairs,
             h,
         };
-        let nch = x.len().div_ceil(CHUNK);
-        if chunks.len() < nch {
-            chunks.resize_with(nch, Default::default);
-        }
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
