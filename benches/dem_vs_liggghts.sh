@@ -1,0 +1,144 @@
+#!/usr/bin/env bash
+# DEM speed side by side with LIGGGHTS (issue 6): Hertz spheres of 2 mm diameter (radius 1 mm)
+# dropping onto a floor between four side walls, 8,000 and 64,000 spheres, 20,000 steps of
+# 1e-5 s, the same initial state (benches/liggghts/gen.py: a jittered cubic lattice) read by
+# both codes. Runs LIGGGHTS serial and on 2 MPI ranks, `brisance bench dem` on 1 and 2
+# threads, checks that the mean heights at the end agree within 2%, and prints
+# particle-steps per second and the ratio brisance / LIGGGHTS at equal thread/rank count.
+#
+# Runtime on a 2-core machine: about 25-35 minutes with the defaults (LIGGGHTS 64,000
+# spheres serial about 5 min, on 2 ranks about as long; brisance 64,000 spheres about
+# 6-7 min per thread count; the 8,000-sphere runs a few minutes together). For a quick
+# check: STEPS=2000 SIZES=8000 benches/dem_vs_liggghts.sh (about a minute).
+#
+# Environment: STEPS (default 20000), SIZES (default "8000 64000"), OUT (work folder,
+# default /tmp/dem_vs_liggghts), BRISANCE (binary; default: built here with cargo, in
+# CARGO_TARGET_DIR or target/), MPI (0: skip the 2-rank LIGGGHTS runs).
+#
+# The same law on both sides: Hertz normal force with restitution damping (e = 0.5, the
+# LIGGGHTS / Tsuji damping relation), tangential history spring of Mindlin stiffness with
+# Coulomb friction 0.5, E = 5 MPa, nu = 0.3, density 2500 kg/m^3, walls of the grain's own
+# material, the normal force clipped at zero (LIGGGHTS `limitForce on`, brisance's default),
+# rotations on, no rolling friction. LIGGGHTS rebuilds its neighbour lists with a 0.2 mm skin;
+# brisance with a skin of 10% of the contact distance (0.2 mm here).
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+STEPS="${STEPS:-20000}"
+SIZES="${SIZES:-8000 64000}"
+OUT="${OUT:-/tmp/dem_vs_liggghts}"
+MPI="${MPI:-1}"
+mkdir -p "$OUT"
+
+# LIGGGHTS: the Debian package, installed if missing
+if ! command -v liggghts >/dev/null 2>&1; then
+    echo "installing the Debian package liggghts"
+    sudo_=""
+    [ "$(id -u)" -ne 0 ] && sudo_="sudo"
+    $sudo_ apt-get update -q
+    DEBIAN_FRONTEND=noninteractive $sudo_ apt-get install -y -q liggghts
+fi
+
+# brisance, release build
+if [ -z "${BRISANCE:-}" ]; then
+    (cd "$root" && cargo build --release -q -p brisance-cli)
+    BRISANCE="${CARGO_TARGET_DIR:-$root/target}/release/brisance"
+fi
+
+# how many cores this job gets now: a 1 s busy loop alone, then two at once (other jobs on a
+# shared machine take their share: 2.0 means two free cores, 1.0 one)
+cores_free() {
+    local burn='import time
+t = time.time(); s = 0
+for i in range(8_000_000): s += i
+print(time.time() - t)'
+    local t1 t2
+    t1="$(python3 -c "$burn")"
+    t2="$( (python3 -c "$burn" & python3 -c "$burn"; wait) | sort -n | tail -1)"
+    python3 -c "print(f'{2 * $t1 / $t2:.2f}')"
+}
+
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs);" \
+    "load average $(cut -d' ' -f1-3 /proc/loadavg); cores free for this job now: $(cores_free)"
+echo "liggghts: $(command -v liggghts); brisance: $BRISANCE ($(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo '?'))"
+echo "steps: $STEPS; sizes: $SIZES; logs in $OUT"
+
+cd "$OUT"
+cp "$here/liggghts/settle.in" settle.in
+thermo=$((STEPS / 4))
+for n in $SIZES; do
+    L="$(python3 "$here/liggghts/gen.py" "$n")"
+    data="spheres_$n.data"
+    echo "== $n spheres (box side $L m)"
+    echo "   LIGGGHTS serial"
+    liggghts -in settle.in -var datafile "$data" -var L "$L" -var steps "$STEPS" \
+        -var thermo "$thermo" -log none > "lig_${n}_1.log" 2>&1 || echo "   (LIGGGHTS serial failed)"
+    if [ "$MPI" != "0" ] && command -v mpirun >/dev/null 2>&1; then
+        echo "   LIGGGHTS on 2 MPI ranks"
+        mpirun -np 2 --allow-run-as-root --oversubscribe liggghts -in settle.in \
+            -var datafile "$data" -var L "$L" -var steps "$STEPS" -var thermo "$thermo" \
+            -log none > "lig_${n}_2.log" 2>&1 || echo "   (LIGGGHTS on 2 ranks failed)"
+    fi
+    echo "   brisance bench dem, 1 and 2 threads"
+    "$BRISANCE" bench dem --data "$data" --steps "$STEPS" --report "$thermo" --threads 1,2 \
+        > "bri_${n}.log" 2>&1 || echo "   (brisance failed)"
+    grep -E "stable step|threads [0-9]:|bitwise" "bri_${n}.log" | sed 's/^/   /' || true
+done
+
+echo "after the runs: load average $(cut -d' ' -f1-3 /proc/loadavg); cores free now: $(cores_free)"
+STEPS="$STEPS" SIZES="$SIZES" python3 - <<'EOF'
+import os, re
+steps = int(os.environ["STEPS"])
+rows, ok = [], True
+
+def liggghts(path):
+    """(particle-steps/s, final mean z) of a LIGGGHTS log, or None."""
+    try:
+        text = open(path).read()
+    except OSError:
+        return None
+    m = re.search(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", text)
+    if not m:
+        return None
+    t, s, n = float(m.group(1)), int(m.group(3)), int(m.group(4))
+    z = None
+    for line in text.splitlines():
+        w = line.split()
+        if len(w) == 4 and w[0] == str(s):
+            try:
+                z = float(w[3])
+            except ValueError:
+                pass
+    return n * s / t, z
+
+for n in os.environ["SIZES"].split():
+    bri = {}
+    try:
+        for line in open(f"bri_{n}.log"):
+            if line.startswith("RESULT"):
+                kv = dict(w.split("=", 1) for w in line.split()[1:])
+                bri[int(kv["threads"])] = (float(kv["sphere_steps_per_s"]), float(kv["zmean"]))
+    except OSError:
+        pass
+    for th in (1, 2):
+        lg = liggghts(f"lig_{n}_{th}.log")
+        b = bri.get(th)
+        ratio = b[0] / lg[0] if (b and lg) else None
+        agree = None
+        if b and lg and lg[1] is not None:
+            agree = abs(b[1] - lg[1]) <= 0.02 * abs(lg[1])
+            ok = ok and agree
+        rows.append((n, th, lg, b, ratio, agree))
+
+f = lambda x, fmt: fmt.format(x) if x is not None else "n/a"
+print()
+print(f"| spheres | threads/ranks | LIGGGHTS particle-steps/s | brisance particle-steps/s | ratio | mean z LIGGGHTS, mm | mean z brisance, mm | within 2% |")
+print("|---|---|---|---|---|---|---|---|")
+for n, th, lg, b, ratio, agree in rows:
+    print(f"| {n} | {th} | {f(lg and lg[0], '{:.3e}')} | {f(b and b[0], '{:.3e}')} | "
+          f"{f(ratio, '{:.2f}')} | {f(lg and lg[1] and lg[1] * 1e3, '{:.3f}')} | "
+          f"{f(b and b[1] * 1e3, '{:.3f}')} | {'n/a' if agree is None else ('yes' if agree else 'NO')} |")
+print()
+print("mean heights agree within 2%:" , "yes" if ok else "NO")
+EOF
