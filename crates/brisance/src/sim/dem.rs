@@ -185,7 +185,7 @@ impl DemBody {
                 half_thickness: 0.5 * b.part.mesh.thickness.iter().cloned().fold(0.0, f64::max),
                 impulse: vec![[0.0; 3]; n],
             };
-            let mut w = Wall::rigid(&b.name, WallShape::Mesh(mesh), laws.plate_contact.clone());
+            let mut w = Wall::rigid(&b.name, WallShape::Mesh(mesh), laws.plate_contact);
             let (crate::shell::Material::Elastic {
                 youngs_modulus,
                 poisson_ratio,
@@ -316,7 +316,7 @@ fn frictionless(c: &crate::dem::ContactModel) -> crate::dem::ContactModel {
         t.remove(k);
     }
     t.insert("rolling".into(), "none".into());
-    crate::dem::ContactModel::from_keywords(&t).unwrap_or_else(|_| c.clone())
+    crate::dem::ContactModel::from_keywords(&t).unwrap_or(*c)
 }
 
 fn inverse_masses(b: &ShellBody) -> Vec<f64> {

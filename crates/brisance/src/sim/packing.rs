@@ -112,7 +112,7 @@ fn with_friction(c: &ContactModel, mu: f64) -> ContactModel {
         t.insert("frics".into(), mu.into());
         t.insert("fricd".into(), mu.into());
     }
-    ContactModel::from_keywords(&t).unwrap_or_else(|_| c.clone())
+    ContactModel::from_keywords(&t).unwrap_or(*c)
 }
 
 /// Pack the case's soil. `progress` gets (phase, simulated time, kinetic energy).
@@ -130,7 +130,7 @@ pub fn pack(
     let grain = d.bulk_density.unwrap_or(1620.0) / TARGET_PACKING_FRACTION;
     let mut body = DemBody::empty(case, &[], grain)?;
     // deposition: low friction between spheres, charges as obstacles, side walls raised
-    let sphere_law = body.part.contact.clone();
+    let sphere_law = body.part.contact;
     body.part.contact = with_friction(&sphere_law, d.packing_friction);
     let a = 2.0 * r * (1.0 + s) * 1.02;
     let nx = ((soil.max[0] - soil.min[0]) / a).floor().max(1.0) as usize;
@@ -148,7 +148,7 @@ pub fn pack(
             body.part.add_wall(Wall::rigid(
                 &format!("cavity{i}"),
                 WallShape::Mesh(TriangleMesh::rigid(x, tris)),
-                obstacle_law.clone(),
+                obstacle_law,
             ))?;
         }
     }
