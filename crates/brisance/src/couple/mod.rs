@@ -235,10 +235,15 @@ impl Surfaces<'_> {
             && (self.sphere_lists.is_empty() || !self.in_sphere(x))
     }
 
+    /// Whether `x` is inside a sphere: a sphere is listed in every cell its box touches,
+    /// so the cell holding `x` lists every candidate (no gather, no allocation: the
+    /// collisions ask this for every displaced particle).
     fn in_sphere(&self, x: Vec3) -> bool {
-        let mut found = vec![];
-        self.sphere_lists.gather(self.grid, x, x, &mut found);
-        found
+        let (c, _) = self.grid.cell_range(x, x);
+        let n = self.grid.n;
+        let cell = (c[2] * n[1] + c[1]) * n[0] + c[0];
+        let l = self.sphere_lists;
+        l.items[l.start[cell] as usize..l.start[cell + 1] as usize]
             .iter()
             .any(|&i| self.spheres.contains(i as usize, x, self.dt))
     }
