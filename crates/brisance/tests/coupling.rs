@@ -382,6 +382,9 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
     let spheres = SphereSet {
         x0: vec![[0.5, 0.5, 0.5]],
         vel: vec![[-20.0, 5.0, 0.0]],
+        // the velocity the impulse meets differs from the step's mean (the sphere is
+        // being accelerated): the energy balance is against it
+        v_end: vec![[-18.0, 5.5, 1.0]],
         radius: vec![0.05],
         inv_mass: vec![1.0 / big_m],
     };
@@ -416,8 +419,8 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
     let mut tally = DriftTally::default();
     let mut scratch = vec![];
     assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
-    assert_eq!(tally.sphere_impulses.len(), 1, "one hit");
-    let (i, j) = tally.sphere_impulses[0];
+    assert_eq!(tally.sphere_hits.len(), 1, "one hit");
+    let (i, j) = (tally.sphere_hits[0].sphere, tally.sphere_hits[0].impulse);
     assert_eq!(i, 0);
     let lost = [m * (v0[0] - v[0]), m * (v0[1] - v[1]), m * (v0[2] - v[2])];
     for k in 0..3 {
@@ -426,8 +429,9 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
             "momentum {k}: {j:?} vs {lost:?}"
         );
     }
-    // energy: the particle's loss is the sphere's gain, v . I + |I|^2 / 2M
-    let vs = spheres.vel[0];
+    // energy: the particle's loss is the sphere's gain, v . I + |I|^2 / 2M, with v the
+    // end-of-step velocity the impulse is given to
+    let vs = spheres.v_end[0];
     let gain = vs[0] * j[0]
         + vs[1] * j[1]
         + vs[2] * j[2]

@@ -14,7 +14,7 @@ use crate::grid::Grid;
 use crate::sense::{SensorDef, SensorTarget};
 pub use facets::{FacetHit, FacetPart};
 use serde::{Deserialize, Serialize};
-pub use spheres::SphereSet;
+pub use spheres::{SphereHit, SphereSet};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RigidWall {
@@ -160,8 +160,8 @@ pub struct DriftTally {
     pub node_impulses: Vec<(u32, u32, Vec3)>,
     /// Energy given to DEM spheres, J.
     pub work_on_spheres: f64,
-    /// Impulses on DEM spheres: (sphere, impulse), in the order the hits happened.
-    pub sphere_impulses: Vec<(u32, Vec3)>,
+    /// Hits on DEM spheres, in the order they happened (see [`spheres::replay_hits`]).
+    pub sphere_hits: Vec<SphereHit>,
     /// Scratch: the nodes and weights of one smoothed hit.
     pub weights: Vec<(u32, f64)>,
 }
@@ -177,7 +177,7 @@ impl DriftTally {
         self.work_on_shells += t.work_on_shells;
         self.node_impulses.extend_from_slice(&t.node_impulses);
         self.work_on_spheres += t.work_on_spheres;
-        self.sphere_impulses.extend_from_slice(&t.sphere_impulses);
+        self.sphere_hits.extend_from_slice(&t.sphere_hits);
     }
 }
 
@@ -482,7 +482,7 @@ impl Surfaces<'_> {
 
 impl Surfaces<'_> {
     /// Elastic rebound off a moving sphere, through its centre: with `w` the normal
-    /// approach speed relative to the sphere and M its mass, the particle leaves with
+    /// approach speed relative to the sphere's end-of-step velocity and M its mass, the particle leaves with
     /// `v' = v - 2 M/(m + M) w n` and the sphere receives `I = m (v - v')`. Momentum and
     /// kinetic energy of the pair are conserved exactly; the sphere's spin is untouched.
     fn sphere_rebound(
@@ -495,18 +495,26 @@ impl Surfaces<'_> {
         tally: &mut DriftTally,
     ) {
         *x = add(*x, scale(n, FACET_STANDOFF));
-        let w = dot(crate::geometry::sub(*v, self.spheres.vel[i]), n);
+        let w = dot(crate::geometry::sub(*v, self.spheres.v_end[i]), n);
         if w >= 0.0 {
             return;
         }
         let factor = 2.0 / (1.0 + m * self.spheres.inv_mass[i]);
+        let v_pre = *v;
         let e0 = 0.5 * m * dot(*v, *v);
         *v = add(*v, scale(n, -factor * w));
         let e1 = 0.5 * m * dot(*v, *v);
         tally.work_on_spheres += e0 - e1;
-        tally
-            .sphere_impulses
-            .push((i as u32, scale(n, m * factor * w)));
+        tally.sphere_hits.push(SphereHit {
+            sphere: i as u32,
+            particle: u32::MAX,
+            last: false,
+            mass: m,
+            normal: n,
+            v_pre,
+            v_post: *v,
+            impulse: scale(n, m * factor * w),
+        });
     }
 }
 

@@ -2,7 +2,8 @@
 //! they were at the start of the gas step to where the DEM part has taken them by its end
 //! (the DEM advances first, as the shells do), with the swept hit test of a particle
 //! against such a sphere. The rebound (in `Surfaces`) is elastic in the sphere's frame and
-//! through its centre: it carries no torque (docs/physics.md section 9).
+//! through its centre: it carries no torque (docs/physics.md section 9). The hit test uses
+//! the mean velocity of the step, the rebound the velocity the impulse will meet.
 
 use crate::geometry::{add, dot, scale, sub, Vec3};
 
@@ -11,8 +12,13 @@ use crate::geometry::{add, dot, scale, sub, Vec3};
 pub struct SphereSet {
     /// Centres at the start of the gas step.
     pub x0: Vec<Vec3>,
-    /// Mean velocity over the step, (x1 - x0) / dt.
+    /// Mean velocity over the step, (x1 - x0) / dt: how the sphere moves for the hit test.
     pub vel: Vec<Vec3>,
+    /// Velocity at the end of the step, the one the gas impulses are given to (as a kick
+    /// at the start of the next DEM advance): the rebound is elastic relative to it, so that
+    /// the energy the gas gives is the energy the sphere gains (for one hit per step; see
+    /// docs/soil-coupling.md for several).
+    pub v_end: Vec<Vec3>,
     /// Contact radius against a gas particle, m.
     pub radius: Vec<f64>,
     /// Inverse mass (0 for a fixed sphere).
@@ -61,6 +67,91 @@ impl SphereSet {
     }
 }
 
+/// One gas particle's hit on a sphere in a drift.
+#[derive(Debug, Clone, Copy)]
+pub struct SphereHit {
+    /// Index in the sphere set.
+    pub sphere: u32,
+    /// Index of the gas particle; valid where `last`.
+    pub particle: u32,
+    /// Whether the rebound left the particle with its final velocity of the step (no other
+    /// surface changed it afterwards, it did not leave the domain).
+    pub last: bool,
+    /// Mass of the gas particle, kg.
+    pub mass: f64,
+    /// Outward unit normal of the sphere at the hit.
+    pub normal: Vec3,
+    /// Particle velocity before and after the rebound.
+    pub v_pre: Vec3,
+    pub v_post: Vec3,
+    /// Impulse on the sphere, N s.
+    pub impulse: Vec3,
+}
+
+/// Replay the hits of each sphere that was hit more than once in a drift, one after the
+/// other against the sphere's velocity as the earlier hits of the step have changed it.
+///
+/// The drift finds every hit against the same end-of-step velocity `v_end` (the particles
+/// move in parallel), so n hits of one step give the gas energy loss `J.v_end + sum |j|^2/2M`
+/// while the sphere, kicked by their sum J, gains `J.v_end + |J|^2/2M`: the cross terms
+/// `j_a.j_b / M` would be made from nothing (0.38% of the charge's energy in the first
+/// 0.2 ms of the coarse buried case, docs/soil-coupling.md). In the replay the hits that left their particle with its final
+/// velocity are redone in hit order against `v_end` plus what the earlier hits gave; their
+/// particles' velocities and impulses are replaced. The other hits (the particle hit
+/// something else afterwards or left the domain) keep theirs and are counted first: the
+/// balance is then exact but for the cross terms among those (in the buried case 7% of the
+/// hits on spheres hit several times, and 0.08% of the charge's energy by 0.2 ms). Returns the
+/// change of the energy the gas gives the spheres, J.
+pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) -> f64 {
+    // (sphere, hit) sorted by sphere; stable, so each sphere's hits stay in hit order
+    // (deterministic: the particle order)
+    let mut order: Vec<(u32, u32)> = (0..hits.len() as u32)
+        .map(|k| (hits[k as usize].sphere, k))
+        .collect();
+    order.sort_by_key(|&(s, _)| s);
+    let mut de = 0.0;
+    for group in order.chunk_by(|a, b| a.0 == b.0) {
+        if group.len() < 2 {
+            continue;
+        }
+        let s = group[0].0 as usize;
+        let inv_big_m = set.inv_mass[s];
+        let mut u = set.v_end[s];
+        for &(_, k) in group {
+            let h = &hits[k as usize];
+            if !h.last {
+                u = add(u, scale(h.impulse, inv_big_m));
+            }
+        }
+        for &(_, k) in group {
+            let h = &mut hits[k as usize];
+            if !h.last {
+                continue;
+            }
+            let m = h.mass;
+            let w = dot(sub(h.v_pre, u), h.normal);
+            let (v_post, impulse) = if w < 0.0 {
+                let factor = 2.0 / (1.0 + m * inv_big_m);
+                (
+                    add(h.v_pre, scale(h.normal, -factor * w)),
+                    scale(h.normal, m * factor * w),
+                )
+            } else {
+                // the sphere, sped up by the earlier hits, now recedes faster than the
+                // particle approaches: no hit
+                (h.v_pre, [0.0; 3])
+            };
+            let p = h.particle as usize;
+            de += 0.5 * m * (dot(vel[p], vel[p]) - dot(v_post, v_post));
+            vel[p] = v_post;
+            h.v_post = v_post;
+            h.impulse = impulse;
+            u = add(u, scale(impulse, inv_big_m));
+        }
+    }
+    de
+}
+
 /// First contact of the path `x + s d`, `s` in `[0, 1]`, with the sphere of radius `r`
 /// whose centre moves from `c` by `b` over the same path: the smaller root of
 /// |x - c + s (d - b)|^2 = r^2 while the two approach. A particle that starts inside
@@ -98,6 +189,76 @@ pub fn swept_sphere_hit(c: Vec3, b: Vec3, r: f64, x: Vec3, d: Vec3) -> Option<(f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Three particles hit one free sphere in a step, each found (as in the drift) against
+    /// the same end-of-step velocity. After the replay the gas's loss of kinetic energy is
+    /// what the sphere gains when kicked by their summed impulse, `J.u + |J|^2 / 2M`, and
+    /// each particle's momentum change is its impulse; without it the cross terms are off.
+    #[test]
+    fn replayed_hits_give_the_sphere_exactly_the_energy_the_gas_loses() {
+        let big_m = 1.0e-3;
+        let u = [3.0, -1.0, 0.5];
+        let set = SphereSet {
+            x0: vec![[0.0; 3]],
+            vel: vec![u],
+            v_end: vec![u],
+            radius: vec![0.01],
+            inv_mass: vec![1.0 / big_m],
+        };
+        let m = 2.0e-5;
+        let normals = [[-1.0, 0.0, 0.0], [-0.6, 0.8, 0.0], [0.0, -0.6, -0.8]];
+        let v_pre = [
+            [900.0, 10.0, 0.0],
+            [700.0, -650.0, 5.0],
+            [-20.0, 400.0, 550.0],
+        ];
+        let mut hits = vec![];
+        let mut vel = vec![];
+        for (k, (n, v)) in normals.iter().zip(v_pre).enumerate() {
+            let w = dot(sub(v, u), *n);
+            assert!(w < 0.0, "particle {k} approaches");
+            let factor = 2.0 / (1.0 + m / big_m);
+            let v_post = add(v, scale(*n, -factor * w));
+            vel.push(v_post);
+            hits.push(SphereHit {
+                sphere: 0,
+                particle: k as u32,
+                last: true,
+                mass: m,
+                normal: *n,
+                v_pre: v,
+                v_post,
+                impulse: scale(*n, m * factor * w),
+            });
+        }
+        let e = |v: Vec3| 0.5 * m * dot(v, v);
+        let lost =
+            |vel: &[Vec3]| -> f64 { v_pre.iter().zip(vel).map(|(a, b)| e(*a) - e(*b)).sum() };
+        // the gas's loss less the sphere's gain when kicked by the summed impulse
+        let balance = |hits: &[SphereHit], vel: &[Vec3]| {
+            let j = hits.iter().fold([0.0; 3], |a, h| add(a, h.impulse));
+            lost(vel) - (dot(j, u) + 0.5 * dot(j, j) / big_m)
+        };
+        let (before, lost_before) = (balance(&hits, &vel), lost(&vel));
+        let de = replay_hits(&mut hits, &set, &mut vel);
+        let after = balance(&hits, &vel);
+        let scale_e = e(v_pre[0]);
+        assert!(
+            before.abs() > 1e-4 * scale_e,
+            "the cross terms matter: {before}"
+        );
+        assert!(after.abs() < 1e-12 * scale_e, "after the replay: {after}");
+        assert!(
+            (lost(&vel) - lost_before - de).abs() < 1e-12 * scale_e,
+            "returned change {de}"
+        );
+        for (k, h) in hits.iter().enumerate() {
+            let dp = scale(sub(v_pre[k], vel[k]), m);
+            for a in 0..3 {
+                assert!((dp[a] - h.impulse[a]).abs() < 1e-15, "momentum of hit {k}");
+            }
+        }
+    }
 
     #[test]
     fn head_on_path_meets_the_sphere_at_its_surface() {

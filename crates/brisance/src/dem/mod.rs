@@ -416,35 +416,37 @@ impl DemPart {
     }
 
     /// Advance by `dt` in equal sub-steps no longer than `max_sub`, the pending impulses
-    /// given as a constant force over `dt` (so that exactly `J` is given); walls move with
+    /// given at once at the start (a kick: the velocity the gas saw them meet, the one at
+    /// the end of the previous advance, is the one they act on, so that the kinetic energy
+    /// they add is exactly what the gas gave; see docs/soil-coupling.md); walls move with
     /// their velocities. Returns the number of sub-steps.
     pub fn advance(&mut self, dt: f64, max_sub: f64) -> u64 {
         // a rounding error above max_sub must not split the step in two (as ShellBody::advance)
         let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
         let h = dt / n_sub as f64;
-        let ext = &mut self.work.ext;
-        ext.clear();
-        ext.extend(
-            self.impulse
-                .iter()
-                .map(|j| [j[0] / dt, j[1] / dt, j[2] / dt]),
-        );
-        let loaded = self.impulse.iter().any(|j| *j != [0.0; 3]);
-        if !self.is_empty() {
-            self.ensure_forces();
-            if loaded || h != self.last_step {
-                self.shift_verlet((self.last_step, false), (h, loaded));
-            }
-        }
+        self.give_impulses();
         for _ in 0..n_sub {
-            self.substep(h);
+            self.step(h);
         }
-        if loaded {
-            self.shift_verlet((h, true), (h, false));
-        }
-        self.impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
-        self.work.ext.iter_mut().for_each(|f| *f = [0.0; 3]);
         n_sub
+    }
+
+    /// Give the pending impulses as velocity kicks, booking `J.v + |J|^2 / 2M` as external
+    /// work. The forces are untouched, so the Verlet term does not jump.
+    fn give_impulses(&mut self) {
+        for i in 0..self.len() {
+            let j = self.impulse[i];
+            if j == [0.0; 3] {
+                continue;
+            }
+            let m = self.mass[i];
+            let v = &mut self.v[i];
+            self.tally[i].external_work += dot(j, *v) + 0.5 * dot(j, j) / m;
+            for k in 0..3 {
+                v[k] += j[k] / m;
+            }
+            self.impulse[i] = [0.0; 3];
+        }
     }
 
     /// One step of length `h` (no external force).

@@ -187,7 +187,8 @@ impl GasPart {
                     };
                     let s = spec[i] as usize;
                     let m = species[s].mass;
-                    if !surfaces.move_particle(
+                    let hits_before = t.sphere_hits.len();
+                    let moved = surfaces.move_particle(
                         &mut pos[i],
                         &mut vel[i],
                         dt,
@@ -195,7 +196,17 @@ impl GasPart {
                         m,
                         &mut t,
                         &mut scratch,
-                    ) {
+                    );
+                    // a sphere hit that left the particle with its final velocity can be
+                    // replayed against the sphere's motion (couple::spheres::replay_hits)
+                    if moved && t.sphere_hits.len() > hits_before {
+                        let h = t.sphere_hits.last_mut().expect("a hit");
+                        if h.v_post == vel[i] {
+                            h.particle = gi as u32;
+                            h.last = true;
+                        }
+                    }
+                    if !moved {
                         let v = vel[i];
                         t.outflow_energy += 0.5 * m * dot(v, v) + spin[i];
                         if !species[s].is_air {

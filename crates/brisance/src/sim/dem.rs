@@ -6,7 +6,7 @@
 //! against the spheres moving from where they were to where they are.
 
 use crate::case::{soil_laws, Case, Dem, FaceCondition};
-use crate::couple::{CellLists, SphereSet};
+use crate::couple::{CellLists, SphereHit, SphereSet};
 use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
@@ -288,27 +288,28 @@ impl DemBody {
         let p = &self.part;
         out.x0.clear();
         out.vel.clear();
+        out.v_end.clear();
         out.radius.clear();
         out.inv_mass.clear();
         for i in 0..p.len() {
             let x0 = x0_by_id[p.id[i] as usize];
             out.x0.push(x0);
             out.vel.push(scale(sub(p.x[i], x0), 1.0 / dt));
+            out.v_end.push(p.v[i]);
             out.radius.push(p.radius[i]);
             out.inv_mass.push(1.0 / p.mass[i]);
         }
     }
 
-    /// Give the spheres the gas impulses of a drift: (index in the sphere set, impulse).
-    pub fn take_gas_impulses(&mut self, impulses: &[(u32, Vec3)]) {
-        for &(i, j) in impulses {
-            self.part.add_impulse(i as usize, j);
-            self.gas_impulse = add(self.gas_impulse, j);
+    /// Give the spheres the impulses of a drift's hits.
+    pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
+        for h in hits {
+            self.part.add_impulse(h.sphere as usize, h.impulse);
+            self.gas_impulse = add(self.gas_impulse, h.impulse);
         }
     }
 }
 
-/// The law without friction or rolling resistance (a mirror plane).
 fn frictionless(c: &crate::dem::ContactModel) -> crate::dem::ContactModel {
     let mut t = c.keywords();
     t.insert("tangential".into(), "none".into());

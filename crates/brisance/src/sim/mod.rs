@@ -427,12 +427,20 @@ impl Sim {
             dt,
             sensors: &model.sensors,
         };
-        let tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
+        let mut tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
+        if !tally.sphere_hits.is_empty() {
+            let de = crate::couple::spheres::replay_hits(
+                &mut tally.sphere_hits,
+                &self.spheres.set,
+                &mut self.gas.state.particles.vel,
+            );
+            self.gas.state.work_on_spheres += de;
+        }
         for (acc, d) in self.sensor_impulse.iter_mut().zip(&tally.sensor) {
             *acc += d;
         }
         if let Some(d) = self.dem.as_mut() {
-            d.take_gas_impulses(&tally.sphere_impulses);
+            d.take_gas_impulses(&tally.sphere_hits);
         }
         for &(p, i, j) in &tally.node_impulses {
             let b = &mut self.shells[p as usize];
@@ -519,6 +527,8 @@ impl Sim {
         if let Some(d) = &self.dem {
             let e = d.part.energies();
             v.push(term("to_spheres_J", g.work_on_spheres, Role::Detail));
+            // the same exchange as the spheres book it: the difference is the coupling error
+            v.push(term("dem_external_work_J", e.external_work, Role::Detail));
             v.push(term("dem_translational_J", e.translational, Role::Stored));
             v.push(term("dem_rotational_J", e.rotational, Role::Stored));
             v.push(term("dem_spring_J", e.spring, Role::Stored));
