@@ -107,11 +107,13 @@ def plot_plate(
     title: Optional[str] = None,
     part: Optional[str] = None,
 ) -> Figure:
-    """Centre deflection (mm) and accumulated gas impulse (N s, along the plate normal) of
-    a shell part against time (ms), one line per run, in two panels. `part` defaults to
+    """Centre deflection (mm) and accumulated impulse (N s) of a shell part against time
+    (ms), one line per run, in two panels; with sand, the gas's and the sand's impulse
+    as thinner lines beside the total. `part` defaults to
     the first shell of each run. Saves a PNG when out_png is given; returns the Figure."""
     results = _load(runs)
     names = _labels(results, labels)
+    sand = False
     fig = Figure(figsize=(7.0, 7.0))
     ax1 = fig.add_subplot(2, 1, 1)
     ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
@@ -123,13 +125,26 @@ def plot_plate(
         p = part or cols[0][: -len("_deflection_m")]
         t = n["time_s"] * 1e3
         ax1.plot(t, n[f"{p}_deflection_m"] * 1e3, color=f"C{k % 10}", lw=1.5, label=name)
-        imp = sum(n[f"{p}_impulse_{a}_Ns"] ** 2 for a in "xyz") ** 0.5
-        ax2.plot(t, imp, color=f"C{k % 10}", lw=1.5, label=name)
+        def norm(prefix: str):
+            return sum(n[f"{prefix}_{a}_Ns"] ** 2 for a in "xyz") ** 0.5
+
+        gas = norm(f"{p}_impulse")
+        if f"{p}_dem_impulse_x_Ns" in n:
+            # with sand: the total (the vector sum) solid, the gas's and the sand's dashed
+            total = sum((n[f"{p}_impulse_{a}_Ns"] + n[f"{p}_dem_impulse_{a}_Ns"]) ** 2
+                        for a in "xyz") ** 0.5
+            ax2.plot(t, total, color=f"C{k % 10}", lw=1.5, label=name)
+            ax2.plot(t, gas, color=f"C{k % 10}", lw=0.8, ls="--")
+            ax2.plot(t, norm(f"{p}_dem_impulse"), color=f"C{k % 10}", lw=0.8, ls=":")
+            sand = True
+        else:
+            ax2.plot(t, gas, color=f"C{k % 10}", lw=1.5, label=name)
     ax1.set_ylabel("centre deflection (mm)")
     ax1.grid(True, alpha=0.3)
     ax1.legend()
     ax1.set_title(title or "Plate response")
-    ax2.set_ylabel("gas impulse on the part (N s)")
+    ax2.set_ylabel("impulse on the part (N s): total; gas --, sand :" if sand
+                   else "gas impulse on the part (N s)")
     ax2.set_xlabel("time (ms)")
     ax2.grid(True, alpha=0.3)
     fig.tight_layout()

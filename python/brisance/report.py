@@ -7,6 +7,13 @@ Table 4; docs/validation/airblast-plates.md) at the three stand-offs 150, 200 an
 with one model for all three, and writes `report.md` with the deflection and impulse
 histories (PNG), a table of brisance against the tests and the paper's PBM, the errors and
 the wall times. `--resolution 1` is the paper's converged 50,000 / 425,000 particles.
+
+    python -m brisance.report buried --out results/buried
+
+runs the four buried-charge cases of examples/buried_m46 (0.75 kg m/46 under 0, 50 and
+150 mm of wet sand and 50 mm of dry sand, 250 mm below an 8 mm Weldox 700E plate; Teng 2016
+Table 6; docs/validation/buried-charge.md), packing the sand first where its packing file
+is missing, and writes the same kind of report with the trends of the paper.
 """
 
 from __future__ import annotations
@@ -129,21 +136,183 @@ def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Op
     return md
 
 
+BURIED = Path(__file__).resolve().parents[2] / "examples" / "buried_m46"
+
+# Teng 2016, Table 6: (delta_max test, num; delta_res test, num; impulse test, num), mm, N s
+TABLE6 = {
+    "dob0_wet": (92.2, 98.4, 84.6, 96.5, 1990, 2202),
+    "dob50_wet": (102.5, 102.0, 91.8, 100.5, 2623, 2954),
+    "dob50_dry": (92.2, 94.8, 82.2, 93.0, 2205, 2888),
+    "dob150_wet": (72.3, 74.0, 59.4, 68.5, 2883, 3386),
+}
+BURIED_LABELS = {
+    "dob0_wet": "DOB 0, wet",
+    "dob50_wet": "DOB 50, wet",
+    "dob50_dry": "DOB 50, dry",
+    "dob150_wet": "DOB 150, wet",
+}
+
+
+def _packing_of(case: Path) -> Path:
+    import tomllib
+
+    d = tomllib.loads(case.read_text())["dem"]
+    return case.parent / d["packing"]
+
+
+def _trends(r: dict) -> list:
+    """The trends of validation.md D-1 and D-4 as (statement, holds) over the cases run."""
+    out = []
+
+    def have(*k):
+        return all(x in r for x in k)
+
+    if have("dob0_wet", "dob50_wet", "dob150_wet"):
+        for q, name in [("max_mm", "delta_max"), ("res_mm", "delta_res")]:
+            out.append((f"{name}(50 wet) > {name}(0 wet) and > {name}(150 wet)",
+                        r["dob50_wet"][q] > r["dob0_wet"][q]
+                        and r["dob50_wet"][q] > r["dob150_wet"][q]))
+        out.append(("I(0 wet) < I(50 wet) < I(150 wet)",
+                    r["dob0_wet"]["impulse_Ns"] < r["dob50_wet"]["impulse_Ns"]
+                    < r["dob150_wet"]["impulse_Ns"]))
+    if have("dob50_wet", "dob50_dry"):
+        out.append(("delta_max(50 wet) > delta_max(50 dry)",
+                    r["dob50_wet"]["max_mm"] > r["dob50_dry"]["max_mm"]))
+        out.append(("I(50 wet) > I(50 dry) (D-4, diagnostic)",
+                    r["dob50_wet"]["impulse_Ns"] > r["dob50_dry"]["impulse_Ns"]))
+    return out
+
+
+def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequence[str],
+           resolution: Optional[float] = None, reuse: bool = False) -> Path:
+    from . import _engine
+
+    out.mkdir(parents=True, exist_ok=True)
+    rows, results, by_case = [], [], {}
+    for name in cases:
+        case = BURIED / f"{name}.toml"
+        d = out / name
+        t0 = time.time()
+        if reuse and (d / "summary.json").exists():
+            res = read_results(d)
+            wall = res.summary["wall_time_s"]
+        else:
+            packing = _packing_of(case)
+            if not packing.exists():
+                print(f"{name}: packing {packing.name} missing, packing it (brisance pack)",
+                      flush=True)
+                args = ["brisance", "pack", str(case)]
+                if threads:
+                    args += ["--threads", str(threads)]
+                if _engine().main(args) != 0:
+                    raise RuntimeError(f"brisance pack {case} failed")
+            res = run(str(case), out=str(d), resolution=resolution,
+                      set=["output.vtk=false", *sets], threads=threads, force=True)
+            wall = time.time() - t0
+        s = res.summary
+        results.append(res)
+        mt, mn, rt, rn, it, inum = TABLE6[name]
+        row = {
+            "case": name,
+            "max_mm": s["center_max_deflection_m"] * 1e3,
+            "res_mm": s["center_residual_deflection_m"] * 1e3,
+            # quarter model: the whole plate takes four times the quarter's impulse
+            "impulse_Ns": 4 * s["plate_impulse_Ns"],
+            "impulse_gas_Ns": 4 * s["plate_impulse_gas_Ns"],
+            "impulse_dem_Ns": 4 * s["plate_impulse_dem_Ns"],
+            "test": {"max_mm": mt, "res_mm": rt, "impulse_Ns": it},
+            "paper": {"max_mm": mn, "res_mm": rn, "impulse_Ns": inum},
+            "spheres": 4 * s["dem"]["spheres"],
+            "explosive_particles": 4 * s["explosive_particles"],
+            "rung_down": s["rung_down"],
+            "ledger": s["energy_drift"],
+            "wall_s": wall,
+            "dem_s": s["timing_s"].get("dem"),
+        }
+        for q in ("max_mm", "res_mm", "impulse_Ns"):
+            row[f"error_{q}_pct"] = 100 * (row[q] / row["test"][q] - 1)
+        rows.append(row)
+        by_case[name] = row
+        print(f"{name}: delta_max {row['max_mm']:.1f} mm (test {mt}), impulse "
+              f"{row['impulse_Ns']:.0f} N s (test {it}), wall {wall:.0f} s", flush=True)
+    plot_plate(results, [BURIED_LABELS[c] for c in cases], out / "plate.png",
+               title="0.75 kg m/46 in sand under 8 mm Weldox 700E (quarter model; "
+                     "impulse of the quarter)")
+    (out / "report.json").write_text(json.dumps(rows, indent=1) + "\n")
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, cwd=BURIED).stdout.strip()
+    except OSError:
+        commit = "?"
+    r0 = rows[0]
+    band = {"max_mm": 10, "res_mm": 20, "impulse_Ns": 20}
+    lines = [
+        "# Buried charge under a Weldox 700E plate (Teng 2016, Table 6)",
+        "",
+        f"brisance {s['brisance_version']} (commit {commit}), `python -m brisance.report buried`:"
+        f" {r0['explosive_particles']:,} explosive particles and {r0['spheres']:,} sand spheres"
+        f" in the whole model (a quarter is run), {threads or os.cpu_count()} threads. One"
+        " model for all four cases: only the depth (and its packing) or the sand changes."
+        " Case and parameters: docs/validation/buried-charge.md.",
+        "",
+        "| case | δmax test / paper (mm) | δmax brisance | error | δres test / paper (mm) |"
+        " δres brisance | error | impulse test / paper (N s) | impulse brisance (gas + sand)"
+        " | error | ledger | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def err(r, q):
+        e = r[f"error_{q}_pct"]
+        mark = "" if abs(e) <= band[q] else " **out**"
+        return f"{e:+.1f}%{mark}"
+
+    for r in rows:
+        t, p = r["test"], r["paper"]
+        lines.append(
+            f"| {BURIED_LABELS[r['case']]} | {t['max_mm']} / {p['max_mm']} | {r['max_mm']:.1f} | "
+            f"{err(r, 'max_mm')} | {t['res_mm']} / {p['res_mm']} | {r['res_mm']:.1f} | "
+            f"{err(r, 'res_mm')} | {t['impulse_Ns']} / {p['impulse_Ns']} | "
+            f"{r['impulse_Ns']:.0f} ({r['impulse_gas_Ns']:.0f} + {r['impulse_dem_Ns']:.0f}) | "
+            f"{err(r, 'impulse_Ns')} | {r['ledger']:.1e} | {r['wall_s']:.0f} |")
+    lines += [
+        "",
+        "Bands (validation.md D-3): δmax ±10%, impulse ±20%; δres ±20% reported. δmax is the"
+        " largest centre deflection up to the end of the particle phase (10 ms); δres the"
+        " centre after the ring-down with the loads removed; the impulse the plate's up to"
+        " 10 ms (the holder's is not counted).",
+        "",
+        "Trends (validation.md D-1, D-4):",
+        "",
+    ]
+    for text, holds in _trends(by_case):
+        lines.append(f"- {text}: {'holds' if holds else '**does not hold**'}")
+    lines += ["", "![deflection and impulse](plate.png)", ""]
+    md = out / "report.md"
+    md.write_text("\n".join(lines))
+    return md
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m brisance.report",
                                  description="Validation reports of brisance.")
-    ap.add_argument("which", choices=["airblast"])
-    ap.add_argument("--resolution", type=float, default=1.0,
-                    help="particle count factor (1: 50k explosive / 425k air, the paper's converged)")
+    ap.add_argument("which", choices=["airblast", "buried"])
+    ap.add_argument("--resolution", type=float,
+                    help="particle count factor (airblast, default 1: 50k explosive / 425k air,"
+                         " the paper's converged; buried: of the cases' own counts)")
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--standoffs", type=int, nargs="+", default=[150, 200, 250],
                     choices=[150, 200, 250])
     ap.add_argument("--threads", type=int)
     ap.add_argument("--set", action="append", default=[], help="extra KEY=VALUE overrides")
+    ap.add_argument("--cases", nargs="+", default=list(TABLE6), choices=list(TABLE6),
+                    help="buried: the cases to run")
     ap.add_argument("--reuse", action="store_true",
-                    help="report the runs already in OUT (standoff_*mm with a summary.json)")
+                    help="report the runs already in OUT (with a summary.json)")
     a = ap.parse_args(argv)
-    md = airblast(a.resolution, a.out, a.standoffs, a.threads, a.set, a.reuse)
+    if a.which == "airblast":
+        md = airblast(a.resolution or 1.0, a.out, a.standoffs, a.threads, a.set, a.reuse)
+    else:
+        md = buried(a.out, a.cases, a.threads, a.set, a.resolution, a.reuse)
     print(md)
     return 0
 

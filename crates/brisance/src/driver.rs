@@ -302,6 +302,9 @@ impl Driver {
                 }
                 nrow.push(b.deflection());
                 nrow.extend(b.impulse);
+                if sim.dem.is_some() {
+                    nrow.extend(b.dem_impulse);
+                }
             }
             self.hist.node_rows.push(nrow);
         }

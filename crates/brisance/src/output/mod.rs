@@ -51,7 +51,8 @@ pub fn sensor_columns(model: &Model) -> Vec<String> {
 }
 
 /// Columns of nodes.csv: per shell part, the displacement of each named point, the
-/// deflection of its reference point along the part's normal and the impulse the gas gave it.
+/// deflection of its reference point along the part's normal, the impulse the gas gave it
+/// and, with sand, the impulse the sand gave it.
 pub fn node_columns(sim: &Sim) -> Vec<String> {
     let mut c = vec!["time_s".to_string()];
     for b in &sim.shells {
@@ -63,6 +64,11 @@ pub fn node_columns(sim: &Sim) -> Vec<String> {
         c.push(format!("{}_deflection_m", b.name));
         for k in ["x", "y", "z"] {
             c.push(format!("{}_impulse_{k}_Ns", b.name));
+        }
+        if sim.dem.is_some() {
+            for k in ["x", "y", "z"] {
+                c.push(format!("{}_dem_impulse_{k}_Ns", b.name));
+            }
         }
     }
     c
