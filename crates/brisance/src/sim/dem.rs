@@ -253,8 +253,14 @@ impl DemBody {
     /// Advance over a gas step of length `dt`, the shells' facets moving linearly from
     /// `shell_x0` (their nodes at the start) to where the shells now are; the spheres'
     /// reactions on each shell's nodes go to its pending impulses, and are added to
-    /// `dem_impulse` of the shell. Returns the sub-steps taken.
-    pub fn advance(&mut self, dt: f64, shells: &mut [ShellBody], shell_x0: &[Vec<Vec3>]) -> u64 {
+    /// `dem_impulse` of the shell. Returns the sub-steps taken, or the diagnosis of a
+    /// sphere that blew up (see [`check_finite`]).
+    pub fn advance(
+        &mut self,
+        dt: f64,
+        shells: &mut [ShellBody],
+        shell_x0: &[Vec<Vec3>],
+    ) -> Result<u64, String> {
         for (s, b) in shells.iter().enumerate() {
             let w = self.plate_walls[s] as usize;
             let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
@@ -266,6 +272,7 @@ impl DemBody {
         }
         let max_sub = self.part.stable_dt();
         let n = self.part.advance(dt, max_sub);
+        check_finite(&self.part)?;
         for (s, b) in shells.iter_mut().enumerate() {
             let w = self.plate_walls[s] as usize;
             let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
@@ -278,7 +285,7 @@ impl DemBody {
             // the mesh ends where the shell is (not where its velocity took it, to round-off)
             m.x.clone_from(&b.part.x);
         }
-        n
+        Ok(n)
     }
 
     /// The spheres as the gas sees them over a step of length `dt` that moved them from
@@ -308,6 +315,23 @@ impl DemBody {
             self.gas_impulse = add(self.gas_impulse, h.impulse);
         }
     }
+}
+
+/// A sphere whose position or velocity is no longer finite has blown up: name it. (Energy
+/// made from nothing short of that, by contacts overlapping too far, shows in the ledger,
+/// which stops the run above its tolerance. A speed bound would not do: sand thrown
+/// free at 800 m/s by the charge moves most of its radius per sub-step harmlessly.)
+pub fn check_finite(part: &DemPart) -> Result<(), String> {
+    for i in 0..part.len() {
+        let (x, v) = (part.x[i], part.v[i]);
+        if !x.iter().chain(v.iter()).all(|c| c.is_finite()) {
+            return Err(format!(
+                "dem: sphere {} has a position {x:?} or velocity {v:?} that is not finite",
+                part.id[i]
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn frictionless(c: &crate::dem::ContactModel) -> crate::dem::ContactModel {
@@ -378,5 +402,25 @@ impl SphereLookup {
             }
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::{sand_dry, ContactModel};
+
+    fn one_sphere(v: Vec3) -> DemPart {
+        let p = sand_dry();
+        let mut part = DemPart::new(p.material, ContactModel::default(), [0.0; 3]).unwrap();
+        part.add_sphere([0.0; 3], v, 5e-3);
+        part
+    }
+
+    #[test]
+    fn a_sphere_not_finite_stops_the_run_naming_it() {
+        assert!(check_finite(&one_sphere([800.0, 0.0, 0.0])).is_ok());
+        let e = check_finite(&one_sphere([f64::NAN, 0.0, 0.0])).unwrap_err();
+        assert!(e.contains("sphere 0") && e.contains("not finite"), "{e}");
     }
 }

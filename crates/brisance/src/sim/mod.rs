@@ -347,7 +347,9 @@ impl Sim {
             if gas {
                 sphere_x0 = d.positions_by_id();
             }
-            self.dem_substeps += d.advance(dt, &mut self.shells, &shell_x0);
+            self.dem_substeps += d
+                .advance(dt, &mut self.shells, &shell_x0)
+                .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
             if gas {
                 d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
                 dem::list_spheres(
