@@ -520,30 +520,8 @@ fn bad_shell_input_is_refused() {
     }
 }
 
-/// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
-/// 100 g) and pile on it, blown down by a small charge above them. The histories are the same
-/// bit for bit with one and two threads, and after a stop in mid-contact and a resume (the
-/// contacts' tangential springs travel in the checkpoint).
-#[test]
-fn sand_run_identical_with_any_thread_count_and_after_resume() {
-    let base = tmp("sand-case");
-    std::fs::create_dir_all(&base).unwrap();
-    let r = 4e-3;
-    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
-    for k in 0..64 {
-        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
-        let x = [
-            -0.0123 + 2.05 * r * i as f64,
-            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
-            0.001 + 0.002 + r + 2.05 * r * l as f64,
-        ];
-        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
-    }
-    std::fs::write(base.join("pile.csv"), packing).unwrap();
-    let case = base.join("sand.toml");
-    std::fs::write(
-        &case,
-        r#"
+/// 64 spheres of 4 mm (pile.csv, written by the test) on a free plate, a small charge above.
+const SAND_CASE: &str = r#"
 [run]
 end_time = "4 ms"
 [domain]
@@ -568,9 +546,88 @@ gravity = [0, 0, -981]
 [output]
 history_interval = "0.05 ms"
 vtk = false
-"#,
+"#;
+
+/// Bad sand input: a missing packing file, a negative friction coefficient and spheres
+/// larger than the soil box allows are refused with the file, line and key, exit code 2,
+/// and nothing runs.
+#[test]
+fn bad_sand_input_is_refused() {
+    let dir = tmp("bad-sand");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("pile.csv"),
+        "x_m,y_m,z_m,radius_m\n0,0,0.007,0.004\n",
     )
     .unwrap();
+    let cases = [
+        (
+            "missing",
+            SAND_CASE.replace("packing = \"pile.csv\"", "packing = \"nothere.csv\""),
+            vec!["dem.packing", "nothere.csv", "not found"],
+        ),
+        (
+            "friction",
+            SAND_CASE.replace(
+                "radius = \"4 mm\"",
+                "radius = \"4 mm\"\ncontact = { frics = -0.1 }",
+            ),
+            vec!["dem.contact.frics", ">= 0", "-0.1"],
+        ),
+        (
+            "big",
+            SAND_CASE.replace("radius = \"4 mm\"", "radius = \"30 mm\""),
+            vec!["dem.radius", "soil box"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.join(format!("results-{name}"));
+        let o = bin()
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.toml:")),
+            "{name}: no file:line in {err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
+        }
+        assert!(!out.exists(), "{name}: a results folder was created");
+    }
+}
+
+/// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
+/// 100 g) and pile on it, blown down by a small charge above them. The histories are the same
+/// bit for bit with one and two threads, and after a stop in mid-contact and a resume (the
+/// contacts' tangential springs travel in the checkpoint).
+#[test]
+fn sand_run_identical_with_any_thread_count_and_after_resume() {
+    let base = tmp("sand-case");
+    std::fs::create_dir_all(&base).unwrap();
+    let r = 4e-3;
+    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
+    for k in 0..64 {
+        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
+        let x = [
+            -0.0123 + 2.05 * r * i as f64,
+            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
+            0.001 + 0.002 + r + 2.05 * r * l as f64,
+        ];
+        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
+    }
+    std::fs::write(base.join("pile.csv"), packing).unwrap();
+    let case = base.join("sand.toml");
+    std::fs::write(&case, SAND_CASE).unwrap();
     let (a, b, split) = (tmp("sand1"), tmp("sand2"), tmp("sand-split"));
     for (dir, n) in [(&a, "1"), (&b, "2")] {
         run_ok(&[
