@@ -174,8 +174,8 @@ pub struct DemPart {
     /// Contact force and torque at the current state (the next step's first half-kick).
     pub force: Vec<Vec3>,
     pub torque: Vec<Vec3>,
-    /// External impulse on each sphere, N s, given over the next `advance` as a constant
-    /// force (see [`DemPart::add_impulse`]).
+    /// External impulse on each sphere, N s, given as a kick at the start of the next
+    /// `advance` (see [`DemPart::add_impulse`]).
     pub impulse: Vec<Vec3>,
     /// Touching contacts of each sphere, sorted by key.
     pub history: Vec<Vec<Entry>>,
@@ -300,7 +300,7 @@ impl DemPart {
         self.id.iter().position(|&i| i == id)
     }
 
-    /// Give sphere `i` the impulse `j`, N s, spread over the next `advance`.
+    /// Give sphere `i` the impulse `j`, N s, as a kick at the start of the next `advance`.
     pub fn add_impulse(&mut self, i: usize, j: Vec3) {
         let p = &mut self.impulse[i];
         for k in 0..3 {
@@ -416,9 +416,9 @@ impl DemPart {
     }
 
     /// Advance by `dt` in equal sub-steps no longer than `max_sub`, the pending impulses
-    /// given at once at the start (a kick: the velocity the gas saw them meet, the one at
-    /// the end of the previous advance, is the one they act on, so that the kinetic energy
-    /// they add is exactly what the gas gave; see docs/soil-coupling.md); walls move with
+    /// given at once at the start (a kick: the gas rebounds against the velocity the kick
+    /// meets, the one at the end of the previous advance, so that the kinetic energy the
+    /// kick adds is what the gas gave; docs/soil-coupling.md section 4); walls move with
     /// their velocities. Returns the number of sub-steps.
     pub fn advance(&mut self, dt: f64, max_sub: f64) -> u64 {
         // a rounding error above max_sub must not split the step in two (as ShellBody::advance)
