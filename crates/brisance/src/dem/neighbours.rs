@@ -60,7 +60,25 @@ pub struct Verlet {
     pub builds: u64,
     /// Step of the last sort into cell order.
     pub last_sort: Option<u64>,
+    /// The candidates of sphere `i` are `nbr[start[i]..start[i + 1]]`, sorted by the
+    /// partner's id (the order the contact pass sums in, so it needs no sort per step).
+    pub start: Vec<u32>,
+    pub nbr: Vec<u32>,
+    /// `nbr[owned[i]..start[i + 1]]`: the candidates of `i` with a larger id than `i`'s, the
+    /// pairs `i` evaluates for both spheres (each pair once, by the sphere of smaller id).
+    pub owned: Vec<u32>,
+    /// `half_start[i]..half_start[i + 1]`: the pair indices of `i`'s owned candidates, in
+    /// their order; `half_start[n]` pairs in all.
+    pub half_start: Vec<u32>,
+    /// Pair index of each entry of `nbr` (an owned entry's own, or the partner's entry that
+    /// names `i`).
+    pub pair_of: Vec<u32>,
+    /// Per-chunk scratch of the build.
+    parts: Vec<(Vec<u32>, Vec<u32>)>,
 }
+
+/// Spheres per chunk of the parallel list build (the lists do not depend on it).
+const LIST_CHUNK: usize = 256;
 
 impl Verlet {
     /// Whether the list no longer holds every pair nearer than `size` (conservatively: a
@@ -96,6 +114,76 @@ impl Verlet {
         self.id_ref.extend_from_slice(id);
         self.valid = true;
         self.builds += 1;
+        self.build_lists(id);
+    }
+
+    /// The full and half candidate lists and the pair index of every entry (see the
+    /// fields), from the cells of the build.
+    fn build_lists(&mut self, id: &[u64]) {
+        let n = self.x_ref.len();
+        let nch = n.div_ceil(LIST_CHUNK);
+        let mut parts = std::mem::take(&mut self.parts);
+        if parts.len() < nch {
+            parts.resize_with(nch, Default::default);
+        }
+        {
+            let this = &*self;
+            parts[..nch]
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, (st, it))| {
+                    let lo = k * LIST_CHUNK;
+                    let hi = n.min(lo + LIST_CHUNK);
+                    this.candidates(lo, hi, st, it);
+                    // ids are unique: the order within a sphere's list is fixed
+                    for m in 0..hi - lo {
+                        it[st[m] as usize..st[m + 1] as usize]
+                            .sort_unstable_by_key(|&j| id[j as usize]);
+                    }
+                });
+        }
+        self.start.clear();
+        self.nbr.clear();
+        self.start.push(0);
+        for (st, it) in &parts[..nch] {
+            let base = self.nbr.len() as u32;
+            self.start.extend(st[1..].iter().map(|&a| a + base));
+            self.nbr.extend_from_slice(it);
+        }
+        self.parts = parts;
+        // a sphere's owned candidates are the tail of its list (sorted by id)
+        self.owned.clear();
+        self.half_start.clear();
+        self.half_start.push(0);
+        for i in 0..n {
+            let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+            let o = a + self.nbr[a..b].partition_point(|&j| id[j as usize] < id[i]);
+            self.owned.push(o as u32);
+            let last = self.half_start[i];
+            self.half_start.push(last + (b - o) as u32);
+        }
+        // the candidate relation is symmetric (the same distance test from either side), so
+        // a non-owned entry finds `i` among its partner's owned candidates
+        self.pair_of.clear();
+        self.pair_of.resize(self.nbr.len(), 0);
+        for i in 0..n {
+            let (a, o, b) = (
+                self.start[i] as usize,
+                self.owned[i] as usize,
+                self.start[i + 1] as usize,
+            );
+            for e in a..b {
+                self.pair_of[e] = if e >= o {
+                    self.half_start[i] + (e - o) as u32
+                } else {
+                    let j = self.nbr[e] as usize;
+                    let (oj, bj) = (self.owned[j] as usize, self.start[j + 1] as usize);
+                    let pos = self.nbr[oj..bj].partition_point(|&k| id[k as usize] < id[i]);
+                    debug_assert_eq!(self.nbr[oj + pos] as usize, i);
+                    self.half_start[j] + pos as u32
+                };
+            }
+        }
     }
 
     /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact

@@ -28,9 +28,9 @@ use rayon::prelude::*;
 const CHUNK: usize = 256;
 const NO_SLOT: u32 = u32::MAX;
 
+/// A wall contact of one sphere (sphere pairs go through `PairOut`).
 #[derive(Debug, Clone, Copy)]
 enum Other {
-    Sphere(u32),
     /// A plane or a box face.
     Wall(u32),
     Mesh {
@@ -40,7 +40,7 @@ enum Other {
     },
 }
 
-/// A contact of one sphere found by the search.
+/// A wall contact of one sphere found by the search.
 #[derive(Debug, Clone, Copy)]
 struct Geo {
     key: u64,
@@ -69,9 +69,32 @@ struct ChunkScratch {
     tri_hits: Vec<TriangleHit>,
     keep: Vec<bool>,
     hits: Vec<Hit>,
-    /// Verlet-list candidates of the chunk's spheres (see `Verlet::candidates`).
-    nbr_start: Vec<u32>,
-    nbr: Vec<u32>,
+}
+
+/// A sphere pair in reach, evaluated once by its owner (the sphere of smaller id) for both
+/// spheres: the partner's side is the exact mirror (see `contact.rs`), which the second pass
+/// rebuilds with `mirror`.
+#[derive(Debug, Default, Clone, Copy)]
+struct PairOut {
+    /// The owner's spring after the step (its force and torque are those on the owner).
+    spring: Spring,
+    /// The torque on the partner.
+    torque_other: Vec3,
+    energy: ContactEnergy,
+    acting: bool,
+}
+
+/// The partner's copy of a pair's spring, from the owner's: displacement and force negated,
+/// the partner's own torque.
+#[inline]
+fn mirror(s: &Spring, torque_other: Vec3) -> Spring {
+    Spring {
+        displacement: neg(s.displacement),
+        energy_tangential: s.energy_tangential,
+        energy_normal: s.energy_normal,
+        force: neg(s.force),
+        torque: torque_other,
+    }
 }
 
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
@@ -86,6 +109,10 @@ pub(super) struct Work {
     /// The Verlet list of the sphere pairs.
     pub verlet: Verlet,
     chunks: Vec<ChunkScratch>,
+    /// Results of the sphere pairs, by pair index of the Verlet list, and whether each pair
+    /// was in reach this step (only those results are written).
+    pair_out: Vec<PairOut>,
+    in_reach: Vec<bool>,
     hits: Vec<Hit>,
     zeta_walls: Vec<(f64, f64)>,
     pub spare_v: Vec<Vec3>,
@@ -188,40 +215,133 @@ fn book(
     t.surface_work += w_wall;
 }
 
-/// Find sphere `i`'s contacts, evaluate them in key order, update its history and tally;
-/// returns its contact force and torque.
+/// First pass: evaluate the sphere pairs sphere `i` owns (its candidates of larger id), with
+/// the springs of its history (`hist`), into `out` and `reach` (one per owned candidate).
+fn pair_forces(
+    i: usize,
+    s: &View,
+    verlet: &Verlet,
+    hist: &[Entry],
+    out: &mut [PairOut],
+    reach: &mut [bool],
+) {
+    let (xi, ri) = (s.x[i], s.radius[i]);
+    let bi = s.body(i);
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let (o, b) = (verlet.owned[i] as usize, verlet.start[i + 1] as usize);
+    // the owned candidates and the history are both sorted by key: a merge
+    let mut k = 0;
+    for (m, &j) in verlet.nbr[o..b].iter().enumerate() {
+        let j = j as usize;
+        let d = sub(s.x[j], xi);
+        let d2 = dot(d, d);
+        let rj = s.radius[j];
+        let rr = ri + rj;
+        let cut = rr + s.reach;
+        if d2 >= cut * cut || d2 == 0.0 {
+            reach[m] = false;
+            continue;
+        }
+        reach[m] = true;
+        let dist = d2.sqrt();
+        let n = scale(d, 1.0 / dist);
+        let key = sphere_key(s.id[j]);
+        while k < hist.len() && hist[k].key < key {
+            k += 1;
+        }
+        let mut spring = if k < hist.len() && hist[k].key == key {
+            hist[k].spring
+        } else {
+            Spring::default()
+        };
+        // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
+        // mid-step and predicted
+        let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
+        let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
+        let kin = Kinematics {
+            velocity_half: add(sub(vi, s.v[j]), cross(arm_half, n)),
+            velocity: add(sub(vpi, s.v_pred[j]), cross(arm, n)),
+            spin_half: sub(wi, s.w[j]),
+            spin: sub(wpi, s.w_pred[j]),
+        };
+        let pair = Pair::spheres(&s.grain, &bi, &s.body(j));
+        let r = evaluate_with(s.contact, s.zeta, &pair, n, rr - dist, &kin, &mut spring, h);
+        out[m] = PairOut {
+            spring,
+            torque_other: r.torque_other,
+            energy: r.energy,
+            acting: r.acting,
+        };
+    }
+}
+
+/// Second pass: sum sphere `i`'s pair contacts (evaluated by the first pass) and evaluate its
+/// wall contacts, in key order; update its history and tally; returns its contact force and
+/// torque.
+#[allow(clippy::too_many_arguments)]
 fn sphere_contacts(
     i: usize,
     s: &View,
+    verlet: &Verlet,
+    pair_out: &[PairOut],
+    in_reach: &[bool],
     sc: &mut ChunkScratch,
     hist: &mut Vec<Entry>,
     tally: &mut Tally,
 ) -> (Vec3, Vec3) {
     let (xi, ri) = (s.x[i], s.radius[i]);
     let bi = s.body(i);
-    sc.geo.clear();
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let (dx, dth) = (scale(vi, h), scale(wi, h));
+    let mut force = [0.0; 3];
+    let mut torque = [0.0; 3];
+    let mut stored = 0.0;
 
-    // spheres among the Verlet-list candidates
-    let m = i % CHUNK;
-    let (a, b) = (sc.nbr_start[m] as usize, sc.nbr_start[m + 1] as usize);
-    for &j in &sc.nbr[a..b] {
-        let j = j as usize;
-        let d = sub(s.x[j], xi);
-        let d2 = dot(d, d);
-        let rr = ri + s.radius[j];
-        let cut = rr + s.reach;
-        if d2 >= cut * cut || d2 == 0.0 {
+    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
+    std::mem::swap(&mut sc.old, hist);
+    hist.clear();
+    sc.used.clear();
+    sc.used.resize(sc.old.len(), false);
+
+    // sphere pairs, in the partners' id order (the list's), each merged with its old entry
+    let id_i = s.id[i];
+    let mut k = 0;
+    for e in verlet.start[i] as usize..verlet.start[i + 1] as usize {
+        let p = verlet.pair_of[e] as usize;
+        if !in_reach[p] {
             continue;
         }
-        let dist = d2.sqrt();
-        sc.geo.push(Geo {
-            key: sphere_key(s.id[j]),
-            other: Other::Sphere(j as u32),
-            normal: scale(d, 1.0 / dist),
-            overlap: rr - dist,
-            slot: NO_SLOT,
-        });
+        let id_j = s.id[verlet.nbr[e] as usize];
+        let key = sphere_key(id_j);
+        while k < sc.old.len() && sc.old[k].key < key {
+            k += 1;
+        }
+        let prev = if k < sc.old.len() && sc.old[k].key == key {
+            sc.used[k] = true;
+            sc.old[k].spring
+        } else {
+            Spring::default()
+        };
+        let r = &pair_out[p];
+        let now = if id_i < id_j {
+            r.spring
+        } else {
+            mirror(&r.spring, r.torque_other)
+        };
+        force = add(force, now.force);
+        torque = add(torque, now.torque);
+        if h > 0.0 {
+            book(tally, 0.5, &prev, &now, &r.energy, dx, dth, None);
+        }
+        if r.acting {
+            stored += 0.5 * r.energy.stored;
+            hist.push(Entry { key, spring: now });
+        }
     }
+
+    sc.geo.clear();
 
     // planes and box faces
     for (w, wall) in s.walls.iter().enumerate() {
@@ -302,14 +422,7 @@ fn sphere_contacts(
     // keys are unique: the order is fixed
     sc.geo.sort_unstable_by_key(|g| g.key);
 
-    // springs from the old history
-    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
-    std::mem::swap(&mut sc.old, hist);
-    hist.clear();
-    sc.used.clear();
-    sc.used.resize(sc.old.len(), false);
-    // both sorted by key: a merge
-    let mut k = 0;
+    // springs from the old history (surface keys follow the sphere keys): a merge
     for g in sc.geo.iter_mut() {
         while k < sc.old.len() && sc.old[k].key < g.key {
             k += 1;
@@ -351,35 +464,11 @@ fn sphere_contacts(
         }
     }
 
-    // evaluate and sum in key order
-    let h = s.h;
-    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
-    let (dx, dth) = (scale(vi, h), scale(wi, h));
-    let mut force = [0.0; 3];
-    let mut torque = [0.0; 3];
-    let mut stored = 0.0;
+    // evaluate the wall contacts and sum in key order
     for g in &sc.geo {
         let n = g.normal;
-        // relative velocity at the contact: (v_i - v_o) + (R_i w_i + R_o w_o) x n, both
-        // mid-step and predicted (for a sphere pair exactly the negative of the partner's)
+        // relative velocity at the contact: (v_i - v_o) + R_i w_i x n, mid-step and predicted
         let (model, zeta, pair, v_half, v_pred, spin_half, spin, share, surface) = match g.other {
-            Other::Sphere(j) => {
-                let j = j as usize;
-                let rj = s.radius[j];
-                let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
-                let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
-                (
-                    s.contact,
-                    s.zeta,
-                    Pair::spheres(&s.grain, &bi, &s.body(j)),
-                    add(sub(vi, s.v[j]), cross(arm_half, n)),
-                    add(sub(vpi, s.v_pred[j]), cross(arm, n)),
-                    sub(wi, s.w[j]),
-                    sub(wpi, s.w_pred[j]),
-                    0.5,
-                    None,
-                )
-            }
             Other::Wall(w) => {
                 let wall = &s.walls[w as usize];
                 let vs = match &wall.shape {
@@ -648,19 +737,10 @@ impl DemPart {
             }
             self.work.verlet.rebuild(&self.x, &self.id, size);
         }
-        let nch = self.x.len().div_ceil(CHUNK);
+        let n = self.x.len();
+        let nch = n.div_ceil(CHUNK);
         if self.work.chunks.len() < nch {
             self.work.chunks.resize_with(nch, Default::default);
-        }
-        if rebuild {
-            let (verlet, n) = (&self.work.verlet, self.x.len());
-            self.work.chunks[..nch]
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(k, sc)| {
-                    let lo = k * CHUNK;
-                    verlet.candidates(lo, n.min(lo + CHUNK), &mut sc.nbr_start, &mut sc.nbr);
-                });
         }
         let DemPart {
             id,
@@ -684,7 +764,10 @@ impl DemPart {
             v_pred,
             w_pred,
             cells,
+            verlet,
             chunks,
+            pair_out,
+            in_reach,
             hits,
             zeta_walls,
             ..
@@ -719,6 +802,37 @@ impl DemPart {
             reach: reach_pairs,
             h,
         };
+        // first pass: each sphere pair once, by its owner; a chunk of spheres writes the
+        // contiguous range of its owned pairs
+        let np = verlet.half_start[n] as usize;
+        pair_out.resize(np, PairOut::default());
+        in_reach.resize(np, false);
+        let mut parts = Vec::with_capacity(nch);
+        {
+            let (mut po, mut ir) = (&mut pair_out[..], &mut in_reach[..]);
+            for k in 0..nch {
+                let (lo, hi) = (k * CHUNK, n.min(k * CHUNK + CHUNK));
+                let len = (verlet.half_start[hi] - verlet.half_start[lo]) as usize;
+                let (a, rest) = std::mem::take(&mut po).split_at_mut(len);
+                po = rest;
+                let (b, rest) = std::mem::take(&mut ir).split_at_mut(len);
+                ir = rest;
+                parts.push((lo, hi, a, b));
+            }
+        }
+        {
+            let (view, verlet, history) = (&view, &*verlet, &*history);
+            parts.into_par_iter().for_each(|(lo, hi, po, ir)| {
+                let base = verlet.half_start[lo] as usize;
+                for (i, hist) in history.iter().enumerate().take(hi).skip(lo) {
+                    let a = verlet.half_start[i] as usize - base;
+                    let b = verlet.half_start[i + 1] as usize - base;
+                    pair_forces(i, view, verlet, hist, &mut po[a..b], &mut ir[a..b]);
+                }
+            });
+        }
+        // second pass: each sphere sums its contacts in key order
+        let (verlet, pair_out, in_reach) = (&*verlet, &pair_out[..], &in_reach[..]);
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
@@ -735,7 +849,16 @@ impl DemPart {
                     .zip(ts.iter_mut())
                     .enumerate()
                 {
-                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, sc, hi, tai);
+                    let (a, b) = sphere_contacts(
+                        k * CHUNK + m,
+                        &view,
+                        verlet,
+                        pair_out,
+                        in_reach,
+                        sc,
+                        hi,
+                        tai,
+                    );
                     *fi = a;
                     *ti = b;
                 }
