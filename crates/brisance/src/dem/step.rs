@@ -27,6 +27,8 @@ use rayon::prelude::*;
 /// Spheres per chunk of the contact pass (results do not depend on it).
 const CHUNK: usize = 256;
 const NO_SLOT: u32 = u32::MAX;
+/// How many spheres ahead the contact pass prefetches a history.
+const PREFETCH_AHEAD: usize = 2;
 
 /// A wall contact of one sphere (sphere pairs go through `PairOut`).
 #[derive(Debug, Clone, Copy)]
@@ -81,7 +83,56 @@ struct PairOut {
     /// The torque on the partner.
     torque_other: Vec3,
     energy: ContactEnergy,
-    acting: bool,
+}
+
+/// State of a pair after a contact pass: apart beyond the reach (no result written), in reach,
+/// or acting (the contact keeps its spring: both spheres have an entry in their history).
+const APART: u8 = 0;
+const IN_REACH: u8 = 1;
+const ACTING: u8 = 2;
+
+/// The pair results of the last contact pass, by pair index of the current Verlet list: the
+/// springs every sphere pair starts the next pass with (exactly the history entries, the
+/// partner's by `mirror`), so that the pass need not look them up in the spheres' histories.
+#[derive(Debug, Default, Clone, Copy)]
+struct Prev<'a> {
+    out: &'a [PairOut],
+    state: &'a [u8],
+}
+
+impl Prev<'_> {
+    /// The spring of pair `p` on the owner's side (`owner`) or the partner's, if it had one.
+    #[inline]
+    fn spring(&self, p: usize, owner: bool) -> Option<Spring> {
+        (self.state[p] == ACTING).then(|| {
+            let r = &self.out[p];
+            if owner {
+                r.spring
+            } else {
+                mirror(&r.spring, r.torque_other)
+            }
+        })
+    }
+}
+
+/// Ask for the cache lines of `v` ahead of their use (the histories are small vectors
+/// scattered over the heap, whose misses the hardware cannot foresee); a hint only.
+#[inline]
+fn prefetch<T>(v: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = v.as_ptr() as *const i8;
+        let bytes = std::mem::size_of_val(v);
+        let mut o = 0;
+        while o < bytes {
+            // SAFETY: a prefetch does not access memory; the address is within `v`
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(o)) };
+            o += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
 }
 
 /// The partner's copy of a pair's spring, from the owner's: displacement and force negated,
@@ -109,10 +160,16 @@ pub(super) struct Work {
     /// The Verlet list of the sphere pairs.
     pub verlet: Verlet,
     chunks: Vec<ChunkScratch>,
-    /// Results of the sphere pairs, by pair index of the Verlet list, and whether each pair
-    /// was in reach this step (only those results are written).
+    /// Results of the sphere pairs, by pair index of the Verlet list, and the state of each
+    /// (only the results of pairs in reach are written); the last pass's in `prev_*`, valid
+    /// (`prev_valid`) while the list is not rebuilt.
     pair_out: Vec<PairOut>,
-    in_reach: Vec<bool>,
+    state: Vec<u8>,
+    prev_out: Vec<PairOut>,
+    prev_state: Vec<u8>,
+    prev_valid: bool,
+    /// Number of wall entries at the end of each sphere's history.
+    wall_entries: Vec<u32>,
     hits: Vec<Hit>,
     zeta_walls: Vec<(f64, f64)>,
     pub spare_v: Vec<Vec3>,
@@ -217,13 +274,16 @@ fn book(
 
 /// First pass: evaluate the sphere pairs sphere `i` owns (its candidates of larger id), with
 /// the springs of its history (`hist`), into `out` and `reach` (one per owned candidate).
+#[allow(clippy::too_many_arguments)]
 fn pair_forces(
     i: usize,
     s: &View,
     verlet: &Verlet,
     hist: &[Entry],
+    prev: Option<Prev>,
+    first: usize,
     out: &mut [PairOut],
-    reach: &mut [bool],
+    state: &mut [u8],
 ) {
     let (xi, ri) = (s.x[i], s.radius[i]);
     let bi = s.body(i);
@@ -240,20 +300,25 @@ fn pair_forces(
         let rr = ri + rj;
         let cut = rr + s.reach;
         if d2 >= cut * cut || d2 == 0.0 {
-            reach[m] = false;
+            state[m] = APART;
             continue;
         }
-        reach[m] = true;
         let dist = d2.sqrt();
         let n = scale(d, 1.0 / dist);
-        let key = sphere_key(s.id[j]);
-        while k < hist.len() && hist[k].key < key {
-            k += 1;
-        }
-        let mut spring = if k < hist.len() && hist[k].key == key {
-            hist[k].spring
-        } else {
-            Spring::default()
+        let mut spring = match prev {
+            // the last pass's result (the pair list is the same)
+            Some(pv) => pv.spring(first + m, true).unwrap_or_default(),
+            None => {
+                let key = sphere_key(s.id[j]);
+                while k < hist.len() && hist[k].key < key {
+                    k += 1;
+                }
+                if k < hist.len() && hist[k].key == key {
+                    hist[k].spring
+                } else {
+                    Spring::default()
+                }
+            }
         };
         // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
         // mid-step and predicted
@@ -271,8 +336,8 @@ fn pair_forces(
             spring,
             torque_other: r.torque_other,
             energy: r.energy,
-            acting: r.acting,
         };
+        state[m] = if r.acting { ACTING } else { IN_REACH };
     }
 }
 
@@ -285,9 +350,11 @@ fn sphere_contacts(
     s: &View,
     verlet: &Verlet,
     pair_out: &[PairOut],
-    in_reach: &[bool],
+    state: &[u8],
+    prev: Option<Prev>,
     sc: &mut ChunkScratch,
     hist: &mut Vec<Entry>,
+    walls_now: &mut u32,
     tally: &mut Tally,
 ) -> (Vec3, Vec3) {
     let (xi, ri) = (s.x[i], s.radius[i]);
@@ -299,33 +366,51 @@ fn sphere_contacts(
     let mut torque = [0.0; 3];
     let mut stored = 0.0;
 
-    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
-    std::mem::swap(&mut sc.old, hist);
+    if prev.is_some() {
+        // the old sphere entries are not read (the list was not rebuilt, so they are all the
+        // last pass's acting pairs): the old wall entries, at the end, move to the scratch
+        // and the sphere's vector is refilled in place
+        let w0 = hist.len() - hist.len().min(*walls_now as usize);
+        sc.old.clear();
+        sc.old.extend_from_slice(&hist[w0..]);
+    } else {
+        // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
+        std::mem::swap(&mut sc.old, hist);
+    }
     hist.clear();
     sc.used.clear();
     sc.used.resize(sc.old.len(), false);
 
-    // sphere pairs, in the partners' id order (the list's), each merged with its old entry
+    // sphere pairs, in the partners' id order (the list's), each with its old spring: the
+    // last pass's result, or (after a rebuild of the list) merged from the old entries
     let id_i = s.id[i];
-    let mut k = 0;
-    for e in verlet.start[i] as usize..verlet.start[i + 1] as usize {
+    let (e0, e1) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
+    let mut kw = 0;
+    for e in e0..e1 {
         let p = verlet.pair_of[e] as usize;
-        if !in_reach[p] {
+        let st = state[p];
+        if st == APART {
             continue;
         }
         let id_j = s.id[verlet.nbr[e] as usize];
+        let owner = id_i < id_j;
         let key = sphere_key(id_j);
-        while k < sc.old.len() && sc.old[k].key < key {
-            k += 1;
-        }
-        let prev = if k < sc.old.len() && sc.old[k].key == key {
-            sc.used[k] = true;
-            sc.old[k].spring
-        } else {
-            Spring::default()
+        let old = match prev {
+            Some(pv) => pv.spring(p, owner).unwrap_or_default(),
+            None => {
+                while kw < sc.old.len() && sc.old[kw].key < key {
+                    kw += 1;
+                }
+                if kw < sc.old.len() && sc.old[kw].key == key {
+                    sc.used[kw] = true;
+                    sc.old[kw].spring
+                } else {
+                    Spring::default()
+                }
+            }
         };
         let r = &pair_out[p];
-        let now = if id_i < id_j {
+        let now = if owner {
             r.spring
         } else {
             mirror(&r.spring, r.torque_other)
@@ -333,13 +418,14 @@ fn sphere_contacts(
         force = add(force, now.force);
         torque = add(torque, now.torque);
         if h > 0.0 {
-            book(tally, 0.5, &prev, &now, &r.energy, dx, dth, None);
+            book(tally, 0.5, &old, &now, &r.energy, dx, dth, None);
         }
-        if r.acting {
+        if st == ACTING {
             stored += 0.5 * r.energy.stored;
             hist.push(Entry { key, spring: now });
         }
     }
+    let sphere_entries = hist.len();
 
     sc.geo.clear();
 
@@ -424,12 +510,12 @@ fn sphere_contacts(
 
     // springs from the old history (surface keys follow the sphere keys): a merge
     for g in sc.geo.iter_mut() {
-        while k < sc.old.len() && sc.old[k].key < g.key {
-            k += 1;
+        while kw < sc.old.len() && sc.old[kw].key < g.key {
+            kw += 1;
         }
-        if k < sc.old.len() && sc.old[k].key == g.key {
-            g.slot = k as u32;
-            sc.used[k] = true;
+        if kw < sc.old.len() && sc.old[kw].key == g.key {
+            g.slot = kw as u32;
+            sc.used[kw] = true;
         }
     }
     // a triangle contact new to its triangle takes over the spring of a triangle of the same
@@ -553,7 +639,23 @@ fn sphere_contacts(
     }
     // contacts that ended beyond the search (apart by more than the reach): the last half
     // of their trapezoid, with the wall's motion at the triangle's centroid for a mesh
+    *walls_now = (hist.len() - sphere_entries) as u32;
     if h > 0.0 {
+        // (in key order: sphere pairs, then walls, as the old entries are sorted)
+        if let Some(pv) = prev {
+            for e in e0..e1 {
+                let p = verlet.pair_of[e] as usize;
+                if state[p] != APART {
+                    continue;
+                }
+                let owner = id_i < s.id[verlet.nbr[e] as usize];
+                if let Some(old) = pv.spring(p, owner) {
+                    let released = ContactEnergy::default();
+                    let none = Spring::default();
+                    book(tally, 0.5, &old, &none, &released, dx, dth, None);
+                }
+            }
+        }
         for (e, &used) in sc.old.iter().zip(&sc.used) {
             if used {
                 continue;
@@ -767,7 +869,11 @@ impl DemPart {
             verlet,
             chunks,
             pair_out,
-            in_reach,
+            state,
+            prev_out,
+            prev_state,
+            prev_valid,
+            wall_entries,
             hits,
             zeta_walls,
             ..
@@ -806,10 +912,16 @@ impl DemPart {
         // contiguous range of its owned pairs
         let np = verlet.half_start[n] as usize;
         pair_out.resize(np, PairOut::default());
-        in_reach.resize(np, false);
+        state.resize(np, APART);
+        wall_entries.resize(n, 0);
+        // the last pass's pair results hold the springs while the list is the same
+        let prev = (*prev_valid && !rebuild && prev_out.len() == np).then_some(Prev {
+            out: &prev_out[..],
+            state: &prev_state[..],
+        });
         let mut parts = Vec::with_capacity(nch);
         {
-            let (mut po, mut ir) = (&mut pair_out[..], &mut in_reach[..]);
+            let (mut po, mut ir) = (&mut pair_out[..], &mut state[..]);
             for k in 0..nch {
                 let (lo, hi) = (k * CHUNK, n.min(k * CHUNK + CHUNK));
                 let len = (verlet.half_start[hi] - verlet.half_start[lo]) as usize;
@@ -825,44 +937,50 @@ impl DemPart {
             parts.into_par_iter().for_each(|(lo, hi, po, ir)| {
                 let base = verlet.half_start[lo] as usize;
                 for (i, hist) in history.iter().enumerate().take(hi).skip(lo) {
-                    let a = verlet.half_start[i] as usize - base;
-                    let b = verlet.half_start[i + 1] as usize - base;
-                    pair_forces(i, view, verlet, hist, &mut po[a..b], &mut ir[a..b]);
+                    let first = verlet.half_start[i] as usize;
+                    let (a, b) = (first - base, verlet.half_start[i + 1] as usize - base);
+                    pair_forces(i, view, verlet, hist, prev, first, &mut po[a..b], &mut ir[a..b]);
                 }
             });
         }
         // second pass: each sphere sums its contacts in key order
-        let (verlet, pair_out, in_reach) = (&*verlet, &pair_out[..], &in_reach[..]);
+        let (verlet, pair_out_r, state_r) = (&*verlet, &pair_out[..], &state[..]);
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(history.par_chunks_mut(CHUNK))
             .zip(tally.par_chunks_mut(CHUNK))
+            .zip(wall_entries.par_chunks_mut(CHUNK))
             .zip(chunks[..nch].par_iter_mut())
             .enumerate()
-            .for_each(|(k, ((((f, t), hs), ts), sc))| {
+            .for_each(|(k, (((((f, t), hs), ts), we), sc))| {
                 sc.hits.clear();
-                for (m, (((fi, ti), hi), tai)) in f
-                    .iter_mut()
-                    .zip(t.iter_mut())
-                    .zip(hs.iter_mut())
-                    .zip(ts.iter_mut())
-                    .enumerate()
-                {
+                for m in 0..f.len() {
+                    if let Some(ahead) = hs.get(m + PREFETCH_AHEAD) {
+                        prefetch(ahead);
+                    }
+                    let (fi, ti, hi, tai, wi) =
+                        (&mut f[m], &mut t[m], &mut hs[m], &mut ts[m], &mut we[m]);
                     let (a, b) = sphere_contacts(
                         k * CHUNK + m,
                         &view,
                         verlet,
-                        pair_out,
-                        in_reach,
+                        pair_out_r,
+                        state_r,
+                        prev,
                         sc,
                         hi,
+                        wi,
                         tai,
                     );
                     *fi = a;
                     *ti = b;
                 }
             });
+        // this pass's pair results hold the springs of the next
+        std::mem::swap(pair_out, prev_out);
+        std::mem::swap(state, prev_state);
+        *prev_valid = true;
         // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
         hits.clear();
         for ch in &chunks[..nch] {
