@@ -61,18 +61,10 @@ pub struct Verlet {
     /// Step of the last sort into cell order.
     pub last_sort: Option<u64>,
     /// The candidates of sphere `i` are `nbr[start[i]..start[i + 1]]`, sorted by the
-    /// partner's id (the order the contact pass sums in, so it needs no sort per step).
+    /// partner's id (the order the contact pass sums in: its sort per step then finds them
+    /// in order).
     pub start: Vec<u32>,
     pub nbr: Vec<u32>,
-    /// `nbr[owned[i]..start[i + 1]]`: the candidates of `i` with a larger id than `i`'s, the
-    /// pairs `i` evaluates for both spheres (each pair once, by the sphere of smaller id).
-    pub owned: Vec<u32>,
-    /// `half_start[i]..half_start[i + 1]`: the pair indices of `i`'s owned candidates, in
-    /// their order; `half_start[n]` pairs in all.
-    pub half_start: Vec<u32>,
-    /// Pair index of each entry of `nbr` (an owned entry's own, or the partner's entry that
-    /// names `i`).
-    pub pair_of: Vec<u32>,
     /// Per-chunk scratch of the build.
     parts: Vec<(Vec<u32>, Vec<u32>)>,
 }
@@ -117,8 +109,7 @@ impl Verlet {
         self.build_lists(id);
     }
 
-    /// The full and half candidate lists and the pair index of every entry (see the
-    /// fields), from the cells of the build.
+    /// The candidate lists of all spheres (see `start`, `nbr`), from the cells of the build.
     fn build_lists(&mut self, id: &[u64]) {
         let n = self.x_ref.len();
         let nch = n.div_ceil(LIST_CHUNK);
@@ -151,39 +142,6 @@ impl Verlet {
             self.nbr.extend_from_slice(it);
         }
         self.parts = parts;
-        // a sphere's owned candidates are the tail of its list (sorted by id)
-        self.owned.clear();
-        self.half_start.clear();
-        self.half_start.push(0);
-        for i in 0..n {
-            let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-            let o = a + self.nbr[a..b].partition_point(|&j| id[j as usize] < id[i]);
-            self.owned.push(o as u32);
-            let last = self.half_start[i];
-            self.half_start.push(last + (b - o) as u32);
-        }
-        // the candidate relation is symmetric (the same distance test from either side), so
-        // a non-owned entry finds `i` among its partner's owned candidates
-        self.pair_of.clear();
-        self.pair_of.resize(self.nbr.len(), 0);
-        for i in 0..n {
-            let (a, o, b) = (
-                self.start[i] as usize,
-                self.owned[i] as usize,
-                self.start[i + 1] as usize,
-            );
-            for e in a..b {
-                self.pair_of[e] = if e >= o {
-                    self.half_start[i] + (e - o) as u32
-                } else {
-                    let j = self.nbr[e] as usize;
-                    let (oj, bj) = (self.owned[j] as usize, self.start[j + 1] as usize);
-                    let pos = self.nbr[oj..bj].partition_point(|&k| id[k as usize] < id[i]);
-                    debug_assert_eq!(self.nbr[oj + pos] as usize, i);
-                    self.half_start[j] + pos as u32
-                };
-            }
-        }
     }
 
     /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact

@@ -30,9 +30,28 @@ const NO_SLOT: u32 = u32::MAX;
 /// How many spheres ahead the contact pass prefetches a history.
 const PREFETCH_AHEAD: usize = 2;
 
-/// A wall contact of one sphere (sphere pairs go through `PairOut`).
+/// Ask for the cache lines of `v` (a hint only).
+#[inline]
+fn prefetch<T>(v: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = v.as_ptr() as *const i8;
+        let bytes = std::mem::size_of_val(v);
+        let mut o = 0;
+        while o < bytes {
+            // SAFETY: a prefetch does not access memory; the address is within `v`
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(o)) };
+            o += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
+}
+
 #[derive(Debug, Clone, Copy)]
 enum Other {
+    Sphere(u32),
     /// A plane or a box face.
     Wall(u32),
     Mesh {
@@ -42,7 +61,7 @@ enum Other {
     },
 }
 
-/// A wall contact of one sphere found by the search.
+/// A contact of one sphere found by the search.
 #[derive(Debug, Clone, Copy)]
 struct Geo {
     key: u64,
@@ -73,81 +92,6 @@ struct ChunkScratch {
     hits: Vec<Hit>,
 }
 
-/// A sphere pair in reach, evaluated once by its owner (the sphere of smaller id) for both
-/// spheres: the partner's side is the exact mirror (see `contact.rs`), which the second pass
-/// rebuilds with `mirror`.
-#[derive(Debug, Default, Clone, Copy)]
-struct PairOut {
-    /// The owner's spring after the step (its force and torque are those on the owner).
-    spring: Spring,
-    /// The torque on the partner.
-    torque_other: Vec3,
-    energy: ContactEnergy,
-}
-
-/// State of a pair after a contact pass: apart beyond the reach (no result written), in reach,
-/// or acting (the contact keeps its spring: both spheres have an entry in their history).
-const APART: u8 = 0;
-const IN_REACH: u8 = 1;
-const ACTING: u8 = 2;
-
-/// The pair results of the last contact pass, by pair index of the current Verlet list: the
-/// springs every sphere pair starts the next pass with (exactly the history entries, the
-/// partner's by `mirror`), so that the pass need not look them up in the spheres' histories.
-#[derive(Debug, Default, Clone, Copy)]
-struct Prev<'a> {
-    out: &'a [PairOut],
-    state: &'a [u8],
-}
-
-impl Prev<'_> {
-    /// The spring of pair `p` on the owner's side (`owner`) or the partner's, if it had one.
-    #[inline]
-    fn spring(&self, p: usize, owner: bool) -> Option<Spring> {
-        (self.state[p] == ACTING).then(|| {
-            let r = &self.out[p];
-            if owner {
-                r.spring
-            } else {
-                mirror(&r.spring, r.torque_other)
-            }
-        })
-    }
-}
-
-/// Ask for the cache lines of `v` ahead of their use (the histories are small vectors
-/// scattered over the heap, whose misses the hardware cannot foresee); a hint only.
-#[inline]
-fn prefetch<T>(v: &[T]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p = v.as_ptr() as *const i8;
-        let bytes = std::mem::size_of_val(v);
-        let mut o = 0;
-        while o < bytes {
-            // SAFETY: a prefetch does not access memory; the address is within `v`
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(o)) };
-            o += 64;
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = v;
-}
-
-/// The partner's copy of a pair's spring, from the owner's: displacement and force negated,
-/// the partner's own torque.
-#[inline]
-fn mirror(s: &Spring, torque_other: Vec3) -> Spring {
-    Spring {
-        displacement: neg(s.displacement),
-        energy_tangential: s.energy_tangential,
-        energy_normal: s.energy_normal,
-        force: neg(s.force),
-        torque: torque_other,
-    }
-}
-
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
 #[derive(Debug, Default, Clone)]
 pub(super) struct Work {
@@ -160,16 +104,6 @@ pub(super) struct Work {
     /// The Verlet list of the sphere pairs.
     pub verlet: Verlet,
     chunks: Vec<ChunkScratch>,
-    /// Results of the sphere pairs, by pair index of the Verlet list, and the state of each
-    /// (only the results of pairs in reach are written); the last pass's in `prev_*`, valid
-    /// (`prev_valid`) while the list is not rebuilt.
-    pair_out: Vec<PairOut>,
-    state: Vec<u8>,
-    prev_out: Vec<PairOut>,
-    prev_state: Vec<u8>,
-    prev_valid: bool,
-    /// Number of wall entries at the end of each sphere's history.
-    wall_entries: Vec<u32>,
     hits: Vec<Hit>,
     zeta_walls: Vec<(f64, f64)>,
     pub spare_v: Vec<Vec3>,
@@ -272,162 +206,41 @@ fn book(
     t.surface_work += w_wall;
 }
 
-/// First pass: evaluate the sphere pairs sphere `i` owns (its candidates of larger id), with
-/// the springs of its history (`hist`), into `out` and `reach` (one per owned candidate).
-#[allow(clippy::too_many_arguments)]
-fn pair_forces(
-    i: usize,
-    s: &View,
-    verlet: &Verlet,
-    hist: &[Entry],
-    prev: Option<Prev>,
-    first: usize,
-    out: &mut [PairOut],
-    state: &mut [u8],
-) {
-    let (xi, ri) = (s.x[i], s.radius[i]);
-    let bi = s.body(i);
-    let h = s.h;
-    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
-    let (o, b) = (verlet.owned[i] as usize, verlet.start[i + 1] as usize);
-    // the owned candidates and the history are both sorted by key: a merge
-    let mut k = 0;
-    for (m, &j) in verlet.nbr[o..b].iter().enumerate() {
-        let j = j as usize;
-        let d = sub(s.x[j], xi);
-        let d2 = dot(d, d);
-        let rj = s.radius[j];
-        let rr = ri + rj;
-        let cut = rr + s.reach;
-        if d2 >= cut * cut || d2 == 0.0 {
-            state[m] = APART;
-            continue;
-        }
-        let dist = d2.sqrt();
-        let n = scale(d, 1.0 / dist);
-        let mut spring = match prev {
-            // the last pass's result (the pair list is the same)
-            Some(pv) => pv.spring(first + m, true).unwrap_or_default(),
-            None => {
-                let key = sphere_key(s.id[j]);
-                while k < hist.len() && hist[k].key < key {
-                    k += 1;
-                }
-                if k < hist.len() && hist[k].key == key {
-                    hist[k].spring
-                } else {
-                    Spring::default()
-                }
-            }
-        };
-        // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
-        // mid-step and predicted
-        let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
-        let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
-        let kin = Kinematics {
-            velocity_half: add(sub(vi, s.v[j]), cross(arm_half, n)),
-            velocity: add(sub(vpi, s.v_pred[j]), cross(arm, n)),
-            spin_half: sub(wi, s.w[j]),
-            spin: sub(wpi, s.w_pred[j]),
-        };
-        let pair = Pair::spheres(&s.grain, &bi, &s.body(j));
-        let r = evaluate_with(s.contact, s.zeta, &pair, n, rr - dist, &kin, &mut spring, h);
-        out[m] = PairOut {
-            spring,
-            torque_other: r.torque_other,
-            energy: r.energy,
-        };
-        state[m] = if r.acting { ACTING } else { IN_REACH };
-    }
-}
-
-/// Second pass: sum sphere `i`'s pair contacts (evaluated by the first pass) and evaluate its
-/// wall contacts, in key order; update its history and tally; returns its contact force and
-/// torque.
-#[allow(clippy::too_many_arguments)]
+/// Find sphere `i`'s contacts, evaluate them in key order, update its history and tally;
+/// returns its contact force and torque.
 fn sphere_contacts(
     i: usize,
     s: &View,
     verlet: &Verlet,
-    pair_out: &[PairOut],
-    state: &[u8],
-    prev: Option<Prev>,
     sc: &mut ChunkScratch,
     hist: &mut Vec<Entry>,
-    walls_now: &mut u32,
     tally: &mut Tally,
 ) -> (Vec3, Vec3) {
     let (xi, ri) = (s.x[i], s.radius[i]);
     let bi = s.body(i);
-    let h = s.h;
-    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
-    let (dx, dth) = (scale(vi, h), scale(wi, h));
-    let mut force = [0.0; 3];
-    let mut torque = [0.0; 3];
-    let mut stored = 0.0;
+    sc.geo.clear();
 
-    if prev.is_some() {
-        // the old sphere entries are not read (the list was not rebuilt, so they are all the
-        // last pass's acting pairs): the old wall entries, at the end, move to the scratch
-        // and the sphere's vector is refilled in place
-        let w0 = hist.len() - hist.len().min(*walls_now as usize);
-        sc.old.clear();
-        sc.old.extend_from_slice(&hist[w0..]);
-    } else {
-        // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
-        std::mem::swap(&mut sc.old, hist);
-    }
-    hist.clear();
-    sc.used.clear();
-    sc.used.resize(sc.old.len(), false);
-
-    // sphere pairs, in the partners' id order (the list's), each with its old spring: the
-    // last pass's result, or (after a rebuild of the list) merged from the old entries
-    let id_i = s.id[i];
-    let (e0, e1) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
-    let mut kw = 0;
-    for e in e0..e1 {
-        let p = verlet.pair_of[e] as usize;
-        let st = state[p];
-        if st == APART {
+    // spheres among the Verlet-list candidates (in id order, so that the sort below finds
+    // them sorted)
+    let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
+    for &j in &verlet.nbr[a..b] {
+        let j = j as usize;
+        let d = sub(s.x[j], xi);
+        let d2 = dot(d, d);
+        let rr = ri + s.radius[j];
+        let cut = rr + s.reach;
+        if d2 >= cut * cut || d2 == 0.0 {
             continue;
         }
-        let id_j = s.id[verlet.nbr[e] as usize];
-        let owner = id_i < id_j;
-        let key = sphere_key(id_j);
-        let old = match prev {
-            Some(pv) => pv.spring(p, owner).unwrap_or_default(),
-            None => {
-                while kw < sc.old.len() && sc.old[kw].key < key {
-                    kw += 1;
-                }
-                if kw < sc.old.len() && sc.old[kw].key == key {
-                    sc.used[kw] = true;
-                    sc.old[kw].spring
-                } else {
-                    Spring::default()
-                }
-            }
-        };
-        let r = &pair_out[p];
-        let now = if owner {
-            r.spring
-        } else {
-            mirror(&r.spring, r.torque_other)
-        };
-        force = add(force, now.force);
-        torque = add(torque, now.torque);
-        if h > 0.0 {
-            book(tally, 0.5, &old, &now, &r.energy, dx, dth, None);
-        }
-        if st == ACTING {
-            stored += 0.5 * r.energy.stored;
-            hist.push(Entry { key, spring: now });
-        }
+        let dist = d2.sqrt();
+        sc.geo.push(Geo {
+            key: sphere_key(s.id[j]),
+            other: Other::Sphere(j as u32),
+            normal: scale(d, 1.0 / dist),
+            overlap: rr - dist,
+            slot: NO_SLOT,
+        });
     }
-    let sphere_entries = hist.len();
-
-    sc.geo.clear();
 
     // planes and box faces
     for (w, wall) in s.walls.iter().enumerate() {
@@ -508,14 +321,21 @@ fn sphere_contacts(
     // keys are unique: the order is fixed
     sc.geo.sort_unstable_by_key(|g| g.key);
 
-    // springs from the old history (surface keys follow the sphere keys): a merge
+    // springs from the old history
+    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
+    std::mem::swap(&mut sc.old, hist);
+    hist.clear();
+    sc.used.clear();
+    sc.used.resize(sc.old.len(), false);
+    // both sorted by key: a merge
+    let mut k = 0;
     for g in sc.geo.iter_mut() {
-        while kw < sc.old.len() && sc.old[kw].key < g.key {
-            kw += 1;
+        while k < sc.old.len() && sc.old[k].key < g.key {
+            k += 1;
         }
-        if kw < sc.old.len() && sc.old[kw].key == g.key {
-            g.slot = kw as u32;
-            sc.used[kw] = true;
+        if k < sc.old.len() && sc.old[k].key == g.key {
+            g.slot = k as u32;
+            sc.used[k] = true;
         }
     }
     // a triangle contact new to its triangle takes over the spring of a triangle of the same
@@ -550,11 +370,35 @@ fn sphere_contacts(
         }
     }
 
-    // evaluate the wall contacts and sum in key order
+    // evaluate and sum in key order
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let (dx, dth) = (scale(vi, h), scale(wi, h));
+    let mut force = [0.0; 3];
+    let mut torque = [0.0; 3];
+    let mut stored = 0.0;
     for g in &sc.geo {
         let n = g.normal;
-        // relative velocity at the contact: (v_i - v_o) + R_i w_i x n, mid-step and predicted
+        // relative velocity at the contact: (v_i - v_o) + (R_i w_i + R_o w_o) x n, both
+        // mid-step and predicted (for a sphere pair exactly the negative of the partner's)
         let (model, zeta, pair, v_half, v_pred, spin_half, spin, share, surface) = match g.other {
+            Other::Sphere(j) => {
+                let j = j as usize;
+                let rj = s.radius[j];
+                let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
+                let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
+                (
+                    s.contact,
+                    s.zeta,
+                    Pair::spheres(&s.grain, &bi, &s.body(j)),
+                    add(sub(vi, s.v[j]), cross(arm_half, n)),
+                    add(sub(vpi, s.v_pred[j]), cross(arm, n)),
+                    sub(wi, s.w[j]),
+                    sub(wpi, s.w_pred[j]),
+                    0.5,
+                    None,
+                )
+            }
             Other::Wall(w) => {
                 let wall = &s.walls[w as usize];
                 let vs = match &wall.shape {
@@ -639,23 +483,7 @@ fn sphere_contacts(
     }
     // contacts that ended beyond the search (apart by more than the reach): the last half
     // of their trapezoid, with the wall's motion at the triangle's centroid for a mesh
-    *walls_now = (hist.len() - sphere_entries) as u32;
     if h > 0.0 {
-        // (in key order: sphere pairs, then walls, as the old entries are sorted)
-        if let Some(pv) = prev {
-            for e in e0..e1 {
-                let p = verlet.pair_of[e] as usize;
-                if state[p] != APART {
-                    continue;
-                }
-                let owner = id_i < s.id[verlet.nbr[e] as usize];
-                if let Some(old) = pv.spring(p, owner) {
-                    let released = ContactEnergy::default();
-                    let none = Spring::default();
-                    book(tally, 0.5, &old, &none, &released, dx, dth, None);
-                }
-            }
-        }
         for (e, &used) in sc.old.iter().zip(&sc.used) {
             if used {
                 continue;
@@ -839,8 +667,7 @@ impl DemPart {
             }
             self.work.verlet.rebuild(&self.x, &self.id, size);
         }
-        let n = self.x.len();
-        let nch = n.div_ceil(CHUNK);
+        let nch = self.x.len().div_ceil(CHUNK);
         if self.work.chunks.len() < nch {
             self.work.chunks.resize_with(nch, Default::default);
         }
@@ -868,12 +695,6 @@ impl DemPart {
             cells,
             verlet,
             chunks,
-            pair_out,
-            state,
-            prev_out,
-            prev_state,
-            prev_valid,
-            wall_entries,
             hits,
             zeta_walls,
             ..
@@ -908,79 +729,27 @@ impl DemPart {
             reach: reach_pairs,
             h,
         };
-        // first pass: each sphere pair once, by its owner; a chunk of spheres writes the
-        // contiguous range of its owned pairs
-        let np = verlet.half_start[n] as usize;
-        pair_out.resize(np, PairOut::default());
-        state.resize(np, APART);
-        wall_entries.resize(n, 0);
-        // the last pass's pair results hold the springs while the list is the same
-        let prev = (*prev_valid && !rebuild && prev_out.len() == np).then_some(Prev {
-            out: &prev_out[..],
-            state: &prev_state[..],
-        });
-        let mut parts = Vec::with_capacity(nch);
-        {
-            let (mut po, mut ir) = (&mut pair_out[..], &mut state[..]);
-            for k in 0..nch {
-                let (lo, hi) = (k * CHUNK, n.min(k * CHUNK + CHUNK));
-                let len = (verlet.half_start[hi] - verlet.half_start[lo]) as usize;
-                let (a, rest) = std::mem::take(&mut po).split_at_mut(len);
-                po = rest;
-                let (b, rest) = std::mem::take(&mut ir).split_at_mut(len);
-                ir = rest;
-                parts.push((lo, hi, a, b));
-            }
-        }
-        {
-            let (view, verlet, history) = (&view, &*verlet, &*history);
-            parts.into_par_iter().for_each(|(lo, hi, po, ir)| {
-                let base = verlet.half_start[lo] as usize;
-                for (i, hist) in history.iter().enumerate().take(hi).skip(lo) {
-                    let first = verlet.half_start[i] as usize;
-                    let (a, b) = (first - base, verlet.half_start[i + 1] as usize - base);
-                    pair_forces(i, view, verlet, hist, prev, first, &mut po[a..b], &mut ir[a..b]);
-                }
-            });
-        }
-        // second pass: each sphere sums its contacts in key order
-        let (verlet, pair_out_r, state_r) = (&*verlet, &pair_out[..], &state[..]);
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(history.par_chunks_mut(CHUNK))
             .zip(tally.par_chunks_mut(CHUNK))
-            .zip(wall_entries.par_chunks_mut(CHUNK))
             .zip(chunks[..nch].par_iter_mut())
             .enumerate()
-            .for_each(|(k, (((((f, t), hs), ts), we), sc))| {
+            .for_each(|(k, ((((f, t), hs), ts), sc))| {
                 sc.hits.clear();
                 for m in 0..f.len() {
+                    // the histories are small vectors scattered over the heap: ask for the
+                    // next ones' cache lines ahead of their use
                     if let Some(ahead) = hs.get(m + PREFETCH_AHEAD) {
                         prefetch(ahead);
                     }
-                    let (fi, ti, hi, tai, wi) =
-                        (&mut f[m], &mut t[m], &mut hs[m], &mut ts[m], &mut we[m]);
-                    let (a, b) = sphere_contacts(
-                        k * CHUNK + m,
-                        &view,
-                        verlet,
-                        pair_out_r,
-                        state_r,
-                        prev,
-                        sc,
-                        hi,
-                        wi,
-                        tai,
-                    );
+                    let (fi, ti, hi, tai) = (&mut f[m], &mut t[m], &mut hs[m], &mut ts[m]);
+                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, verlet, sc, hi, tai);
                     *fi = a;
                     *ti = b;
                 }
             });
-        // this pass's pair results hold the springs of the next
-        std::mem::swap(pair_out, prev_out);
-        std::mem::swap(state, prev_state);
-        *prev_valid = true;
         // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
         hits.clear();
         for ch in &chunks[..nch] {
