@@ -711,7 +711,7 @@ pub fn evaluate(
 
 /// [`evaluate`] with the law's damping ratios given (`m.damping_ratios()`, computed once).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn evaluate_with(
     m: &ContactModel,
     (z_n, z_t): (f64, f64),
