@@ -42,8 +42,8 @@ pub struct Cells {
 /// The skin of the Verlet list, as a fraction of the contact distance.
 pub const SKIN_FRACTION: f64 = 0.1;
 
-/// The state of the Verlet list (the candidates themselves are kept per chunk of the
-/// contact pass).
+/// The Verlet list: its state and the candidates of every sphere (sorted by the
+/// partners' ids).
 #[derive(Debug, Default, Clone)]
 pub struct Verlet {
     /// Cells of edge `size + skin` over the positions of the build.
