@@ -42,8 +42,8 @@ pub struct Cells {
 /// The skin of the Verlet list, as a fraction of the contact distance.
 pub const SKIN_FRACTION: f64 = 0.1;
 
-/// The state of the Verlet list (the candidates themselves are kept per chunk of the
-/// contact pass).
+/// The Verlet list: its state and the candidates of every sphere (sorted by the
+/// partners' ids).
 #[derive(Debug, Default, Clone)]
 pub struct Verlet {
     /// Cells of edge `size + skin` over the positions of the build.
@@ -60,7 +60,17 @@ pub struct Verlet {
     pub builds: u64,
     /// Step of the last sort into cell order.
     pub last_sort: Option<u64>,
+    /// The candidates of sphere `i` are `nbr[start[i]..start[i + 1]]`, sorted by the
+    /// partner's id (the order the contact pass sums in: its sort per step then finds them
+    /// in order).
+    pub start: Vec<u32>,
+    pub nbr: Vec<u32>,
+    /// Per-chunk scratch of the build.
+    parts: Vec<(Vec<u32>, Vec<u32>)>,
 }
+
+/// Spheres per chunk of the parallel list build (the lists do not depend on it).
+const LIST_CHUNK: usize = 256;
 
 impl Verlet {
     /// Whether the list no longer holds every pair nearer than `size` (conservatively: a
@@ -96,6 +106,42 @@ impl Verlet {
         self.id_ref.extend_from_slice(id);
         self.valid = true;
         self.builds += 1;
+        self.build_lists(id);
+    }
+
+    /// The candidate lists of all spheres (see `start`, `nbr`), from the cells of the build.
+    fn build_lists(&mut self, id: &[u64]) {
+        let n = self.x_ref.len();
+        let nch = n.div_ceil(LIST_CHUNK);
+        let mut parts = std::mem::take(&mut self.parts);
+        if parts.len() < nch {
+            parts.resize_with(nch, Default::default);
+        }
+        {
+            let this = &*self;
+            parts[..nch]
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, (st, it))| {
+                    let lo = k * LIST_CHUNK;
+                    let hi = n.min(lo + LIST_CHUNK);
+                    this.candidates(lo, hi, st, it);
+                    // ids are unique: the order within a sphere's list is fixed
+                    for m in 0..hi - lo {
+                        it[st[m] as usize..st[m + 1] as usize]
+                            .sort_unstable_by_key(|&j| id[j as usize]);
+                    }
+                });
+        }
+        self.start.clear();
+        self.nbr.clear();
+        self.start.push(0);
+        for (st, it) in &parts[..nch] {
+            let base = self.nbr.len() as u32;
+            self.start.extend(st[1..].iter().map(|&a| a + base));
+            self.nbr.extend_from_slice(it);
+        }
+        self.parts = parts;
     }
 
     /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact

@@ -27,6 +27,27 @@ use rayon::prelude::*;
 /// Spheres per chunk of the contact pass (results do not depend on it).
 const CHUNK: usize = 256;
 const NO_SLOT: u32 = u32::MAX;
+/// How many spheres ahead the contact pass prefetches a history.
+const PREFETCH_AHEAD: usize = 2;
+
+/// Ask for the cache lines of `v` (a hint only).
+#[inline]
+fn prefetch<T>(v: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = v.as_ptr() as *const i8;
+        let bytes = std::mem::size_of_val(v);
+        let mut o = 0;
+        while o < bytes {
+            // SAFETY: a prefetch does not access memory; the address is within `v`
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(o)) };
+            o += 64;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
+}
 
 #[derive(Debug, Clone, Copy)]
 enum Other {
@@ -69,9 +90,6 @@ struct ChunkScratch {
     tri_hits: Vec<TriangleHit>,
     keep: Vec<bool>,
     hits: Vec<Hit>,
-    /// Verlet-list candidates of the chunk's spheres (see `Verlet::candidates`).
-    nbr_start: Vec<u32>,
-    nbr: Vec<u32>,
 }
 
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
@@ -193,6 +211,7 @@ fn book(
 fn sphere_contacts(
     i: usize,
     s: &View,
+    verlet: &Verlet,
     sc: &mut ChunkScratch,
     hist: &mut Vec<Entry>,
     tally: &mut Tally,
@@ -201,10 +220,10 @@ fn sphere_contacts(
     let bi = s.body(i);
     sc.geo.clear();
 
-    // spheres among the Verlet-list candidates
-    let m = i % CHUNK;
-    let (a, b) = (sc.nbr_start[m] as usize, sc.nbr_start[m + 1] as usize);
-    for &j in &sc.nbr[a..b] {
+    // spheres among the Verlet-list candidates (in id order, so that the sort below finds
+    // them sorted)
+    let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
+    for &j in &verlet.nbr[a..b] {
         let j = j as usize;
         let d = sub(s.x[j], xi);
         let d2 = dot(d, d);
@@ -652,16 +671,6 @@ impl DemPart {
         if self.work.chunks.len() < nch {
             self.work.chunks.resize_with(nch, Default::default);
         }
-        if rebuild {
-            let (verlet, n) = (&self.work.verlet, self.x.len());
-            self.work.chunks[..nch]
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(k, sc)| {
-                    let lo = k * CHUNK;
-                    verlet.candidates(lo, n.min(lo + CHUNK), &mut sc.nbr_start, &mut sc.nbr);
-                });
-        }
         let DemPart {
             id,
             x,
@@ -684,6 +693,7 @@ impl DemPart {
             v_pred,
             w_pred,
             cells,
+            verlet,
             chunks,
             hits,
             zeta_walls,
@@ -728,14 +738,14 @@ impl DemPart {
             .enumerate()
             .for_each(|(k, ((((f, t), hs), ts), sc))| {
                 sc.hits.clear();
-                for (m, (((fi, ti), hi), tai)) in f
-                    .iter_mut()
-                    .zip(t.iter_mut())
-                    .zip(hs.iter_mut())
-                    .zip(ts.iter_mut())
-                    .enumerate()
-                {
-                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, sc, hi, tai);
+                for m in 0..f.len() {
+                    // the histories are small vectors scattered over the heap: ask for the
+                    // next ones' cache lines ahead of their use
+                    if let Some(ahead) = hs.get(m + PREFETCH_AHEAD) {
+                        prefetch(ahead);
+                    }
+                    let (fi, ti, hi, tai) = (&mut f[m], &mut t[m], &mut hs[m], &mut ts[m]);
+                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, verlet, sc, hi, tai);
                     *fi = a;
                     *ti = b;
                 }
