@@ -84,6 +84,35 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Pour a pile of a soil preset's spheres onto a rough floor and measure its angle of
+    /// repose (docs/dem-model.md, "Angle of repose").
+    Repose {
+        /// Soil preset: sand_dry or sand_wet.
+        #[arg(long, default_value = "sand_dry")]
+        preset: String,
+        /// Spheres poured (the fixed spheres of the floor are extra).
+        #[arg(long, default_value_t = 3000)]
+        spheres: usize,
+        /// Mean sphere radius, m (radii uniform within +-10%).
+        #[arg(long, default_value_t = 5.5e-3)]
+        radius: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Sphere-sphere friction FRICS = FRICD instead of the preset's (0 means 3 DOF).
+        #[arg(long)]
+        friction: Option<f64>,
+        /// Rolling friction FRICR instead of the preset's.
+        #[arg(long)]
+        rolling_friction: Option<f64>,
+        /// NORMK instead of the preset's.
+        #[arg(long)]
+        normk: Option<f64>,
+        /// Write the settled pile as CSV (x_m,y_m,z_m,radius_m,fixed).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Version, presets with their sources, and the machine's thread count.
     Info,
     /// Benchmarks (`brisance bench gas`).
@@ -343,6 +372,118 @@ where
                 clock.elapsed().as_secs_f64(),
                 pool.current_num_threads()
             );
+            Ok(())
+        }
+        Command::Repose {
+            preset,
+            spheres,
+            radius,
+            seed,
+            threads: n,
+            friction,
+            rolling_friction,
+            normk,
+            out,
+        } => {
+            let opts = brisance::repose::ReposeOptions {
+                preset,
+                spheres,
+                radius,
+                seed,
+                friction,
+                rolling: rolling_friction,
+                normk,
+                ..Default::default()
+            };
+            if let Err(e) = opts.validate() {
+                eprintln!("error: repose: {e}");
+                std::process::exit(2);
+            }
+            let pool = threads(n)?;
+            let clock = Instant::now();
+            let mut last = Instant::now();
+            let (part, r) = pool
+                .install(|| {
+                    brisance::repose::pour(&opts, &mut |t, released, ke| {
+                        if last.elapsed().as_secs_f64() > 10.0 {
+                            eprintln!(
+                                "  t = {t:.3} s, {released} spheres released, kinetic energy {ke:.3e} J"
+                            );
+                            last = Instant::now();
+                        }
+                    })
+                })
+                .map_err(|e| anyhow!("repose: {e}"))?;
+            let wall = clock.elapsed().as_secs_f64();
+            if let Some(path) = &out {
+                let floor = r.floor_spheres as u64;
+                let mut text = String::from("x_m,y_m,z_m,radius_m,fixed\n");
+                let mut order: Vec<usize> = (0..part.len()).collect();
+                order.sort_unstable_by_key(|&i| part.id[i]);
+                for i in order {
+                    let p = part.x[i];
+                    text += &format!(
+                        "{:.9e},{:.9e},{:.9e},{:.9e},{}\n",
+                        p[0],
+                        p[1],
+                        p[2],
+                        part.radius[i],
+                        u8::from(part.id[i] < floor)
+                    );
+                }
+                std::fs::write(path, text)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            let angles: Vec<String> = r
+                .fit
+                .sectors
+                .iter()
+                .map(|f| format!("{:.1}", f.angle_deg))
+                .collect();
+            println!(
+                "angle of repose {:.1} deg, sd {:.1} deg over {} sectors ({}), fitted over {:.0}-{:.0}% of the pile radius",
+                r.fit.angle_deg,
+                r.fit.sector_sd_deg,
+                r.fit.sectors.len(),
+                angles.join(", "),
+                100.0 * opts.band.0,
+                100.0 * opts.band.1
+            );
+            println!(
+                "pile of {} spheres (mean radius {:.2} mm, {} preset{}) on a floor of {} fixed spheres: radius {:.3} m, height {:.3} m; {} ended off the floor",
+                r.spheres,
+                opts.radius * 1e3,
+                opts.preset,
+                match (opts.friction, opts.rolling, opts.normk) {
+                    (None, None, None) => String::new(),
+                    (f, c, k) => format!(
+                        " with{}{}{}",
+                        f.map(|f| format!(" friction {f}")).unwrap_or_default(),
+                        c.map(|c| format!(" rolling friction {c}")).unwrap_or_default(),
+                        k.map(|k| format!(" normk {k}")).unwrap_or_default()
+                    ),
+                },
+                r.floor_spheres,
+                r.pile_radius,
+                r.height,
+                r.off_floor
+            );
+            println!(
+                "poured in {:.3} s, settled {:.3} s more ({}: kinetic energy {:.2e} of its peak {:.3e} J); {} steps of {:.3e} s, {:.3e} sphere-steps, {:.1} s wall on {} threads",
+                r.pour_time,
+                r.settling_time,
+                if r.settled { "at rest" } else { "time bound reached" },
+                r.final_kinetic / r.peak_kinetic.max(f64::MIN_POSITIVE),
+                r.peak_kinetic,
+                r.steps,
+                r.step,
+                r.sphere_steps as f64,
+                wall,
+                pool.current_num_threads()
+            );
+            if r.pile_radius > r.floor_radius - 2.0 * opts.radius {
+                eprintln!("warning: the pile reached the edge of the rough floor; the angle is that of a truncated pile");
+            }
             Ok(())
         }
         Command::Info => {

@@ -10,6 +10,7 @@ pub mod gas;
 pub mod geometry;
 pub mod grid;
 pub mod output;
+pub mod repose;
 pub mod rng;
 pub mod sense;
 pub mod shell;

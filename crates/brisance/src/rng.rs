@@ -16,6 +16,7 @@ pub enum Stream {
     Collisions = 4,
     Injection = 5,
     Packing = 6,
+    Repose = 7,
 }
 
 #[inline]
