@@ -112,6 +112,9 @@ enum Command {
         /// Write the settled pile as CSV (x_m,y_m,z_m,radius_m,fixed).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Pour nothing: fit the angle of a pile written by --out (bins of 2 --radius).
+        #[arg(long, value_name = "CSV")]
+        measure: Option<PathBuf>,
     },
     /// Version, presets with their sources, and the machine's thread count.
     Info,
@@ -208,6 +211,52 @@ fn print_end(d: &Driver) {
         h.max_ledger_residual
     );
     print!("{}", output::timing_report(&d.sim));
+}
+
+/// `brisance repose --measure`: the angle of a pile written by `--out`, with the fit's
+/// default sectors and band; the poured spheres beyond the floor's outermost fixed sphere
+/// are left out, as in the run itself.
+fn measure_pile(path: &std::path::Path, radius: f64) -> Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let (mut poured, mut floor) = (vec![], 0.0f64);
+    for (n, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<f64> = line
+            .split(',')
+            .map(|v| v.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| anyhow!("{}:{}: {e}", path.display(), n + 1))?;
+        if f.len() != 5 {
+            return Err(anyhow!("{}:{}: expected x,y,z,radius,fixed", path.display(), n + 1));
+        }
+        if f[4] != 0.0 {
+            // (the floor's edge as the run drew it: its outermost lattice centre)
+            floor = floor.max(f[0].hypot(f[1]));
+        } else {
+            poured.push(([f[0], f[1], f[2]], f[3]));
+        }
+    }
+    poured.retain(|(x, _)| x[0].hypot(x[1]) <= floor);
+    let x: Vec<[f64; 3]> = poured.iter().map(|p| p.0).collect();
+    let r: Vec<f64> = poured.iter().map(|p| p.1).collect();
+    let o = brisance::repose::ReposeOptions::default();
+    let fit = brisance::repose::fit_angle(&x, &r, 2.0 * radius, o.sectors, o.band)
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let angles: Vec<String> = fit
+        .sectors
+        .iter()
+        .map(|f| format!("{:.1}", f.angle_deg))
+        .collect();
+    println!(
+        "angle of repose {:.1} deg, sd {:.1} deg over {} sectors ({}), {} spheres on the floor of {}",
+        fit.angle_deg,
+        fit.sector_sd_deg,
+        fit.sectors.len(),
+        angles.join(", "),
+        x.len(),
+        path.display()
+    );
+    Ok(())
 }
 
 /// Run the command line on `args` (the first is the program name).
@@ -384,7 +433,11 @@ where
             rolling_friction,
             normk,
             out,
+            measure,
         } => {
+            if let Some(path) = measure {
+                return measure_pile(&path, radius);
+            }
             let opts = brisance::repose::ReposeOptions {
                 preset,
                 spheres,

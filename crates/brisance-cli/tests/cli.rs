@@ -617,3 +617,22 @@ vtk = false
         "{s}"
     );
 }
+
+/// `brisance repose` refuses options that cannot make a pile or a measurement, before
+/// pouring anything: exit code 2 and a message naming the option.
+#[test]
+fn repose_refuses_bad_options() {
+    for (args, word) in [
+        (&["--spheres", "10"][..], "spheres"),
+        (&["--preset", "clay"][..], "preset"),
+        (&["--friction=-0.5"][..], "friction must be"),
+        (&["--rolling-friction=-1"][..], "rolling friction must be"),
+        (&["--radius", "0"][..], "radius"),
+        (&["--normk", "0"][..], "normk"),
+    ] {
+        let o = bin().arg("repose").args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(word), "{args:?}: {err}");
+    }
+}
