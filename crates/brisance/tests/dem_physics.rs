@@ -518,7 +518,11 @@ fn fast_sliding_on_a_plane() {
     let a = fitted_acceleration(&s.iter().map(|q| (q.0, q.1)).collect::<Vec<_>>());
     let n = s.len() - 1;
     let alpha = (s[n].2 - s[0].2) / (s[n].0 - s[0].0);
-    let (mu, fricr) = (0.5, 0.1);
+    let mu = 0.5;
+    let fricr = match model.rolling {
+        Rolling::ConstantTorque { coefficient } => coefficient,
+        _ => 0.0,
+    };
     let alpha_th = 5.0 * (mu - fricr) * g / (2.0 * r);
     let e = p.energies();
     let kt = 2.0 / 7.0 * kn;

@@ -54,8 +54,8 @@ fn law(friction: f64, rolling: f64, sfp: f64) -> ContactModel {
 
 const SOURCE_COMMON: &str = "NORMK 0.01 and SHEARK 2/7: the LS-DYNA defaults \
      (*CONTROL_DISCRETE_ELEMENT); NDAMP = TDAMP 0.5: above the seed's 0.3 insensitivity \
-     threshold (e about 0.16) [reconstructed]; FRICR 0.1: no documented value, sensitivity \
-     0-0.2 [reconstructed]; grain E 70 GPa, nu 0.2: typical quartz-sand values \
+     threshold (e about 0.16) [reconstructed]; FRICR: no documented value (wet 0.1 \
+     [reconstructed], dry 0.3 from its angle of repose); grain E 70 GPa, nu 0.2: typical quartz-sand values \
      [reconstructed], so K = 38.9 GPa; no capillary force (CAP = 0) [reconstructed]; \
      DEM-plate: friction 0.3, SFP 1, no rolling resistance [reconstructed]; \
      validation.md section 5.2";
@@ -69,11 +69,13 @@ pub fn sand_dry() -> SoilPreset {
             youngs_modulus: 70e9,
             poisson_ratio: 0.2,
         },
-        contact: law(0.5, 0.1, 1.0),
+        contact: law(0.5, 0.3, 1.0),
         box_wall: law(0.5, 0.0, 1.0),
         plate: law(0.3, 0.0, 1.0),
         bulk_density: 1620.0,
         source: "dry sand. FRICS = FRICD 0.5 (spheres and box walls) [reconstructed]; \
+                 FRICR 0.3, calibrated to an angle of repose of 31.5 deg (brisance repose, \
+                 decision D29; 30-35 deg is typical of dry sand); \
                  grain density 2700 kg/m^3 [seed]; bulk 1620 kg/m^3 (porosity 0.40) \
                  [reconstructed, typical]. See also the common note.",
     }
