@@ -227,6 +227,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
             "rung_down": s["rung_down"],
             "ledger": s["energy_drift"],
             "wall_s": wall,
+            "threads": s["threads"],
             "dem_s": s["timing_s"].get("dem"),
         }
         for q in ("max_mm", "res_mm", "impulse_Ns"):
@@ -251,13 +252,13 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
         "",
         f"brisance {s['brisance_version']} (commit {commit}), `python -m brisance.report buried`:"
         f" {r0['explosive_particles']:,} explosive particles and {r0['spheres']:,} sand spheres"
-        f" in the whole model (a quarter is run), {threads or os.cpu_count()} threads. One"
+        f" in the whole model (a quarter is run). One"
         " model for all four cases: only the depth (and its packing) or the sand changes."
         " Case and parameters: docs/validation/buried-charge.md.",
         "",
         "| case | δmax test / paper (mm) | δmax brisance | error | δres test / paper (mm) |"
         " δres brisance | error | impulse test / paper (N s) | impulse brisance (gas + sand)"
-        " | error | ledger | wall (s) |",
+        " | error | ledger | wall (s), threads |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
@@ -273,7 +274,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
             f"{err(r, 'max_mm')} | {t['res_mm']} / {p['res_mm']} | {r['res_mm']:.1f} | "
             f"{err(r, 'res_mm')} | {t['impulse_Ns']} / {p['impulse_Ns']} | "
             f"{r['impulse_Ns']:.0f} ({r['impulse_gas_Ns']:.0f} + {r['impulse_dem_Ns']:.0f}) | "
-            f"{err(r, 'impulse_Ns')} | {r['ledger']:.1e} | {r['wall_s']:.0f} |")
+            f"{err(r, 'impulse_Ns')} | {r['ledger']:.1e} | {r['wall_s']:.0f}, {r['threads']} |")
     lines += [
         "",
         "Bands (validation.md D-3): δmax ±10%, impulse ±20%; δres ±20% reported. δmax is the"
