@@ -237,8 +237,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
         print(f"{name}: delta_max {row['max_mm']:.1f} mm (test {mt}), impulse "
               f"{row['impulse_Ns']:.0f} N s (test {it}), wall {wall:.0f} s", flush=True)
     plot_plate(results, [BURIED_LABELS[c] for c in cases], out / "plate.png",
-               title="0.75 kg m/46 in sand under 8 mm Weldox 700E (quarter model; "
-                     "impulse of the quarter)")
+               title="0.75 kg m/46 in sand, 8 mm Weldox 700E (quarter model)")
     (out / "report.json").write_text(json.dumps(rows, indent=1) + "\n")
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
