@@ -494,30 +494,7 @@ fn bad_shell_input_is_refused() {
             vec!["shells.0.plate", "outside the domain"],
         ),
     ];
-    for (name, text, needles) in cases {
-        let file = dir.join(format!("{name}.toml"));
-        std::fs::write(&file, &text).unwrap();
-        let out = dir.join(format!("results-{name}"));
-        let o = bin()
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert!(
-            err.contains(&format!("{name}.toml:")),
-            "{name}: no file:line in {err}"
-        );
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
-        }
-        assert!(!out.exists(), "{name}: a results folder was created");
-    }
+    assert_each_refused(&dir, &cases);
 }
 
 /// 64 spheres of 4 mm (pile.csv, written by the test) on a free plate, a small charge above.
@@ -580,30 +557,7 @@ fn bad_sand_input_is_refused() {
             vec!["dem.radius", "soil box"],
         ),
     ];
-    for (name, text, needles) in cases {
-        let file = dir.join(format!("{name}.toml"));
-        std::fs::write(&file, &text).unwrap();
-        let out = dir.join(format!("results-{name}"));
-        let o = bin()
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert!(
-            err.contains(&format!("{name}.toml:")),
-            "{name}: no file:line in {err}"
-        );
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
-        }
-        assert!(!out.exists(), "{name}: a results folder was created");
-    }
+    assert_each_refused(&dir, &cases);
 }
 
 /// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
@@ -691,5 +645,34 @@ fn repose_refuses_bad_options() {
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(word), "{args:?}: {err}");
+    }
+}
+
+/// Writes each (name, case text, needles) into `dir` as NAME.toml and runs it: exit code 2,
+/// a message naming NAME.toml with its line and holding every needle, and no results folder.
+fn assert_each_refused(dir: &std::path::Path, cases: &[(&str, String, Vec<&str>)]) {
+    for (name, text, needles) in cases {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir.join(format!("results-{name}"));
+        let o = bin()
+            .args([
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.toml:")),
+            "{name}: no file:line in {err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
+        }
+        assert!(!out.exists(), "{name}: a results folder was created");
     }
 }
