@@ -96,7 +96,7 @@ pub struct Tally {
     pub surface_work: f64,
     /// Work of the external impulses on the sphere.
     pub external_work: f64,
-    /// Sum of the jumps of the sphere's Verlet term where the step or the external force
+    /// Sum of the jumps of the sphere's Verlet term where the step
     /// changed (see [`DemEnergies::verlet`]).
     pub verlet_shift: f64,
 }
@@ -128,7 +128,7 @@ pub struct DemEnergies {
     /// What the velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of
     /// the forces: `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres (`F`, `T` the total
     /// force, gravity included, and torque of the last half-kick, `h` the last step), less
-    /// the jumps of that sum where the step or the external force changed. It telescopes:
+    /// the jumps of that sum where the step changed. It telescopes:
     /// of order `(w h)^2` of the kinetic energy of colliding spheres, zero at rest.
     pub verlet: f64,
 }
@@ -451,12 +451,10 @@ impl DemPart {
 
     /// One step of length `h` (no external force).
     pub fn step(&mut self, h: f64) {
-        self.work.ext.clear();
-        self.work.ext.resize(self.len(), [0.0; 3]);
         if !self.is_empty() {
             self.ensure_forces();
             if h != self.last_step {
-                self.shift_verlet((self.last_step, false), (h, false));
+                self.shift_verlet(self.last_step, h);
             }
         }
         self.substep(h);
@@ -473,7 +471,7 @@ impl DemPart {
             e.rotational += 0.5 * self.inertia[i] * dot(w, w);
             e.gravity_potential -= self.mass[i] * dot(self.gravity, self.x[i]);
             let t = &self.tally[i];
-            e.verlet += self.verlet_term(i, self.last_step, [0.0; 3]) - t.verlet_shift;
+            e.verlet += self.verlet_term(i, self.last_step) - t.verlet_shift;
             e.spring += t.stored;
             e.damping += t.damping;
             e.friction += t.friction;
@@ -486,12 +484,12 @@ impl DemPart {
         e
     }
 
-    /// `h^2 |a|^2 M / 8 + h^2 |alpha|^2 I / 8` of sphere `i` with the external force `ext`.
-    fn verlet_term(&self, i: usize, h: f64, ext: Vec3) -> f64 {
+    /// `h^2 |a|^2 M / 8 + h^2 |alpha|^2 I / 8` of sphere `i`.
+    fn verlet_term(&self, i: usize, h: f64) -> f64 {
         let (f, m) = (self.force[i], self.mass[i]);
         let mut ft = [0.0; 3];
         for (k, c) in ft.iter_mut().enumerate() {
-            *c = f[k] + ext[k] + m * self.gravity[k];
+            *c = f[k] + m * self.gravity[k];
         }
         let mut v = dot(ft, ft) / m;
         if self.rotations() {
@@ -500,14 +498,11 @@ impl DemPart {
         0.125 * h * h * v
     }
 
-    /// Book the jump of the Verlet terms when the kicks change from step `h0` (with the
-    /// external forces of `work.ext` if `e0`, else none) to `h1` (with them if `e1`).
-    fn shift_verlet(&mut self, (h0, e0): (f64, bool), (h1, e1): (f64, bool)) {
-        let zero = [0.0; 3];
+    /// Book the jump of the Verlet terms when the step changes from `h0` to `h1`.
+    fn shift_verlet(&mut self, h0: f64, h1: f64) {
         for i in 0..self.len() {
-            let ext = self.work.ext.get(i).copied().unwrap_or(zero);
-            let a = self.verlet_term(i, h0, if e0 { ext } else { zero });
-            let b = self.verlet_term(i, h1, if e1 { ext } else { zero });
+            let a = self.verlet_term(i, h0);
+            let b = self.verlet_term(i, h1);
             self.tally[i].verlet_shift += b - a;
         }
     }
@@ -550,9 +545,6 @@ impl DemPart {
         step::gather(&mut self.mass, &mut w.spare_f, order);
         step::gather(&mut self.inertia, &mut w.spare_f, order);
         step::gather(&mut self.tally, &mut w.spare_t, order);
-        if w.ext.len() == order.len() {
-            step::gather(&mut w.ext, &mut w.spare_v, order);
-        }
         // (the predicted velocities: a sort may come between the drift and the contact pass)
         if w.v_pred.len() == order.len() {
             step::gather(&mut w.v_pred, &mut w.spare_v, order);

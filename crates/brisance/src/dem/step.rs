@@ -10,7 +10,7 @@
 //!    end-of-step velocity by O(h^2), where `v^{n+1/2}` is off by O(h));
 //! 4. `v^{n+1} = v^{n+1/2} + h/2 a^{n+1}`.
 //!
-//! `a = (f + f_ext) / M + g`. The contact pass runs in parallel over chunks of spheres; a
+//! `a = f / M + g` (external impulses are kicks between steps, `DemPart::advance`). The contact pass runs in parallel over chunks of spheres; a
 //! sphere computes all its contacts (sphere pairs from both sides), sorts them by key and
 //! sums them in that order, so that nothing depends on the thread count or sphere order.
 
@@ -97,8 +97,6 @@ struct ChunkScratch {
 pub(super) struct Work {
     pub v_pred: Vec<Vec3>,
     pub w_pred: Vec<Vec3>,
-    /// External force of the current `advance`.
-    pub ext: Vec<Vec3>,
     /// Cells of the current positions: the sort into cell order, and the triangles of meshes.
     pub cells: Cells,
     /// The Verlet list of the sphere pairs.
@@ -542,10 +540,6 @@ impl DemPart {
             self.steps += 1;
             return;
         }
-        if self.work.ext.len() != self.len() {
-            self.work.ext.clear();
-            self.work.ext.resize(self.len(), [0.0; 3]);
-        }
         self.ensure_forces();
         self.first_half(h);
         self.move_walls(h);
@@ -589,18 +583,16 @@ impl DemPart {
             .par_iter_mut()
             .zip(self.v.par_iter_mut())
             .zip(w.v_pred.par_iter_mut())
-            .zip(self.force.par_iter().zip(w.ext.par_iter()))
-            .zip(self.mass.par_iter().zip(self.tally.par_iter_mut()))
+            .zip(self.force.par_iter().zip(self.mass.par_iter()))
             .with_min_len(1024)
-            .for_each(|((((x, v), vp), (f, e)), (m, t))| {
+            .for_each(|(((x, v), vp), (f, m))| {
                 let inv = 1.0 / m;
                 for k in 0..3 {
-                    let a = (f[k] + e[k]) * inv + g[k];
+                    let a = f[k] * inv + g[k];
                     v[k] += hh * a;
                     vp[k] = v[k] + hh * a;
                     x[k] += h * v[k];
                 }
-                t.external_work += dot(*e, *v) * h;
             });
         if self.contact.rotations() {
             self.omega
@@ -624,13 +616,12 @@ impl DemPart {
         let g = self.gravity;
         self.v
             .par_iter_mut()
-            .zip(self.force.par_iter())
-            .zip(self.work.ext.par_iter().zip(self.mass.par_iter()))
+            .zip(self.force.par_iter().zip(self.mass.par_iter()))
             .with_min_len(1024)
-            .for_each(|((v, f), (e, m))| {
+            .for_each(|(v, (f, m))| {
                 let inv = 1.0 / m;
                 for k in 0..3 {
-                    v[k] += hh * ((f[k] + e[k]) * inv + g[k]);
+                    v[k] += hh * (f[k] * inv + g[k]);
                 }
             });
         if self.contact.rotations() {
