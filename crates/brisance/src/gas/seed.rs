@@ -34,6 +34,7 @@ pub fn sample_point(
 /// Seed `n` air particles of species `s` with total internal energy `energy`: positions
 /// uniform in the admissible region, velocities Maxwellian with the sample mean removed and
 /// rescaled to the exact translational share xi*E, spins Gamma(f_s/2) rescaled to (1-xi)*E.
+#[allow(clippy::too_many_arguments)] // the seeding's inputs; a struct would only rename them
 pub fn seed_air(
     p: &mut Particles,
     seed: u64,
@@ -93,8 +94,8 @@ pub fn seed_air(
     let mut et = 0.0;
     let mut es = 0.0;
     for i in range.clone() {
-        for k in 0..3 {
-            p.vel[i][k] -= mean[k];
+        for (c, m) in p.vel[i].iter_mut().zip(&mean) {
+            *c -= m;
         }
         et += 0.5 * sp.mass * dot(p.vel[i], p.vel[i]);
         es += p.spin[i];
