@@ -234,36 +234,9 @@ fn bad_input_is_refused_with_file_line_key_and_range() {
             vec!["output.snapshot_times.1", "must increase"],
         ),
     ];
-    for (name, text, needles) in cases {
-        let dir = tmp(name);
-        std::fs::create_dir_all(&dir).unwrap();
-        let file = dir.join(format!("{name}.toml"));
-        std::fs::write(&file, &text).unwrap();
-        let out = dir.join("results");
-        let o = bin()
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        let at = err
-            .find(&format!("{name}.toml:"))
-            .unwrap_or_else(|| panic!("{name}: no file name in {err}"));
-        let line = &err[at + name.len() + 6..];
-        assert!(
-            line.starts_with(|c: char| c.is_ascii_digit()),
-            "{name}: no line number in {err}"
-        );
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
-        }
-        assert!(!out.exists(), "{name}: a results folder was created");
-    }
+    let dir = tmp("bad-input");
+    std::fs::create_dir_all(&dir).unwrap();
+    assert_each_refused(&dir, &cases);
 }
 
 #[test]
@@ -649,7 +622,8 @@ fn repose_refuses_bad_options() {
 }
 
 /// Writes each (name, case text, needles) into `dir` as NAME.toml and runs it: exit code 2,
-/// a message naming NAME.toml with its line and holding every needle, and no results folder.
+/// a message naming NAME.toml and its line number and holding every needle, and no results
+/// folder.
 fn assert_each_refused(dir: &std::path::Path, cases: &[(&str, String, Vec<&str>)]) {
     for (name, text, needles) in cases {
         let file = dir.join(format!("{name}.toml"));
@@ -666,9 +640,13 @@ fn assert_each_refused(dir: &std::path::Path, cases: &[(&str, String, Vec<&str>)
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        let at = err
+            .find(&format!("{name}.toml:"))
+            .unwrap_or_else(|| panic!("{name}: no file name in {err}"));
+        let line = &err[at + name.len() + 6..];
         assert!(
-            err.contains(&format!("{name}.toml:")),
-            "{name}: no file:line in {err}"
+            line.starts_with(|c: char| c.is_ascii_digit()),
+            "{name}: no line number in {err}"
         );
         for n in needles {
             assert!(err.contains(n), "{name}: `{n}` missing from: {err}");
