@@ -1,6 +1,6 @@
 //! `brisance repose` on a small, soft pile: the angle responds to friction as a sand pile
 //! must, and the pour is the same for any thread count. (The angle fit itself is tested
-//! exactly on synthetic cones in `repose.rs`.)
+//! exactly on synthetic cones in `src/repose/fit.rs`.)
 //!
 //! 300 spheres of the buried case's size, the sand_dry law with NORMK 1e-4 instead of 0.01
 //! (a 10 times longer step, so the test takes seconds; the angle of a pile at rest depends

@@ -254,8 +254,8 @@ mod tests {
         );
         for (k, h) in hits.iter().enumerate() {
             let dp = scale(sub(v_pre[k], vel[k]), m);
-            for a in 0..3 {
-                assert!((dp[a] - h.impulse[a]).abs() < 1e-15, "momentum of hit {k}");
+            for (a, b) in dp.iter().zip(&h.impulse) {
+                assert!((a - b).abs() < 1e-15, "momentum of hit {k}");
             }
         }
     }
