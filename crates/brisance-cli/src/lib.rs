@@ -294,10 +294,7 @@ where
             pool.install(|| -> Result<()> {
                 let mut sim = match Driver::new(&c) {
                     Ok(d) => d,
-                    Err(e) => {
-                        eprintln!("error: {}: {e}", case.display());
-                        std::process::exit(2);
-                    }
+                    Err(e) => refuse_setup(&case, &e),
                 };
                 for w in &sim.sim.model.derived.warnings {
                     eprintln!("warning: {w}");
@@ -353,7 +350,10 @@ where
                     std::process::exit(2);
                 }
             };
-            let sim = brisance::Sim::new(&c).map_err(|e| anyhow!("{e}"))?;
+            let sim = match brisance::Sim::new(&c) {
+                Ok(s) => s,
+                Err(e) => refuse_setup(&case, &e),
+            };
             print!(
                 "{}",
                 output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
@@ -425,6 +425,13 @@ where
                 clock.elapsed().as_secs_f64(),
                 pool.current_num_threads()
             );
+            println!("packing fraction by depth (slab: lower and upper face, m; fraction; against the whole box):");
+            for (z1, z2, phi) in &report.profile {
+                println!(
+                    "  {z1:+.4} .. {z2:+.4}  {phi:.4}  {:+.2}%",
+                    100.0 * (phi / report.packing_fraction - 1.0)
+                );
+            }
             Ok(())
         }
         Command::Repose {
@@ -565,4 +572,23 @@ where
         }
         Command::Bench { which } => bench::run(which).context("benchmark"),
     }
+}
+
+/// Stop on an error found while the initial state is built (exit status 2, like a
+/// validation error). Where its message starts with a key of the case file, the key's line
+/// is given as validation gives it: `error: FILE:LINE: key `KEY`: setup failed: ...`.
+fn refuse_setup(case: &std::path::Path, e: &brisance::RunError) -> ! {
+    let text = std::fs::read_to_string(case).unwrap_or_default();
+    match e {
+        brisance::RunError::Setup(m) => match brisance::case::locate_message(&text, m) {
+            Some((line, key)) => eprintln!(
+                "error: {}:{line}: key `{key}`: setup failed: {}",
+                case.display(),
+                &m[key.len() + 2..]
+            ),
+            None => eprintln!("error: {}: {e}", case.display()),
+        },
+        _ => eprintln!("error: {}: {e}", case.display()),
+    }
+    std::process::exit(2);
 }

@@ -498,9 +498,9 @@ history_interval = "0.05 ms"
 vtk = false
 "#;
 
-/// Bad sand input: a missing packing file, a negative friction coefficient and spheres
-/// larger than the soil box allows are refused with the file, line and key, exit code 2,
-/// and nothing runs.
+/// Bad sand input: a packing with a sphere in the charge, a missing packing file, a
+/// negative friction coefficient and spheres larger than the soil box allows are refused
+/// with the file, line and key, exit code 2, and nothing runs.
 #[test]
 fn bad_sand_input_is_refused() {
     let dir = tmp("bad-sand");
@@ -510,7 +510,18 @@ fn bad_sand_input_is_refused() {
         "x_m,y_m,z_m,radius_m\n0,0,0.007,0.004\n",
     )
     .unwrap();
+    // the second sphere sits in the charge (centre (0, 0, 0.07) m, radius 5 mm)
+    std::fs::write(
+        dir.join("incharge.csv"),
+        "x_m,y_m,z_m,radius_m\n0,0,0.007,0.004\n0.001,0,0.069,0.004\n",
+    )
+    .unwrap();
     let cases = [
+        (
+            "incharge",
+            SAND_CASE.replace("packing = \"pile.csv\"", "packing = \"incharge.csv\""),
+            vec!["dem.packing", "incharge.csv:3", "lies in charge"],
+        ),
         (
             "missing",
             SAND_CASE.replace("packing = \"pile.csv\"", "packing = \"nothere.csv\""),

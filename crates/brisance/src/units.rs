@@ -163,11 +163,7 @@ fn vector<'de, D: Deserializer<'de>, const N: usize>(
     }
     let mut out = [0.0; N];
     for (o, c) in out.iter_mut().zip(v) {
-        *o = match c {
-            NumOrStr::Num(x) => x,
-            NumOrStr::Int(i) => i as f64,
-            NumOrStr::Str(s) => parse(&s, kind).map_err(serde::de::Error::custom)?,
-        };
+        *o = component(c, kind)?;
     }
     Ok(out)
 }
@@ -190,6 +186,55 @@ pub fn de_opt_length2<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]
 
 pub fn de_opt_length<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     value(d, Kind::Length).map(Some)
+}
+
+/// A length, or a word (such as "auto") that the caller's validation checks: a string that
+/// does not read as a number with a length unit is kept as the word.
+pub fn length_or_word(s: String) -> Result<f64, String> {
+    match parse(&s, Kind::Length) {
+        Ok(x) => Ok(x),
+        Err(_) => Err(s),
+    }
+}
+
+/// An optional point whose components may carry length units.
+pub fn de_opt_length3<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 3]>, D::Error> {
+    de_length3(d).map(Some)
+}
+
+/// One component of a list: a number in SI units or a string with a unit of `kind`.
+fn component<E: serde::de::Error>(c: NumOrStr, kind: Kind) -> Result<f64, E> {
+    match c {
+        NumOrStr::Num(x) => Ok(x),
+        NumOrStr::Int(i) => Ok(i as f64),
+        NumOrStr::Str(s) => parse(&s, kind).map_err(E::custom),
+    }
+}
+
+/// A list of times, each a number in seconds or a string with a time unit.
+pub fn de_time_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v: Vec<NumOrStr> = Vec::deserialize(d)?;
+    v.into_iter().map(|c| component(c, Kind::Time)).collect()
+}
+
+/// A list of points, each component a number in metres or a string with a length unit.
+pub fn de_length3_list<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 3]>, D::Error> {
+    let v: Vec<Vec<NumOrStr>> = Vec::deserialize(d)?;
+    v.into_iter()
+        .map(|p| {
+            if p.len() != 3 {
+                return Err(serde::de::Error::custom(format!(
+                    "expected 3 components, found {}",
+                    p.len()
+                )));
+            }
+            let mut out = [0.0; 3];
+            for (o, c) in out.iter_mut().zip(p) {
+                *o = component(c, Kind::Length)?;
+            }
+            Ok(out)
+        })
+        .collect()
 }
 
 #[cfg(test)]

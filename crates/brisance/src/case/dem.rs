@@ -119,6 +119,14 @@ pub(super) fn validate_dem(d: &Dem, domain: &Domain) -> Result<(), Invalid> {
         false,
         "",
     )?;
+    range(
+        "dem.packing_gravity_factor",
+        d.packing_gravity_factor,
+        1.0,
+        1000.0,
+        false,
+        "(times dem.gravity)",
+    )?;
     for (k, g) in d.gravity.iter().enumerate() {
         check(g.is_finite(), format!("dem.gravity.{k}"), "must be finite")?;
     }

@@ -50,6 +50,12 @@ pub struct Dem {
     /// preset's friction is restored for the final settling.
     #[serde(default = "packing_friction")]
     pub packing_friction: f64,
+    /// Gravity of the deposition while packing, as a multiple of `gravity` (1 to 1000);
+    /// the final settling is under `gravity` itself. A larger one packs faster in wall time:
+    /// the fall and the creep to rest are shorter by its square root, and the packing is the
+    /// same while the overlaps it causes stay small (docs/soil-coupling.md section 5).
+    #[serde(default = "packing_gravity_factor")]
+    pub packing_gravity_factor: f64,
     /// m/s^2, plain numbers.
     #[serde(default = "gravity")]
     pub gravity: Vec3,
@@ -86,6 +92,9 @@ fn spread() -> f64 {
 }
 fn packing_friction() -> f64 {
     0.1
+}
+fn packing_gravity_factor() -> f64 {
+    1.0
 }
 fn gravity() -> Vec3 {
     [0.0, 0.0, -9.81]

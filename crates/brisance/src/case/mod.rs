@@ -11,8 +11,8 @@ mod source;
 mod validate;
 
 use shells::fill_material;
-pub use source::locate;
 use source::{apply_set, key_on_line, line_of};
+pub use source::{locate, locate_message};
 pub use validate::validate;
 
 pub use dem::{soil_laws, SoilLaws};
@@ -370,6 +370,29 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
             e.contains("charges.0.density") && e.contains("must be > 0"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn lists_points_and_cell_size_take_units() {
+        let t = OK.replace(
+            "radius = 0.05 }",
+            "radius = 0.05 }\ndetonation = { points = [[0.5, \"0.5 m\", \"450 mm\"]] }\n\
+             [gas]\ncell_size = \"20 mm\"\n[air]\nn_particles = 1000\n\
+             [front]\ncenter = [\"50 cm\", 0.5, 0.5]\n\
+             [output]\nsnapshot_times = [\"10 us\", 2e-5]",
+        );
+        let c = load(&t, &[]).unwrap();
+        assert_eq!(c.charges[0].detonation.points, vec![[0.5, 0.5, 0.45]]);
+        assert_eq!(c.gas.cell_size, Auto::Value(0.02));
+        assert_eq!(c.front.as_ref().unwrap().center, Some([0.5, 0.5, 0.5]));
+        assert!((c.output.snapshot_times[0] - 1e-5).abs() < 1e-18);
+        assert_eq!(c.output.snapshot_times[1], 2e-5);
+        let t = OK.replace(
+            "end_time = \"0.1 ms\"",
+            "end_time = \"0.1 ms\"\n[gas]\ncell_size = \"big\"",
+        );
+        let e = load(&t, &[]).unwrap_err().to_string();
+        assert!(e.contains("gas.cell_size") && e.contains("`big`"), "{e}");
     }
 
     #[test]

@@ -156,11 +156,33 @@ pub enum CpmFrame {
     Pair,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// A value or "auto". A string with a length unit (`"5 mm"`) reads as its value; any
+/// other string stays a word, which validation refuses unless it is "auto".
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum Auto {
     Word(String),
     Value(f64),
+}
+
+impl<'de> Deserialize<'de> for Auto {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Auto, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Num(f64),
+            Int(i64),
+            Str(String),
+        }
+        Ok(match Raw::deserialize(d)? {
+            Raw::Num(x) => Auto::Value(x),
+            Raw::Int(i) => Auto::Value(i as f64),
+            Raw::Str(s) => match length_or_word(s) {
+                Ok(x) => Auto::Value(x),
+                Err(w) => Auto::Word(w),
+            },
+        })
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -197,7 +219,11 @@ impl Default for Gas {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Detonation {
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(
+        default,
+        deserialize_with = "de_length3_list",
+        skip_serializing_if = "Vec::is_empty"
+    )]
     pub points: Vec<Vec3>,
     #[serde(default, deserialize_with = "de_time")]
     pub time: f64,
@@ -322,7 +348,11 @@ pub struct Sensor {
 #[serde(deny_unknown_fields)]
 pub struct Front {
     /// Defaults to the first charge's first detonation point.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "de_opt_length3",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub center: Option<Vec3>,
     #[serde(default = "shell_width", deserialize_with = "de_length")]
     pub shell_width: f64,
@@ -342,7 +372,7 @@ pub struct Output {
     #[serde(default, deserialize_with = "de_time")]
     pub snapshot_interval: f64,
     /// Extra snapshot times (s), hit exactly.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "de_time_list")]
     pub snapshot_times: Vec<f64>,
     #[serde(default = "yes")]
     pub vtk: bool,

@@ -25,6 +25,21 @@ pub(super) fn key_on_line(text: &str, offset: usize) -> String {
     }
 }
 
+/// The key a message starts with (`dem.packing: ...`, as the checks made while the initial
+/// state is built write them) and the line of that key, or of its nearest parent, in the
+/// case's text; None when the message does not start with a key of the file.
+pub fn locate_message<'a>(text: &str, message: &'a str) -> Option<(usize, &'a str)> {
+    let (key, _) = message.split_once(": ")?;
+    let is_path = !key.is_empty()
+        && key
+            .split('.')
+            .all(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
+    if !is_path {
+        return None;
+    }
+    Some((locate(text, key)?, key))
+}
+
 /// Line of the key at a dotted path (`charges.0.density`), or of the nearest existing parent.
 pub fn locate(text: &str, path: &str) -> Option<usize> {
     let doc = toml_edit::ImDocument::parse(text.to_string()).ok()?;

@@ -222,6 +222,31 @@ impl DemBody {
         if spheres.is_empty() {
             return Err(format!("dem.packing: {file} holds no sphere"));
         }
+        // the charge sits in a cavity: no sphere may start in it (more than half its radius
+        // in, so that the facets of the packing's obstacle, inside the true surface by a
+        // fraction of a millimetre, do not count)
+        for (n, (x, r)) in spheres.iter().enumerate() {
+            for c in &case.charges {
+                let deep = c.geometry.contains(*x)
+                    || (0..6).any(|q| {
+                        let mut p = *x;
+                        p[q / 2] += if q % 2 == 0 { 0.5 * r } else { -0.5 * r };
+                        c.geometry.contains(p)
+                    });
+                if deep {
+                    return Err(format!(
+                        "dem.packing: {file}:{}: the sphere at ({:.4}, {:.4}, {:.4}) m lies in \
+                         charge `{}`; a packing must leave the charges' cavity open (`brisance \
+                         pack` on this case makes one that does)",
+                        n + 2,
+                        x[0],
+                        x[1],
+                        x[2],
+                        c.name
+                    ));
+                }
+            }
+        }
         let sphere_volume: f64 = spheres.iter().map(|s| 4.0 / 3.0 * PI * s.1.powi(3)).sum();
         let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
         let mut body = DemBody::empty(case, shells, density)?;

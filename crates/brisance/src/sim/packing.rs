@@ -30,6 +30,69 @@ pub struct PackingReport {
     pub deposition_time: f64,
     pub settling_time: f64,
     pub steps: u64,
+    /// The packing fraction in horizontal slabs of the soil box, bottom to top: (lower
+    /// face, upper face, fraction), the slab's cavity left out. It shows whether the box is
+    /// packed evenly or denser at the bottom.
+    pub profile: Vec<(f64, f64, f64)>,
+}
+
+/// Slabs in the packing profile.
+const PROFILE_SLABS: usize = 10;
+
+/// Volume of the sphere (centre height `c`, radius `r`) between the heights `z1` < `z2`.
+fn sphere_slice(c: f64, r: f64, z1: f64, z2: f64) -> f64 {
+    let (a, b) = (z1.max(c - r), z2.min(c + r));
+    if a >= b {
+        return 0.0;
+    }
+    PI * (r * r * (b - a) - ((b - c).powi(3) - (a - c).powi(3)) / 3.0)
+}
+
+/// Packing fraction per slab (see `PackingReport::profile`). The cavity's volume in each
+/// slab is counted on a grid of cells 1/500 of the soil box's smallest edge wide (a
+/// relative error of order 1e-3 in the volume of a charge a quarter of the box wide).
+fn profile(case: &Case, d: &Dem, part: &crate::dem::DemPart) -> Vec<(f64, f64, f64)> {
+    let s = &d.soil;
+    let dz = (s.max[2] - s.min[2]) / PROFILE_SLABS as f64;
+    let cell = (0..3)
+        .map(|k| s.max[k] - s.min[k])
+        .fold(f64::INFINITY, f64::min)
+        / 500.0;
+    let n: Vec<usize> = (0..3)
+        .map(|k| (((s.max[k] - s.min[k]) / cell).ceil() as usize).max(1))
+        .collect();
+    let h: Vec<f64> = (0..3)
+        .map(|k| (s.max[k] - s.min[k]) / n[k] as f64)
+        .collect();
+    let mut cavity = vec![0.0; PROFILE_SLABS];
+    if !case.charges.is_empty() {
+        for kz in 0..n[2] {
+            let z = s.min[2] + (kz as f64 + 0.5) * h[2];
+            let slab = (((z - s.min[2]) / dz) as usize).min(PROFILE_SLABS - 1);
+            for ky in 0..n[1] {
+                for kx in 0..n[0] {
+                    let x = [
+                        s.min[0] + (kx as f64 + 0.5) * h[0],
+                        s.min[1] + (ky as f64 + 0.5) * h[1],
+                        z,
+                    ];
+                    if case.charges.iter().any(|c| c.geometry.contains(x)) {
+                        cavity[slab] += h[0] * h[1] * h[2];
+                    }
+                }
+            }
+        }
+    }
+    let area = (s.max[0] - s.min[0]) * (s.max[1] - s.min[1]);
+    (0..PROFILE_SLABS)
+        .map(|j| {
+            let (z1, z2) = (s.min[2] + j as f64 * dz, s.min[2] + (j + 1) as f64 * dz);
+            let v: f64 = (0..part.len())
+                .map(|i| sphere_slice(part.x[i][2], part.radius[i], z1, z2))
+                .sum();
+            (z1, z2, v / (area * dz - cavity[j]))
+        })
+        .collect()
 }
 
 /// Points and triangles of a closed surface approximating `shape` (sphere or cylinder).
@@ -142,16 +205,7 @@ pub fn pack(
             b.max[2] = b.max[2].max(top);
         }
     }
-    let obstacle_law = with_friction(&body.part.contact, d.packing_friction);
-    for (i, c) in case.charges.iter().enumerate() {
-        if let Some((x, tris)) = surface_mesh(&c.geometry, 48) {
-            body.part.add_wall(Wall::rigid(
-                &format!("cavity{i}"),
-                WallShape::Mesh(TriangleMesh::rigid(x, tris)),
-                obstacle_law,
-            ))?;
-        }
-    }
+    add_cavities(case, &mut body)?;
     let margin = r * (1.0 + s);
     let mut placed = 0;
     'fill: for layer in 0..layers * 3 {
@@ -188,7 +242,16 @@ pub fn pack(
     }
     // settle until the spheres are at rest: kinetic energy below 1e-3 of its peak (the
     // fall's), or per sphere below 1e-4 of M g R (a speed of about 1.4% of sqrt(g R)), or
-    // a time bound of 20 free-fall times over the column
+    // a time bound of 20 free-fall times over the column. The deposition runs under
+    // `packing_gravity_factor` G times the gravity: every speed and time of the fall scales
+    // with the square root of gravity, the restitution and the friction do not, so it is the
+    // same deposition, faster, but for the overlaps: G m g / k at rest, and sqrt(G) times
+    // larger in the impacts (at G = 100 the packing came out 2.7% denser than at 1 g,
+    // within the sand's 0.58-0.62; docs/soil-coupling.md section 5). The settling after the
+    // cut brings the gravity back down to the case's over `ramp` (two of the deposition's
+    // fall times, several periods of the column's lowest elastic mode): dropped at once, the
+    // column would spring up on the energy its springs held under G g, and loosen.
+    let factor = d.packing_gravity_factor;
     let g = d
         .gravity
         .iter()
@@ -196,35 +259,64 @@ pub fn pack(
         .sum::<f64>()
         .sqrt()
         .max(1e-12);
-    let fall = (2.0 * (top - soil.min[2]) / g).sqrt();
+    let fall = (2.0 * (top - soil.min[2]) / (factor * g)).sqrt();
+    let ramp = if factor > 1.0 { 2.0 * fall } else { 0.0 };
     let mean_mass = grain * 4.0 / 3.0 * PI * mean_r3;
     let rest = 1e-4 * mean_mass * g * r * body.part.len() as f64;
-    let mut settle = |body: &mut DemBody, phase: &str, bound: f64| -> f64 {
+    let check = 0.25 * fall.min(0.05);
+    // gravity factor at time t of a phase: G throughout the deposition (ramp = 0), down to
+    // 1 over the settling's ramp
+    let gravity_at = |t: f64, ramp: f64| -> f64 {
+        if ramp > 0.0 {
+            factor + (1.0 - factor) * (t / ramp).min(1.0)
+        } else {
+            factor
+        }
+    };
+    let mut settle = |body: &mut DemBody, phase: &str, ramp: f64, bound: f64| -> f64 {
         let mut t = 0.0;
         let mut peak: f64 = 0.0;
-        let check = 0.25 * fall.min(0.05);
         while t < bound {
-            let dt = check;
+            // within the ramp, the gravity changes every few sub-steps, not in jumps of
+            // (G - 1)/8 g every check, each of which would set the column ringing
             let h = body.part.stable_dt();
-            body.part.advance(dt, h);
-            t += dt;
+            let chunk = if t < ramp {
+                (16.0 * h).min(check)
+            } else {
+                check
+            };
+            let mut s = 0.0;
+            while s < check * (1.0 - 1e-9) {
+                let dt = chunk.min(check - s);
+                body.part.gravity = scale(d.gravity, gravity_at(t + s + 0.5 * dt, ramp));
+                body.part.advance(dt, h);
+                s += dt;
+            }
+            let f = gravity_at(t + check, ramp);
+            t += check;
             let e = body.part.energies();
             let ke = e.translational + e.rotational;
             progress(phase, t, ke);
             peak = peak.max(ke);
-            if t > 0.5 * fall && (ke < rest || ke < 1e-3 * peak) {
+            if t > (0.5 * fall).max(ramp) && (ke < f * rest || ke < 1e-3 * peak) {
                 break;
             }
         }
+        body.part.gravity = d.gravity;
         t
     };
-    let deposition_time = settle(&mut body, "deposition", 20.0 * fall);
+    let deposition_time = settle(&mut body, "deposition", 0.0, 20.0 * fall);
     // cut flat at the surface, restore the laws and the walls, settle again
     let keep: Vec<u32> = (0..body.part.len() as u32)
         .filter(|&i| body.part.x[i as usize][2] <= soil.max[2])
         .collect();
     body = rebuilt(case, &body, &keep, sphere_law)?;
-    let settling_time = settle(&mut body, "settling", 10.0 * fall);
+    let settling_time = settle(
+        &mut body,
+        "settling",
+        ramp,
+        ramp + 10.0 * factor.sqrt() * fall,
+    );
     let sphere_volume: f64 = body
         .part
         .radius
@@ -239,14 +331,34 @@ pub fn pack(
         deposition_time,
         settling_time,
         steps: body.part.steps,
+        profile: profile(case, d, &body.part),
     };
     Ok((body, report))
 }
 
-/// A fresh soil part (the case's walls and laws) holding the spheres `keep` of `old`, at rest.
+/// The charges as rigid triangulated obstacles with the spheres' present law, so that their
+/// cavity stays open through the deposition and the settling (a run starts with no sphere
+/// in a charge; `DemBody::from_case` refuses a packing that has one).
+fn add_cavities(case: &Case, body: &mut DemBody) -> Result<(), String> {
+    let law = body.part.contact;
+    for (i, c) in case.charges.iter().enumerate() {
+        if let Some((x, tris)) = surface_mesh(&c.geometry, 48) {
+            body.part.add_wall(Wall::rigid(
+                &format!("cavity{i}"),
+                WallShape::Mesh(TriangleMesh::rigid(x, tris)),
+                law,
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// A fresh soil part (the case's walls and laws, the charges as obstacles) holding the
+/// spheres `keep` of `old`, at rest.
 fn rebuilt(case: &Case, old: &DemBody, keep: &[u32], law: ContactModel) -> Result<DemBody, String> {
     let mut b = DemBody::empty(case, &[], old.sphere_density)?;
     b.part.contact = law;
+    add_cavities(case, &mut b)?;
     for &i in keep {
         let i = i as usize;
         b.part

@@ -173,7 +173,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         }
         if vol <= 0.0 {
             return Err(
-                "the air region has no volume left after the charges and exclusions".into(),
+                "air: the air region has no volume left after the charges and exclusions".into(),
             );
         }
         let n = match &a.n_particles {
@@ -232,11 +232,14 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         species.push(sp);
     }
     if faces.contains(&FaceCondition::Ambient) && inflows.is_empty() {
-        return Err("an `ambient` face needs an [air] table: it lets in the ambient air".into());
+        return Err(
+            "domain.faces: an `ambient` face needs an [air] table: it lets in the ambient air"
+                .into(),
+        );
     }
     if species.len() > 8 {
         return Err(format!(
-            "{} gas species (charges and air): at most 8 are supported in one case",
+            "charges: {} gas species (charges and air): at most 8 are supported in one case",
             species.len()
         ));
     }
@@ -296,7 +299,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         .collect();
 
     let mut sensors = vec![];
-    for s in &case.sensors {
+    for (si, s) in case.sensors.iter().enumerate() {
         let target = if let Some(face) = s.wall.strip_prefix("domain.") {
             SensorTarget::Face(FACE_NAMES.iter().position(|f| *f == face).unwrap())
         } else if let Some(w) = walls.iter().position(|w| w.name == s.wall) {
@@ -329,7 +332,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         };
         if !area.is_finite() {
             return Err(format!(
-                "sensor `{}`: a plane wall needs a patch to have an area",
+                "sensors.{si}.patch: sensor `{}`: a plane wall needs a patch to have an area",
                 s.name
             ));
         }
