@@ -294,7 +294,7 @@ where
             pool.install(|| -> Result<()> {
                 let mut sim = match Driver::new(&c) {
                     Ok(d) => d,
-                    Err(e) => refuse_setup(&case, &e),
+                    Err(e) => refuse_setup(&case, &e, &ov.set),
                 };
                 for w in &sim.sim.model.derived.warnings {
                     eprintln!("warning: {w}");
@@ -343,7 +343,8 @@ where
             set,
             resolution,
         } => {
-            let c = match brisance::load_file(&case, &Overrides { set, resolution }) {
+            let ov = Overrides { set, resolution };
+            let c = match brisance::load_file(&case, &ov) {
                 Ok(c) => c,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -352,7 +353,7 @@ where
             };
             let sim = match brisance::Sim::new(&c) {
                 Ok(s) => s,
-                Err(e) => refuse_setup(&case, &e),
+                Err(e) => refuse_setup(&case, &e, &ov.set),
             };
             print!(
                 "{}",
@@ -576,19 +577,31 @@ where
 
 /// Stop on an error found while the initial state is built (exit status 2, like a
 /// validation error). Where its message starts with a key of the case file, the key's line
-/// is given as validation gives it: `error: FILE:LINE: key `KEY`: setup failed: ...`.
-fn refuse_setup(case: &std::path::Path, e: &brisance::RunError) -> ! {
+/// is given as validation gives it: `error: FILE:LINE: key `KEY`: setup failed: ...`; a key
+/// that `--set` gave has no line in the file, as in validation.
+fn refuse_setup(case: &std::path::Path, e: &brisance::RunError, set: &[String]) -> ! {
     let text = std::fs::read_to_string(case).unwrap_or_default();
+    let shown = case.display();
     match e {
         brisance::RunError::Setup(m) => match brisance::case::locate_message(&text, m) {
-            Some((line, key)) => eprintln!(
-                "error: {}:{line}: key `{key}`: setup failed: {}",
-                case.display(),
-                &m[key.len() + 2..]
-            ),
-            None => eprintln!("error: {}: {e}", case.display()),
+            Some((line, key)) => {
+                let rest = &m[key.len() + 2..];
+                let from_command_line = set.iter().any(|s| {
+                    s.split('=')
+                        .next()
+                        .is_some_and(|k| key.starts_with(k.trim()))
+                });
+                if from_command_line {
+                    eprintln!(
+                        "error: {shown}: key `{key}`: setup failed: {rest} (value set on the command line)"
+                    );
+                } else {
+                    eprintln!("error: {shown}:{line}: key `{key}`: setup failed: {rest}");
+                }
+            }
+            None => eprintln!("error: {shown}: {e}"),
         },
-        _ => eprintln!("error: {}: {e}", case.display()),
+        _ => eprintln!("error: {shown}: {e}"),
     }
     std::process::exit(2);
 }
