@@ -426,6 +426,11 @@ where
                 clock.elapsed().as_secs_f64(),
                 pool.current_num_threads()
             );
+            if !report.at_rest {
+                eprintln!(
+                    "warning: the packing reached its time bound before coming to rest (kinetic energy above 1e-4 of M g R per sphere); check its packing fraction and profile below before using it"
+                );
+            }
             println!("packing fraction by depth (slab: lower and upper face, m; fraction; against the whole box):");
             for (z1, z2, phi) in &report.profile {
                 println!(

@@ -30,6 +30,9 @@ pub struct PackingReport {
     pub deposition_time: f64,
     pub settling_time: f64,
     pub steps: u64,
+    /// Whether the deposition and the settling both stopped on the rest criterion rather
+    /// than on their time bound.
+    pub at_rest: bool,
     /// The packing fraction in horizontal slabs of the soil box, bottom to top: (lower
     /// face, upper face, fraction), the slab's cavity left out. It shows whether the box is
     /// packed evenly or denser at the bottom.
@@ -273,7 +276,7 @@ pub fn pack(
             factor
         }
     };
-    let mut settle = |body: &mut DemBody, phase: &str, ramp: f64, bound: f64| -> f64 {
+    let mut settle = |body: &mut DemBody, phase: &str, ramp: f64, bound: f64| -> (f64, bool) {
         let mut t = 0.0;
         let mut peak: f64 = 0.0;
         while t < bound {
@@ -299,19 +302,20 @@ pub fn pack(
             progress(phase, t, ke);
             peak = peak.max(ke);
             if t > (0.5 * fall).max(ramp) && (ke < f * rest || ke < 1e-3 * peak) {
-                break;
+                body.part.gravity = d.gravity;
+                return (t, true);
             }
         }
         body.part.gravity = d.gravity;
-        t
+        (t, false)
     };
-    let deposition_time = settle(&mut body, "deposition", 0.0, 20.0 * fall);
+    let (deposition_time, deposited) = settle(&mut body, "deposition", 0.0, 20.0 * fall);
     // cut flat at the surface, restore the laws and the walls, settle again
     let keep: Vec<u32> = (0..body.part.len() as u32)
         .filter(|&i| body.part.x[i as usize][2] <= soil.max[2])
         .collect();
     body = rebuilt(case, &body, &keep, sphere_law)?;
-    let settling_time = settle(
+    let (settling_time, settled) = settle(
         &mut body,
         "settling",
         ramp,
@@ -331,6 +335,7 @@ pub fn pack(
         deposition_time,
         settling_time,
         steps: body.part.steps,
+        at_rest: deposited && settled,
         profile: profile(case, d, &body.part),
     };
     Ok((body, report))
