@@ -16,8 +16,16 @@ use crate::rng::{stream, Stream};
 use rand::Rng;
 use std::f64::consts::PI;
 
-/// Packing fraction the lattice count aims at once settled (the sand's typical 0.58-0.62).
+/// The sand's typical packing fraction (0.58-0.62), for the spheres' density during the
+/// deposition (the run's density is scaled to the packing reached).
 pub const TARGET_PACKING_FRACTION: f64 = 0.60;
+
+/// Packing fraction the sphere count is made for: random close packing, the densest a
+/// poured pile reaches, so that the pile always stands above the sand surface and the cut
+/// leaves the surface full. A count made for 0.60 left the surface of the paper's box of
+/// 5.5 mm spheres 10 mm low over the charge and up to 35 mm low in a corner, where the
+/// pile packed at 0.61-0.62.
+pub const FILL_PACKING_FRACTION: f64 = 0.64;
 
 /// What the packing reached.
 #[derive(Debug, Clone)]
@@ -191,7 +199,7 @@ pub fn pack(
     let volume = super::dem::soil_volume(case, d);
     let (r, s) = (d.radius, d.radius_spread);
     let mean_r3 = r.powi(3) * (1.0 + s * s); // mean of R^3 for R uniform in r (1 +- s)
-    let count = (TARGET_PACKING_FRACTION * volume / (4.0 / 3.0 * PI * mean_r3)).round() as usize;
+    let count = (FILL_PACKING_FRACTION * volume / (4.0 / 3.0 * PI * mean_r3)).round() as usize;
     // the spheres' own density first: the scaled one is set once the packing is known
     let grain = d.bulk_density.unwrap_or(1620.0) / TARGET_PACKING_FRACTION;
     let mut body = DemBody::empty(case, &[], grain)?;
