@@ -11,7 +11,7 @@ mod source;
 mod validate;
 
 use shells::fill_material;
-use source::{apply_set, key_on_line, line_of};
+use source::{apply_set, key_on_line, line_map, line_of};
 pub use source::{locate, locate_message};
 pub use validate::validate;
 
@@ -131,13 +131,29 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
         apply_set(&mut doc, s).map_err(|m| err(None, s, format!("--set {s}: {m}")))?;
     }
     let edited = doc.to_string();
+    // lines of the edited text back to the file's; None where --set wrote the line
+    let lines = line_map(text, &edited);
+    let original_line = |l: usize| {
+        if ov.set.is_empty() {
+            Some(l)
+        } else {
+            lines.get(l.wrapping_sub(1)).copied().flatten()
+        }
+    };
     let mut case: Case = toml::from_str(&edited).map_err(|e| {
         let line = e.span().map(|s| line_of(&edited, s.start));
         let key = e
             .span()
             .map(|s| key_on_line(&edited, s.start))
             .unwrap_or_default();
-        err(line, &key, e.message().to_string())
+        match line {
+            Some(l) if original_line(l).is_none() => err(
+                None,
+                &key,
+                format!("{} (value set on the command line)", e.message()),
+            ),
+            _ => err(line.and_then(original_line), &key, e.message().to_string()),
+        }
     })?;
     if let Some(f) = ov.resolution {
         if !(f > 0.0 && f.is_finite()) {
@@ -172,7 +188,11 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
             let message = format!("{message} (value set on the command line)");
             return Err(err(None, &path, message));
         }
-        return Err(err(locate(&edited, &path), &path, message));
+        return Err(err(
+            locate(&edited, &path).and_then(original_line),
+            &path,
+            message,
+        ));
     }
     Ok(case)
 }
@@ -393,6 +413,24 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
         );
         let e = load(&t, &[]).unwrap_err().to_string();
         assert!(e.contains("gas.cell_size") && e.contains("`big`"), "{e}");
+    }
+
+    #[test]
+    fn set_keeps_the_file_line_numbers() {
+        // a key added to [run] by --set: the error further down keeps its file line
+        let t = OK.replace("explosive = \"TNT\"", "explosive = \"TNT\"\ndensity = -5");
+        let e = load(&t, &["run.seed=3"]).unwrap_err().to_string();
+        assert!(e.contains("case.toml:11") && e.contains("charges.0.density"), "{e}");
+        // a bad value written by --set has no line in the file
+        let e = load(OK, &["charges.0.n_particles=\"many\""]).unwrap_err().to_string();
+        assert!(
+            e.contains("value set on the command line") && !e.contains("case.toml:"),
+            "{e}"
+        );
+        // a bad value in the file, after a line --set changed, keeps its line
+        let t = OK.replace("n_particles = 1000", "n_particles = \"many\"");
+        let e = load(&t, &["run.end_time=\"0.2 ms\""]).unwrap_err().to_string();
+        assert!(e.contains("case.toml:11") && e.contains("n_particles"), "{e}");
     }
 
     #[test]

@@ -25,6 +25,30 @@ pub(super) fn key_on_line(text: &str, offset: usize) -> String {
     }
 }
 
+/// For each line of the text as `--set` edited it, the line of the original file it came
+/// from (1-based), or None for a line that `--set` wrote or changed. The edits only change
+/// values in place and add keys and tables, and toml_edit keeps every other line as it was,
+/// so the lines are matched in order: a line that differs from the next original line is a
+/// changed one if the lines after both agree, and an added one otherwise.
+pub(super) fn line_map(original: &str, edited: &str) -> Vec<Option<usize>> {
+    let a: Vec<&str> = original.lines().collect();
+    let b: Vec<&str> = edited.lines().collect();
+    let mut map = Vec::with_capacity(b.len());
+    let mut j = 0;
+    for i in 0..b.len() {
+        if j < a.len() && b[i] == a[j] {
+            map.push(Some(j + 1));
+            j += 1;
+        } else if j < a.len() && (i + 1 == b.len() || j + 1 == a.len() || b[i + 1] == a[j + 1]) {
+            map.push(None); // changed in place
+            j += 1;
+        } else {
+            map.push(None); // added
+        }
+    }
+    map
+}
+
 /// The key a message starts with (`dem.packing: ...`, as the checks made while the initial
 /// state is built write them) and the line of that key, or of its nearest parent, in the
 /// case's text; None when the message does not start with a key of the file.

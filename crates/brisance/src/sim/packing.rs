@@ -35,8 +35,10 @@ pub struct PackingReport {
     pub packing_fraction: f64,
     /// The sphere density that gives the case's bulk density, kg/m^3.
     pub sphere_density: f64,
+    /// Simulated time of the deposition, with the unloading back to the case's gravity.
     pub deposition_time: f64,
     pub settling_time: f64,
+    /// DEM steps of the deposition, the unloading and the settling.
     pub steps: u64,
     /// Whether the deposition and the settling both stopped on the rest criterion rather
     /// than on their time bound.
@@ -257,11 +259,11 @@ pub fn pack(
     // `packing_gravity_factor` G times the gravity: every speed and time of the fall scales
     // with the square root of gravity, the restitution and the friction do not, so it is the
     // same deposition, faster, but for the overlaps: G m g / k at rest, and sqrt(G) times
-    // larger in the impacts (at G = 100 the packing came out 2.7% denser than at 1 g,
-    // within the sand's 0.58-0.62; docs/soil-coupling.md section 5). The settling after the
-    // cut brings the gravity back down to the case's over `ramp` (two of the deposition's
-    // fall times, several periods of the column's lowest elastic mode): dropped at once, the
-    // column would spring up on the energy its springs held under G g, and loosen.
+    // larger in the impacts (docs/soil-coupling.md section 5). The pile is then unloaded,
+    // the gravity brought back down to the case's over `ramp` (two of the deposition's fall
+    // times, several periods of the column's lowest elastic mode): dropped at once, the
+    // column would spring up on the energy its springs held under G g. Only then is it cut:
+    // cut under G g, the layers below the cut sprang up when the weight above them went.
     let factor = d.packing_gravity_factor;
     let g = d
         .gravity
@@ -271,20 +273,23 @@ pub fn pack(
         .sqrt()
         .max(1e-12);
     let fall = (2.0 * (top - soil.min[2]) / (factor * g)).sqrt();
-    let ramp = if factor > 1.0 { 2.0 * fall } else { 0.0 };
+    let ramp = 2.0 * fall;
     let mean_mass = grain * 4.0 / 3.0 * PI * mean_r3;
     let rest = 1e-4 * mean_mass * g * r * body.part.len() as f64;
     let check = 0.25 * fall.min(0.05);
-    // gravity factor at time t of a phase: G throughout the deposition (ramp = 0), down to
-    // 1 over the settling's ramp
-    let gravity_at = |t: f64, ramp: f64| -> f64 {
-        if ramp > 0.0 {
-            factor + (1.0 - factor) * (t / ramp).min(1.0)
-        } else {
-            factor
-        }
-    };
-    let mut settle = |body: &mut DemBody, phase: &str, ramp: f64, bound: f64| -> (f64, bool) {
+    // a phase under a gravity factor going from `from` to `to` over `ramp` (0: `to` at once)
+    let mut settle = |body: &mut DemBody,
+                      phase: &str,
+                      (from, to, ramp): (f64, f64, f64),
+                      bound: f64|
+     -> (f64, bool) {
+        let gravity_at = |t: f64| {
+            if ramp > 0.0 {
+                from + (to - from) * (t / ramp).min(1.0)
+            } else {
+                to
+            }
+        };
         let mut t = 0.0;
         let mut peak: f64 = 0.0;
         while t < bound {
@@ -299,12 +304,12 @@ pub fn pack(
             let mut s = 0.0;
             while s < check * (1.0 - 1e-9) {
                 let dt = chunk.min(check - s);
-                body.part.gravity = scale(d.gravity, gravity_at(t + s + 0.5 * dt, ramp));
+                body.part.gravity = scale(d.gravity, gravity_at(t + s + 0.5 * dt));
                 body.part.advance(dt, h);
                 s += dt;
             }
-            let f = gravity_at(t + check, ramp);
             t += check;
+            let f = gravity_at(t);
             let e = body.part.energies();
             let ke = e.translational + e.rotational;
             progress(phase, t, ke);
@@ -317,8 +322,20 @@ pub fn pack(
         body.part.gravity = d.gravity;
         (t, false)
     };
-    let (deposition_time, deposited) = settle(&mut body, "deposition", 0.0, 20.0 * fall);
+    let (mut deposition_time, mut deposited) =
+        settle(&mut body, "deposition", (factor, factor, 0.0), 20.0 * fall);
+    if factor > 1.0 {
+        let (t, at_rest) = settle(
+            &mut body,
+            "unloading",
+            (factor, 1.0, ramp),
+            ramp + 10.0 * factor.sqrt() * fall,
+        );
+        deposition_time += t;
+        deposited &= at_rest;
+    }
     // cut flat at the surface, restore the laws and the walls, settle again
+    let deposition_steps = body.part.steps;
     let keep: Vec<u32> = (0..body.part.len() as u32)
         .filter(|&i| body.part.x[i as usize][2] <= soil.max[2])
         .collect();
@@ -326,8 +343,8 @@ pub fn pack(
     let (settling_time, settled) = settle(
         &mut body,
         "settling",
-        ramp,
-        ramp + 10.0 * factor.sqrt() * fall,
+        (1.0, 1.0, 0.0),
+        10.0 * factor.sqrt() * fall,
     );
     let sphere_volume: f64 = body
         .part
@@ -342,7 +359,7 @@ pub fn pack(
         sphere_density: d.bulk_density.unwrap_or(1620.0) / phi,
         deposition_time,
         settling_time,
-        steps: body.part.steps,
+        steps: deposition_steps + body.part.steps,
         at_rest: deposited && settled,
         profile: profile(case, d, &body.part),
     };
