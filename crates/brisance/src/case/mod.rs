@@ -424,7 +424,7 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
         // a bad value written by --set has no line in the file
         let e = load(OK, &["charges.0.n_particles=\"many\""]).unwrap_err().to_string();
         assert!(
-            e.contains("value set on the command line") && !e.contains("case.toml:"),
+            e.contains("value set on the command line") && e.starts_with("case.toml: key"),
             "{e}"
         );
         // a bad value in the file, after a line --set changed, keeps its line
