@@ -46,7 +46,8 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     let margin = 12e-3;
     let (mut hits, mut n) = (0usize, 0usize);
     for k in 1..=40_000u64 {
-        let u = [0.7548776662466927, 0.5698402909980532, 0.3247179572447460]
+        // the R3 sequence (Roberts): fractional parts of k times the powers of 1/phi_3
+        let u = [0.7548776662466927, 0.5698402909980532, 0.4301597090019468]
             .map(|a| (a * k as f64).fract());
         let x = [
             margin + u[0] * (0.1 - 2.0 * margin),
@@ -69,14 +70,20 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
         }
     }
     let phi = hits as f64 / n as f64;
-    assert!((0.58..=0.64).contains(&phi), "packing fraction inside {phi} ({n} points)");
+    assert!(
+        (0.58..=0.64).contains(&phi),
+        "packing fraction inside {phi} ({n} points)"
+    );
     for i in 0..p.len() {
         let (x, r) = (p.x[i], p.radius[i]);
         let rho = ((x[0] - 0.05).powi(2) + (x[1] - 0.05).powi(2)).sqrt();
         let in_cavity = rho < 0.015 + 0.5 * r && (x[2] + 0.02).abs() < 0.01 + 0.5 * r;
         assert!(!in_cavity, "sphere {i} at {x:?} is in the charge's cavity");
         assert!(x[2] <= 0.1 * r, "sphere {i} at {x:?} is above the surface");
-        assert!(x[2] - r > -0.05 - 0.1 * r, "sphere {i} at {x:?} is through the floor");
+        assert!(
+            x[2] - r > -0.05 - 0.1 * r,
+            "sphere {i} at {x:?} is through the floor"
+        );
     }
     // both phases stopped on the rest criterion, not on their time bound
     assert!(report.at_rest, "the packing did not come to rest");

@@ -420,17 +420,27 @@ geometry = { shape = "sphere", center = [0.5, 0.5, 0.5], radius = 0.05 }
         // a key added to [run] by --set: the error further down keeps its file line
         let t = OK.replace("explosive = \"TNT\"", "explosive = \"TNT\"\ndensity = -5");
         let e = load(&t, &["run.seed=3"]).unwrap_err().to_string();
-        assert!(e.contains("case.toml:11") && e.contains("charges.0.density"), "{e}");
+        assert!(
+            e.contains("case.toml:11") && e.contains("charges.0.density"),
+            "{e}"
+        );
         // a bad value written by --set has no line in the file
-        let e = load(OK, &["charges.0.n_particles=\"many\""]).unwrap_err().to_string();
+        let e = load(OK, &["charges.0.n_particles=\"many\""])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("value set on the command line") && e.starts_with("case.toml: key"),
             "{e}"
         );
         // a bad value in the file, after a line --set changed, keeps its line
         let t = OK.replace("n_particles = 1000", "n_particles = \"many\"");
-        let e = load(&t, &["run.end_time=\"0.2 ms\""]).unwrap_err().to_string();
-        assert!(e.contains("case.toml:11") && e.contains("n_particles"), "{e}");
+        let e = load(&t, &["run.end_time=\"0.2 ms\""])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("case.toml:11") && e.contains("n_particles"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -77,7 +77,7 @@ fn profile(case: &Case, d: &Dem, part: &crate::dem::DemPart) -> Vec<(f64, f64, f
     let h: Vec<f64> = (0..3)
         .map(|k| (s.max[k] - s.min[k]) / n[k] as f64)
         .collect();
-    let mut cavity = vec![0.0; PROFILE_SLABS];
+    let mut cavity = [0.0; PROFILE_SLABS];
     if !case.charges.is_empty() {
         for kz in 0..n[2] {
             let z = s.min[2] + (kz as f64 + 0.5) * h[2];
