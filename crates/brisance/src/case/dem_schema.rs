@@ -51,9 +51,10 @@ pub struct Dem {
     #[serde(default = "packing_friction")]
     pub packing_friction: f64,
     /// Gravity of the deposition while packing, as a multiple of `gravity` (1 to 1000);
-    /// the pile is unloaded back to `gravity` before the cut and the final settling. A larger one packs faster in wall time:
-    /// the fall and the creep to rest are shorter by its square root, and the packing is the
-    /// same while the overlaps it causes stay small (docs/soil-coupling.md section 5).
+    /// the pile is unloaded back to `gravity` before the cut and the final settling. A
+    /// larger one packs faster: the fall and the creep to rest shorten by its square root.
+    /// The overlaps grow with it (at 100, the 11 mm box packed 3% denser than at 1;
+    /// docs/soil-coupling.md section 5).
     #[serde(default = "packing_gravity_factor")]
     pub packing_gravity_factor: f64,
     /// m/s^2, plain numbers.
