@@ -585,7 +585,11 @@ fn triangle_mesh_is_the_plane() {
         dx = dx.max(norm(sub(mesh.x[0], plane.x[0])));
         dv = dv.max(norm(sub(mesh.v[0], plane.v[0])));
         dv = dv.max(norm(sub(mesh.omega[0], plane.omega[0])) * mesh.radius[0]);
-        assert_eq!(mesh.history[0].len(), 1, "one contact at step {steps}");
+        assert_eq!(
+            mesh.history.sphere(0).len(),
+            1,
+            "one contact at step {steps}"
+        );
         let x = mesh.x[0];
         if crossed.is_none() && x[1] < x[0] {
             crossed = Some(steps);
@@ -681,7 +685,7 @@ fn fingerprint(p: &DemPart) -> Vec<(u64, Vec<u64>)> {
             for v in [p.x[i], p.v[i], p.omega[i], p.force[i], p.torque[i]] {
                 b.extend(v.iter().map(|c| c.to_bits()));
             }
-            for e in &p.history[i] {
+            for e in p.history.sphere(i) {
                 b.push(e.key);
                 b.extend(e.spring.displacement.iter().map(|c| c.to_bits()));
                 b.push(e.spring.energy_tangential.to_bits());

@@ -127,6 +127,14 @@ pub(super) fn validate_dem(d: &Dem, domain: &Domain) -> Result<(), Invalid> {
         false,
         "(times dem.gravity)",
     )?;
+    range(
+        "dem.gas_contact_margin",
+        d.gas_contact_margin,
+        0.0,
+        d.radius,
+        false,
+        "m (dem.radius at most)",
+    )?;
     for (k, g) in d.gravity.iter().enumerate() {
         check(g.is_finite(), format!("dem.gravity.{k}"), "must be finite")?;
     }

@@ -57,6 +57,11 @@ pub struct Dem {
     /// docs/soil-coupling.md section 5).
     #[serde(default = "packing_gravity_factor")]
     pub packing_gravity_factor: f64,
+    /// Added to a sphere's radius for its contacts with gas particles (0: a gas particle
+    /// is a point against a sphere, decision D22). Set to the explosive particles'
+    /// reconstruction radius for the physics.md reading |x - X| < r + R.
+    #[serde(default, deserialize_with = "de_length")]
+    pub gas_contact_margin: f64,
     /// m/s^2, plain numbers.
     #[serde(default = "gravity")]
     pub gravity: Vec3,

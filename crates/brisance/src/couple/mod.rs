@@ -30,6 +30,7 @@ pub struct CellLists {
     pub start: Vec<u32>,
     pub items: Vec<u32>,
     pairs: Vec<(u32, u32)>,
+    cursor: Vec<u32>,
 }
 
 impl CellLists {
@@ -59,8 +60,8 @@ impl CellLists {
                 }
             }
         }
-        // stable by cell, items ascending within a cell
-        self.pairs.sort_unstable();
+        // a counting sort by cell: the pairs come in item order, so the scatter leaves the
+        // items of a cell ascending (the order a sort by (cell, item) gives), in linear time
         let nc = grid.cell_count();
         self.start.clear();
         self.start.resize(nc + 1, 0);
@@ -70,8 +71,15 @@ impl CellLists {
         for c in 0..nc {
             self.start[c + 1] += self.start[c];
         }
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..nc]);
         self.items.clear();
-        self.items.extend(self.pairs.iter().map(|p| p.1));
+        self.items.resize(self.pairs.len(), 0);
+        for &(c, i) in &self.pairs {
+            let at = &mut self.cursor[c as usize];
+            self.items[*at as usize] = i;
+            *at += 1;
+        }
     }
 
     /// The items listed in the cells of the box `lo..hi`, ascending and without repeats.
@@ -158,6 +166,9 @@ pub struct DriftTally {
     pub work_on_shells: f64,
     /// Impulses on shell nodes: (part, node, impulse), in the order the hits happened.
     pub node_impulses: Vec<(u32, u32, Vec3)>,
+    /// Impulses on the held (rigid) elements of shell parts: (part, impulse), in the order
+    /// the hits happened. They move nothing; the support takes them.
+    pub held_impulses: Vec<(u32, Vec3)>,
     /// Energy given to DEM spheres, J.
     pub work_on_spheres: f64,
     /// Hits on DEM spheres, in the order they happened (see [`spheres::replay_hits`]).
@@ -176,6 +187,7 @@ impl DriftTally {
         self.removed += t.removed;
         self.work_on_shells += t.work_on_shells;
         self.node_impulses.extend_from_slice(&t.node_impulses);
+        self.held_impulses.extend_from_slice(&t.held_impulses);
         self.work_on_spheres += t.work_on_spheres;
         self.sphere_hits.extend_from_slice(&t.sphere_hits);
     }
@@ -430,11 +442,13 @@ impl Surfaces<'_> {
         let nodes = part.tris[k as usize];
         let n = h.normal;
         if part.rigid[k as usize] {
-            // a fixed surface: the specular rebound, no load on the part
+            // a fixed surface: the specular rebound; the load goes to the support, and is
+            // booked as the part's (a load cell under the holder reads it)
             *x = add(*x, scale(n, FACET_STANDOFF));
             let vn = dot(*v, n);
             if vn < 0.0 {
                 *v = add(*v, scale(n, -2.0 * vn));
+                tally.held_impulses.push((p, scale(n, 2.0 * m * vn)));
             }
             return;
         }

@@ -1,9 +1,12 @@
-//! Contact history: the tangential spring of every touching contact, kept per sphere in a
-//! small vector sorted by the key of the other body. A key names the partner by its stable
-//! id (a sphere) or by surface and element (a wall face, a triangle), never by an index, so
-//! re-sorting the spheres does not lose it; the vectors are plain data, serialized with the
-//! part. Both spheres of a pair keep their own copy of the pair's spring; the two copies
-//! are exact negatives of each other (see `contact.rs`).
+//! Contact history: the tangential spring of every touching contact, kept per sphere and
+//! sorted by the key of the other body. A key names the partner by its stable id (a sphere)
+//! or by surface and element (a wall face, a triangle), never by an index, so re-sorting
+//! the spheres does not lose it. Both spheres of a pair keep their own copy of the pair's
+//! spring; the two copies are exact negatives of each other (see `contact.rs`).
+//!
+//! The entries lie in one array per block of `BLOCK` consecutive spheres, in sphere order,
+//! so that the contact pass, which runs block by block, reads and writes them as streams
+//! (a vector per sphere scattered them over the heap). A checkpoint stores them per sphere.
 
 use super::contact::Spring;
 use serde::{Deserialize, Serialize};
@@ -38,6 +41,122 @@ pub struct Entry {
     pub spring: Spring,
 }
 
+/// Spheres per block of the store; the contact pass runs over the same blocks.
+pub const BLOCK: usize = 256;
+
+/// The entries of the spheres `BLOCK * b ..` of block `b`: sphere `m` of the block owns
+/// `entries[start[m]..start[m + 1]]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Block {
+    pub start: Vec<u32>,
+    pub entries: Vec<Entry>,
+}
+
+impl Block {
+    /// Empty, ready for `push`.
+    pub fn clear(&mut self) {
+        self.start.clear();
+        self.start.push(0);
+        self.entries.clear();
+    }
+
+    /// Close the entries pushed since the last call as the next sphere's.
+    #[inline]
+    pub fn close_sphere(&mut self) {
+        self.start.push(self.entries.len() as u32);
+    }
+
+    #[inline]
+    pub fn sphere(&self, m: usize) -> &[Entry] {
+        &self.entries[self.start[m] as usize..self.start[m + 1] as usize]
+    }
+
+    pub fn spheres(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+}
+
+/// Every sphere's touching contacts, in blocks.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "Vec<Vec<Entry>>", into = "Vec<Vec<Entry>>")]
+pub struct History {
+    pub blocks: Vec<Block>,
+    len: usize,
+}
+
+impl History {
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The contacts of sphere `i`, sorted by key.
+    #[inline]
+    pub fn sphere(&self, i: usize) -> &[Entry] {
+        self.blocks[i / BLOCK].sphere(i % BLOCK)
+    }
+
+    /// Append a sphere with the given contacts.
+    pub fn push(&mut self, entries: &[Entry]) {
+        if self.len % BLOCK == 0 {
+            let mut b = Block::default();
+            b.clear();
+            self.blocks.push(b);
+        }
+        let b = self.blocks.last_mut().expect("a block");
+        b.entries.extend_from_slice(entries);
+        b.close_sphere();
+        self.len += 1;
+    }
+
+    /// Every sphere's contacts in sphere order.
+    pub fn iter(&self) -> impl Iterator<Item = &[Entry]> {
+        self.blocks
+            .iter()
+            .flat_map(|b| (0..b.spheres()).map(move |m| b.sphere(m)))
+    }
+
+    /// The store with sphere `k` taken from sphere `order[k]`, built into `out`.
+    pub fn permuted(&self, order: &[u32], out: &mut History) {
+        out.len = 0;
+        for b in &mut out.blocks {
+            b.clear();
+        }
+        let nb = order.len().div_ceil(BLOCK);
+        out.blocks.truncate(nb);
+        for (k, &i) in order.iter().enumerate() {
+            if k % BLOCK == 0 && out.blocks.len() <= k / BLOCK {
+                let mut b = Block::default();
+                b.clear();
+                out.blocks.push(b);
+            }
+            let b = &mut out.blocks[k / BLOCK];
+            b.entries.extend_from_slice(self.sphere(i as usize));
+            b.close_sphere();
+            out.len += 1;
+        }
+    }
+}
+
+impl From<Vec<Vec<Entry>>> for History {
+    fn from(v: Vec<Vec<Entry>>) -> History {
+        let mut h = History::default();
+        for e in &v {
+            h.push(e);
+        }
+        h
+    }
+}
+
+impl From<History> for Vec<Vec<Entry>> {
+    fn from(h: History) -> Vec<Vec<Entry>> {
+        h.iter().map(|e| e.to_vec()).collect()
+    }
+}
+
 /// Index of `key` in `entries` (sorted by key).
 #[inline]
 pub fn find(entries: &[Entry], key: u64) -> Option<usize> {
@@ -68,5 +187,41 @@ mod tests {
             .collect();
         assert_eq!(find(&e, 5), Some(1));
         assert_eq!(find(&e, 4), None);
+    }
+
+    /// The blocks hold each sphere's entries in order, across block boundaries, through a
+    /// permutation and the per-sphere form of a checkpoint.
+    #[test]
+    fn store_keeps_every_sphere_in_order() {
+        let n = 2 * BLOCK + 7;
+        let per_sphere: Vec<Vec<Entry>> = (0..n)
+            .map(|i| {
+                (0..i % 4)
+                    .map(|k| Entry {
+                        key: (i * 10 + k) as u64,
+                        ..Default::default()
+                    })
+                    .collect()
+            })
+            .collect();
+        let h = History::from(per_sphere.clone());
+        assert_eq!(h.len(), n);
+        assert_eq!(h.blocks.len(), 3);
+        for (i, e) in per_sphere.iter().enumerate() {
+            assert_eq!(h.sphere(i), &e[..]);
+        }
+        let order: Vec<u32> = (0..n as u32).rev().collect();
+        let mut p = History::default();
+        h.permuted(&order, &mut p);
+        for (k, &i) in order.iter().enumerate() {
+            assert_eq!(p.sphere(k), &per_sphere[i as usize][..]);
+        }
+        assert_eq!(Vec::<Vec<Entry>>::from(h.clone()), per_sphere);
+        // a smaller permutation into a used store
+        let small: Vec<u32> = (0..=BLOCK as u32).rev().collect();
+        h.permuted(&small, &mut p);
+        assert_eq!(p.len(), BLOCK + 1);
+        assert_eq!(p.blocks.len(), 2);
+        assert_eq!(p.sphere(0), &per_sphere[BLOCK][..]);
     }
 }

@@ -27,7 +27,7 @@ pub use contact::{
     Body, Cohesion, ContactModel, Damping, LinearStiffness, Normal, Rolling, Tangential,
     TangentialStiffness,
 };
-pub use history::Entry;
+pub use history::{Entry, History};
 pub use presets::{preset, sand_dry, sand_wet, SoilPreset};
 pub use walls::{BoxWall, Plane, TriangleMesh, Wall, WallShape};
 
@@ -178,7 +178,7 @@ pub struct DemPart {
     /// `advance` (see [`DemPart::add_impulse`]).
     pub impulse: Vec<Vec3>,
     /// Touching contacts of each sphere, sorted by key.
-    pub history: Vec<Vec<Entry>>,
+    pub history: History,
     pub tally: Vec<Tally>,
     pub gravity: Vec3,
     pub material: SphereMaterial,
@@ -219,7 +219,7 @@ impl DemPart {
             force: vec![],
             torque: vec![],
             impulse: vec![],
-            history: vec![],
+            history: History::default(),
             tally: vec![],
             gravity,
             material,
@@ -264,7 +264,7 @@ impl DemPart {
         self.force.push([0.0; 3]);
         self.torque.push([0.0; 3]);
         self.impulse.push([0.0; 3]);
-        self.history.push(vec![]);
+        self.history.push(&[]);
         self.tally.push(Tally::default());
         self.forces_current = false;
         id
@@ -517,7 +517,7 @@ impl DemPart {
     pub fn contact_count(&self) -> (usize, usize) {
         let mut pairs = 0;
         let mut walls = 0;
-        for h in &self.history {
+        for h in self.history.iter() {
             for e in h {
                 if history::surface_of(e.key).is_some() {
                     walls += 1;
@@ -554,12 +554,7 @@ impl DemPart {
         }
         // the Verlet list names spheres by index
         w.verlet.valid = false;
-        w.spare_h.clear();
-        w.spare_h.extend(
-            order
-                .iter()
-                .map(|&k| std::mem::take(&mut self.history[k as usize])),
-        );
+        self.history.permuted(order, &mut w.spare_h);
         std::mem::swap(&mut self.history, &mut w.spare_h);
     }
 

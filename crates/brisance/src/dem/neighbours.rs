@@ -39,8 +39,16 @@ pub struct Cells {
     tri_cells: Vec<(u32, u32, u32)>,
 }
 
-/// The skin of the Verlet list, as a fraction of the contact distance.
+/// The skin of the Verlet list, as a fraction of the contact distance: at least this,
+/// grown by `SKIN_GROWTH` up to `MAX_SKIN_FRACTION` while the lists last fewer than
+/// `SHORT_LIST` steps (sand thrown by a blast), shrunk back while they last more than
+/// `LONG_LIST` (a pile at rest). A larger skin lists more candidates and rebuilds less
+/// often; the contacts found do not depend on it.
 pub const SKIN_FRACTION: f64 = 0.1;
+const MAX_SKIN_FRACTION: f64 = 0.5;
+const SKIN_GROWTH: f64 = 1.5;
+const SHORT_LIST: u64 = 5;
+const LONG_LIST: u64 = 50;
 
 /// The Verlet list: its state and the candidates of every sphere (sorted by the
 /// partners' ids).
@@ -67,6 +75,10 @@ pub struct Verlet {
     pub nbr: Vec<u32>,
     /// Per-chunk scratch of the build.
     parts: Vec<(Vec<u32>, Vec<u32>)>,
+    /// The skin fraction of the last build (0 before the first) and the contact passes
+    /// since.
+    fraction: f64,
+    pub since_build: u64,
 }
 
 /// Spheres per chunk of the parallel list build (the lists do not depend on it).
@@ -97,7 +109,17 @@ impl Verlet {
     /// Record a build at positions `x` for the contact distance `size`, the spheres binned in
     /// cells of edge `size + skin` (the candidates are then gathered chunk by chunk).
     pub fn rebuild(&mut self, x: &[Vec3], id: &[u64], size: f64) {
-        self.skin = SKIN_FRACTION * size;
+        self.fraction = if self.fraction == 0.0 {
+            SKIN_FRACTION
+        } else if self.since_build < SHORT_LIST {
+            (self.fraction * SKIN_GROWTH).min(MAX_SKIN_FRACTION)
+        } else if self.since_build > LONG_LIST {
+            (self.fraction / SKIN_GROWTH).max(SKIN_FRACTION)
+        } else {
+            self.fraction
+        };
+        self.since_build = 0;
+        self.skin = self.fraction * size;
         self.size = size;
         self.cells.build(x, size + self.skin);
         self.x_ref.clear();

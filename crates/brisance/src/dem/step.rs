@@ -15,7 +15,7 @@
 //! sums them in that order, so that nothing depends on the thread count or sphere order.
 
 use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
-use super::history::{sphere_key, surface_key, surface_of, Entry};
+use super::history::{sphere_key, surface_key, surface_of, Block, Entry, History, BLOCK};
 use super::neighbours::{Cells, Verlet};
 use super::walls::{
     filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
@@ -24,30 +24,10 @@ use super::{ContactModel, DemPart, SphereMaterial, Tally, SORT_INTERVAL};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use rayon::prelude::*;
 
-/// Spheres per chunk of the contact pass (results do not depend on it).
-const CHUNK: usize = 256;
+/// Spheres per chunk of the contact pass: the history's blocks (results do not depend on
+/// it).
+const CHUNK: usize = BLOCK;
 const NO_SLOT: u32 = u32::MAX;
-/// How many spheres ahead the contact pass prefetches a history.
-const PREFETCH_AHEAD: usize = 2;
-
-/// Ask for the cache lines of `v` (a hint only).
-#[inline]
-fn prefetch<T>(v: &[T]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p = v.as_ptr() as *const i8;
-        let bytes = std::mem::size_of_val(v);
-        let mut o = 0;
-        while o < bytes {
-            // SAFETY: a prefetch does not access memory; the address is within `v`
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p.add(o)) };
-            o += 64;
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = v;
-}
 
 #[derive(Debug, Clone, Copy)]
 enum Other {
@@ -85,7 +65,8 @@ struct Hit {
 #[derive(Debug, Default, Clone)]
 struct ChunkScratch {
     geo: Vec<Geo>,
-    old: Vec<Entry>,
+    /// The block's new history, swapped with the old one after the pass.
+    next: Block,
     used: Vec<bool>,
     tri_hits: Vec<TriangleHit>,
     keep: Vec<bool>,
@@ -108,7 +89,7 @@ pub(super) struct Work {
     pub spare_f: Vec<f64>,
     pub spare_u: Vec<u64>,
     pub spare_t: Vec<Tally>,
-    pub spare_h: Vec<Vec<Entry>>,
+    pub spare_h: History,
 }
 
 /// `v[k] <- v[order[k]]`, through `spare` (swapped in).
@@ -204,14 +185,15 @@ fn book(
     t.surface_work += w_wall;
 }
 
-/// Find sphere `i`'s contacts, evaluate them in key order, update its history and tally;
-/// returns its contact force and torque.
+/// Find sphere `i`'s contacts, evaluate them in key order against its old history `old`,
+/// push its new history onto `sc.next` and update its tally; returns its contact force and
+/// torque.
 fn sphere_contacts(
     i: usize,
     s: &View,
     verlet: &Verlet,
     sc: &mut ChunkScratch,
-    hist: &mut Vec<Entry>,
+    old: &[Entry],
     tally: &mut Tally,
 ) -> (Vec3, Vec3) {
     let (xi, ri) = (s.x[i], s.radius[i]);
@@ -320,18 +302,15 @@ fn sphere_contacts(
     sc.geo.sort_unstable_by_key(|g| g.key);
 
     // springs from the old history
-    // the old entries move to the scratch, the sphere's vector takes the scratch's buffer
-    std::mem::swap(&mut sc.old, hist);
-    hist.clear();
     sc.used.clear();
-    sc.used.resize(sc.old.len(), false);
+    sc.used.resize(old.len(), false);
     // both sorted by key: a merge
     let mut k = 0;
     for g in sc.geo.iter_mut() {
-        while k < sc.old.len() && sc.old[k].key < g.key {
+        while k < old.len() && old[k].key < g.key {
             k += 1;
         }
-        if k < sc.old.len() && sc.old[k].key == g.key {
+        if k < old.len() && old[k].key == g.key {
             g.slot = k as u32;
             sc.used[k] = true;
         }
@@ -349,7 +328,7 @@ fn sphere_contacts(
             continue;
         };
         let nodes = mesh.tris[tri as usize];
-        for (k, e) in sc.old.iter().enumerate() {
+        for (k, e) in old.iter().enumerate() {
             if sc.used[k] {
                 continue;
             }
@@ -453,7 +432,7 @@ fn sphere_contacts(
         let prev = if g.slot == NO_SLOT {
             Spring::default()
         } else {
-            sc.old[g.slot as usize].spring
+            old[g.slot as usize].spring
         };
         let mut spring = prev;
         let o = evaluate_with(model, zeta, &pair, n, g.overlap, &kin, &mut spring, h);
@@ -465,7 +444,7 @@ fn sphere_contacts(
         }
         if o.acting {
             stored += share * o.energy.stored;
-            hist.push(Entry { key: g.key, spring });
+            sc.next.entries.push(Entry { key: g.key, spring });
         }
         if let Other::Mesh { wall, tri, weights } = g.other {
             if o.force != [0.0; 3] {
@@ -482,7 +461,7 @@ fn sphere_contacts(
     // contacts that ended beyond the search (apart by more than the reach): the last half
     // of their trapezoid, with the wall's motion at the triangle's centroid for a mesh
     if h > 0.0 {
-        for (e, &used) in sc.old.iter().zip(&sc.used) {
+        for (e, &used) in old.iter().zip(&sc.used) {
             if used {
                 continue;
             }
@@ -518,6 +497,7 @@ fn sphere_contacts(
         }
     }
     tally.stored = stored;
+    sc.next.close_sphere();
     (force, torque)
 }
 
@@ -643,6 +623,7 @@ impl DemPart {
     pub(super) fn compute_forces(&mut self, h: f64) {
         let (r_max, reach_pairs, reach_walls) = self.reaches();
         let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
+        self.work.verlet.since_build += 1;
         let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
         if rebuild {
             // sort into cell order when the list is rebuilt anyway, at most every
@@ -720,26 +701,31 @@ impl DemPart {
             reach: reach_pairs,
             h,
         };
+        // the history is stored in blocks of CHUNK spheres: block k is chunk k's
+        assert_eq!(history.blocks.len(), nch);
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
-            .zip(history.par_chunks_mut(CHUNK))
+            .zip(history.blocks.par_iter_mut())
             .zip(tally.par_chunks_mut(CHUNK))
             .zip(chunks[..nch].par_iter_mut())
             .enumerate()
-            .for_each(|(k, ((((f, t), hs), ts), sc))| {
+            .for_each(|(k, ((((f, t), block), ts), sc))| {
                 sc.hits.clear();
+                sc.next.clear();
                 for m in 0..f.len() {
-                    // the histories are small vectors scattered over the heap: ask for the
-                    // next ones' cache lines ahead of their use
-                    if let Some(ahead) = hs.get(m + PREFETCH_AHEAD) {
-                        prefetch(ahead);
-                    }
-                    let (fi, ti, hi, tai) = (&mut f[m], &mut t[m], &mut hs[m], &mut ts[m]);
-                    let (a, b) = sphere_contacts(k * CHUNK + m, &view, verlet, sc, hi, tai);
-                    *fi = a;
-                    *ti = b;
+                    let (a, b) = sphere_contacts(
+                        k * CHUNK + m,
+                        &view,
+                        verlet,
+                        sc,
+                        block.sphere(m),
+                        &mut ts[m],
+                    );
+                    f[m] = a;
+                    t[m] = b;
                 }
+                std::mem::swap(block, &mut sc.next);
             });
         // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
         hits.clear();

@@ -12,7 +12,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 pub const CHECKPOINT: &str = "checkpoint.bin";
-const CHECKPOINT_VERSION: u32 = 3;
+const CHECKPOINT_VERSION: u32 = 4;
 
 #[derive(Serialize, Deserialize)]
 pub struct Checkpoint {
@@ -318,6 +318,7 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
                 "plate_impulse_gas_Ns": crate::geometry::dot(b.impulse, b.normal).abs(),
                 "plate_impulse_dem_Ns": crate::geometry::dot(b.dem_impulse, b.normal).abs(),
                 "impulse_Ns": b.impulse,
+                "held_impulse_gas_Ns": b.held_impulse,
                 "dem_impulse_Ns": b.dem_impulse,
                 "ring_down_period_s": b.measured_period,
                 "plastic_work_J": e.plastic_work,
@@ -377,6 +378,7 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
                 "gas_impulse_Ns": d.gas_impulse,
                 "contacts": pairs,
                 "wall_contacts": walls,
+                "neighbour_builds": d.part.neighbour_builds(),
             })
         }),
         "blast_over": sim.blast_over,

@@ -30,6 +30,8 @@ pub struct DemBody {
     pub initial_energy: f64,
     /// Held still since the end of the blast phase: no more steps, no load on the shells.
     pub frozen: bool,
+    /// Added to each sphere's radius against the gas particles, m (`dem.gas_contact_margin`).
+    pub gas_contact_margin: f64,
 }
 
 /// Header of a packing file: one sphere a line, centre and radius in metres.
@@ -207,6 +209,7 @@ impl DemBody {
             sphere_density,
             initial_energy: 0.0,
             frozen: false,
+            gas_contact_margin: d.gas_contact_margin,
         })
     }
 
@@ -315,7 +318,7 @@ impl DemBody {
 
     /// The spheres as the gas sees them over a step of length `dt` that moved them from
     /// `x0_by_id` to where they are; their contact radius against a gas particle is their
-    /// radius.
+    /// radius and `gas_contact_margin`.
     pub fn sphere_set(&self, x0_by_id: &[Vec3], dt: f64, out: &mut SphereSet) {
         let p = &self.part;
         out.x0.clear();
@@ -328,7 +331,7 @@ impl DemBody {
             out.x0.push(x0);
             out.vel.push(scale(sub(p.x[i], x0), 1.0 / dt));
             out.v_end.push(p.v[i]);
-            out.radius.push(p.radius[i]);
+            out.radius.push(p.radius[i] + self.gas_contact_margin);
             out.inv_mass.push(1.0 / p.mass[i]);
         }
     }

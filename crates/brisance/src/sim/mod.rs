@@ -11,7 +11,7 @@ pub mod shells;
 use crate::couple::{CellLists, FacetPart, SphereSet, Surfaces};
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::{GasPart, GasState};
-use crate::geometry::Vec3;
+use crate::geometry::{add, Vec3};
 use dem::DemBody;
 use serde::{Deserialize, Serialize};
 pub use setup::Model;
@@ -453,6 +453,11 @@ impl Sim {
                 b.impulse[1] + j[1],
                 b.impulse[2] + j[2],
             ];
+        }
+        for &(p, j) in &tally.held_impulses {
+            let b = &mut self.shells[p as usize];
+            b.impulse = add(b.impulse, j);
+            b.held_impulse = add(b.held_impulse, j);
         }
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);

@@ -29,8 +29,10 @@ pub struct ShellBody {
     pub smooth_radius: f64,
     /// Time constant of the impulse reservoir (0: off), s.
     pub impulse_decay_time: f64,
-    /// Impulse the gas has given the part so far, N s.
+    /// Impulse the gas has given the part so far, N s, its held (rigid) elements included.
     pub impulse: Vec3,
+    /// The part of `impulse` on the held elements, which the support takes, N s.
+    pub held_impulse: Vec3,
     /// Impulse the DEM spheres have given the part so far, N s.
     pub dem_impulse: Vec3,
     /// Back pressure now (0 after the blast phase), Pa.
@@ -202,6 +204,7 @@ impl ShellBody {
             smooth_radius: s.smooth_radius,
             impulse_decay_time: s.impulse_decay_time,
             impulse: [0.0; 3],
+            held_impulse: [0.0; 3],
             dem_impulse: [0.0; 3],
             back_pressure: s.back_pressure,
             pressure: s.pressure.as_ref().map(|p| (p.value, p.curve.clone())),
