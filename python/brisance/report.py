@@ -279,7 +279,8 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
         "Bands (validation.md D-3): δmax ±10%, impulse ±20%; δres ±20% reported. δmax is the"
         " largest centre deflection up to the end of the particle phase (10 ms); δres the"
         " centre after the ring-down with the loads removed; the impulse the plate's up to"
-        " 10 ms (the holder's is not counted).",
+        " 10 ms, the corners it is held by included (decision D31; the holder's own load is not"
+        " modelled).",
         "",
         "Trends (validation.md D-1, D-4):",
         "",
