@@ -20,7 +20,8 @@
 # Coulomb friction 0.5, E = 5 MPa, nu = 0.3, density 2500 kg/m^3, walls of the grain's own
 # material, the normal force clipped at zero (LIGGGHTS `limitForce on`, brisance's default),
 # rotations on, no rolling friction. LIGGGHTS rebuilds its neighbour lists with a 0.2 mm skin;
-# brisance with a skin of 10% of the contact distance (0.2 mm here).
+# brisance with a skin of 10% of the contact distance (0.2 mm here), which it grows only
+# while its lists last under 5 steps (not in this settling).
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"

@@ -127,6 +127,70 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
     assert!((tally.work_on_shells - e_particle).abs() < 1e-12 * e_particle.abs());
 }
 
+/// One particle on a rigid triangle (all its nodes fixed): a specular rebound, no load on
+/// the nodes, and the impulse, the particle's momentum change exactly, booked as the part's
+/// held impulse (decision D31).
+#[test]
+fn a_hit_on_a_held_facet_is_booked_as_the_parts_held_impulse() {
+    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
+    let x0 = vec![[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+    let part = FacetPart {
+        tris: vec![[0, 1, 2]],
+        rigid: vec![true],
+        x1: x0.clone(),
+        x0,
+        vel: vec![[0.0; 3]; 3],
+        inv_mass: vec![0.0; 3],
+        smoothing: None,
+    };
+    let ids = vec![(0u32, 0u32)];
+    let boxes = vec![([0.2, 0.2, 0.5], [0.8, 0.9, 0.55])];
+    let mut lists = CellLists::default();
+    lists.build(&grid, boxes.iter().copied(), &|_, _, _| true);
+    let parts = vec![part];
+    let faces = [brisance::case::FaceCondition::Reflect; 6];
+    let no_walls = CellLists::default();
+    let surfaces = Surfaces {
+        grid: &grid,
+        lo: [0.0; 3],
+        hi: [1.0; 3],
+        faces: &faces,
+        walls: &[],
+        wall_lists: &no_walls,
+        parts: &parts,
+        facet_lists: &lists,
+        facet_ids: &ids,
+        facet_boxes: &boxes,
+        spheres: &SphereSet::default(),
+        sphere_lists: &CellLists::default(),
+        dt: 1.0,
+        sensors: &[],
+    };
+    let m = 1.0e-4;
+    let mut x = [0.4, 0.45, 0.2];
+    let v0 = [30.0, -20.0, 400.0];
+    let mut v = v0;
+    let mut tally = DriftTally::default();
+    let mut scratch = vec![];
+    assert!(surfaces.move_particle(&mut x, &mut v, 1e-3, 1e-3, m, &mut tally, &mut scratch));
+    let dot = brisance::geometry::dot;
+    assert!(tally.node_impulses.is_empty(), "a held facet moves nothing");
+    assert_eq!(tally.held_impulses.len(), 1, "one hit");
+    let (p, j) = tally.held_impulses[0];
+    assert_eq!(p, 0);
+    for k in 0..3 {
+        let dp = m * (v0[k] - v[k]);
+        assert!(
+            (j[k] - dp).abs() <= 1e-12 * (m * 400.0),
+            "axis {k}: {} vs {dp}",
+            j[k]
+        );
+    }
+    // specular: the speed is kept and the impulse is along the normal
+    assert!((dot(v, v) / dot(v0, v0) - 1.0).abs() < 1e-12);
+    assert!(dot(j, j) > 0.0 && tally.work_on_shells == 0.0);
+}
+
 /// A free plate closing a box of still air, vacuum behind it. Over 40 us (the plate moves
 /// by well under 1% of a cell and at a few m/s, so the gas pressure against it drops by
 /// rho c v / p0 < 1%), its mean force is the ideal-gas pressure times its area, p0 A,
