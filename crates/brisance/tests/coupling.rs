@@ -17,22 +17,19 @@ fn run(text: &str, set: &[&str]) -> Driver {
     d
 }
 
-/// One particle on one triangle: the impulse goes to the three nodes in proportion to the
-/// barycentric weights of the hit (the linear shape functions), the nodes' momentum change
-/// equals the particle's exactly, and the particle's energy loss equals the energy the
-/// nodes gain (momentum-consistent rule: exact for a single hit on nodes at rest).
-#[test]
-fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
+/// The triangle of the facet tests, its nodes of inverse masses `inv_mass`, and the
+/// particle (mass `PARTICLE_MASS`, velocity `PARTICLE_VELOCITY`) that hits it: the drift's
+/// tally and the particle's velocity after.
+fn hit_the_triangle(rigid: bool, inv_mass: Vec<f64>) -> (DriftTally, [f64; 3]) {
     let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
-    let masses = [2.0e-3, 3.0e-3, 5.0e-3];
-    let x0 = vec![[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+    let x0 = TRIANGLE.to_vec();
     let part = FacetPart {
         tris: vec![[0, 1, 2]],
-        rigid: vec![false],
+        rigid: vec![rigid],
         x1: x0.clone(),
         x0,
         vel: vec![[0.0; 3]; 3],
-        inv_mass: masses.iter().map(|m| 1.0 / m).collect(),
+        inv_mass,
         smoothing: None,
     };
     let ids = vec![(0u32, 0u32)];
@@ -58,13 +55,36 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
         dt: 1.0,
         sensors: &[],
     };
-    let m = 1.0e-4;
-    let mut x = [0.4, 0.45, 0.2];
-    let v0 = [30.0, -20.0, 400.0];
-    let mut v = v0;
+    let mut x = PARTICLE_START;
+    let mut v = PARTICLE_VELOCITY;
     let mut tally = DriftTally::default();
     let mut scratch = vec![];
-    assert!(surfaces.move_particle(&mut x, &mut v, 1e-3, 1e-3, m, &mut tally, &mut scratch));
+    assert!(surfaces.move_particle(
+        &mut x,
+        &mut v,
+        1e-3,
+        1e-3,
+        PARTICLE_MASS,
+        &mut tally,
+        &mut scratch
+    ));
+    (tally, v)
+}
+
+const TRIANGLE: [[f64; 3]; 3] = [[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+const PARTICLE_MASS: f64 = 1.0e-4;
+const PARTICLE_START: [f64; 3] = [0.4, 0.45, 0.2];
+const PARTICLE_VELOCITY: [f64; 3] = [30.0, -20.0, 400.0];
+
+/// One particle on one triangle: the impulse goes to the three nodes in proportion to the
+/// barycentric weights of the hit (the linear shape functions), the nodes' momentum change
+/// equals the particle's exactly, and the particle's energy loss equals the energy the
+/// nodes gain (momentum-consistent rule: exact for a single hit on nodes at rest).
+#[test]
+fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
+    let masses = [2.0e-3, 3.0e-3, 5.0e-3];
+    let (tally, v) = hit_the_triangle(false, masses.iter().map(|m| 1.0 / m).collect());
+    let (m, v0) = (PARTICLE_MASS, PARTICLE_VELOCITY);
     assert_eq!(tally.node_impulses.len(), 3, "one hit, three nodes");
     // momentum: nodes gain what the particle lost, to round-off
     let mut jn = [0.0; 3];
@@ -83,11 +103,11 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
     }
     // the split follows the barycentric weights of the hit point, found independently:
     // the hit point lies on the particle's straight path to the triangle's plane
-    let p = [[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
+    let p = TRIANGLE;
     let e1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
     let e2 = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
     let n = brisance::geometry::cross(e1, e2);
-    let start = [0.4, 0.45, 0.2];
+    let start = PARTICLE_START;
     let dot = brisance::geometry::dot;
     let s = dot(
         n,
@@ -132,47 +152,8 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
 /// held impulse (decision D31).
 #[test]
 fn a_hit_on_a_held_facet_is_booked_as_the_parts_held_impulse() {
-    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
-    let x0 = vec![[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
-    let part = FacetPart {
-        tris: vec![[0, 1, 2]],
-        rigid: vec![true],
-        x1: x0.clone(),
-        x0,
-        vel: vec![[0.0; 3]; 3],
-        inv_mass: vec![0.0; 3],
-        smoothing: None,
-    };
-    let ids = vec![(0u32, 0u32)];
-    let boxes = vec![([0.2, 0.2, 0.5], [0.8, 0.9, 0.55])];
-    let mut lists = CellLists::default();
-    lists.build(&grid, boxes.iter().copied(), &|_, _, _| true);
-    let parts = vec![part];
-    let faces = [brisance::case::FaceCondition::Reflect; 6];
-    let no_walls = CellLists::default();
-    let surfaces = Surfaces {
-        grid: &grid,
-        lo: [0.0; 3],
-        hi: [1.0; 3],
-        faces: &faces,
-        walls: &[],
-        wall_lists: &no_walls,
-        parts: &parts,
-        facet_lists: &lists,
-        facet_ids: &ids,
-        facet_boxes: &boxes,
-        spheres: &SphereSet::default(),
-        sphere_lists: &CellLists::default(),
-        dt: 1.0,
-        sensors: &[],
-    };
-    let m = 1.0e-4;
-    let mut x = [0.4, 0.45, 0.2];
-    let v0 = [30.0, -20.0, 400.0];
-    let mut v = v0;
-    let mut tally = DriftTally::default();
-    let mut scratch = vec![];
-    assert!(surfaces.move_particle(&mut x, &mut v, 1e-3, 1e-3, m, &mut tally, &mut scratch));
+    let (tally, v) = hit_the_triangle(true, vec![0.0; 3]);
+    let (m, v0) = (PARTICLE_MASS, PARTICLE_VELOCITY);
     let dot = brisance::geometry::dot;
     assert!(tally.node_impulses.is_empty(), "a held facet moves nothing");
     assert_eq!(tally.held_impulses.len(), 1, "one hit");
