@@ -101,7 +101,7 @@ impl History {
 
     /// Append a sphere with the given contacts.
     pub fn push(&mut self, entries: &[Entry]) {
-        if self.len % BLOCK == 0 {
+        if self.len.is_multiple_of(BLOCK) {
             let mut b = Block::default();
             b.clear();
             self.blocks.push(b);

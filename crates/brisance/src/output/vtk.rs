@@ -379,6 +379,73 @@ pub fn write_particles<W: Write>(
     write_points(w, t, &points, &fields)
 }
 
+/// A shell part on its current configuration: displacement and velocity at the nodes;
+/// effective plastic strain (largest over the thickness), temperature (mean) and thickness
+/// per element.
+pub fn write_shell<W: Write>(w: W, part: &crate::shell::ShellPart, t: f64) -> io::Result<()> {
+    let disp: Vec<[f32; 3]> = part
+        .x
+        .iter()
+        .zip(&part.mesh.nodes)
+        .map(|(x, x0)| [0, 1, 2].map(|k| (x[k] - x0[k]) as f32))
+        .collect();
+    let vel: Vec<[f32; 3]> = part.v.iter().map(|v| v.map(|c| c as f32)).collect();
+    let eps: Vec<f32> = part
+        .element_plastic_strain()
+        .iter()
+        .map(|&e| e as f32)
+        .collect();
+    let temp: Vec<f32> = part
+        .element_temperature()
+        .iter()
+        .map(|&e| e as f32)
+        .collect();
+    let thick: Vec<f32> = part.element_thickness().iter().map(|&e| e as f32).collect();
+    write_quads(
+        w,
+        t,
+        &part.x,
+        &part.mesh.quads,
+        &[
+            Field::vector("displacement", &disp),
+            Field::vector("velocity", &vel),
+        ],
+        &[
+            Field::scalar("effective_plastic_strain", Data::F32(&eps)),
+            Field::scalar("temperature", Data::F32(&temp)),
+            Field::scalar("thickness", Data::F32(&thick)),
+        ],
+    )
+}
+
+/// The DEM spheres at time `t` as a point cloud: radius (m), velocity (m/s), angular
+/// velocity (rad/s), contact count (touching partners and walls) and id. In ParaView,
+/// the Glyph filter with a sphere scaled by `radius` draws them at their size.
+pub fn write_spheres<W: Write>(w: W, part: &crate::dem::DemPart, t: f64) -> io::Result<()> {
+    let f32s = |v: &[[f64; 3]]| -> Vec<[f32; 3]> {
+        v.iter()
+            .map(|a| [a[0] as f32, a[1] as f32, a[2] as f32])
+            .collect()
+    };
+    let radius: Vec<f32> = part.radius.iter().map(|&r| r as f32).collect();
+    let velocity = f32s(&part.v);
+    let omega = f32s(&part.omega);
+    let contacts: Vec<u32> = part.history.iter().map(|h| h.len() as u32).collect();
+    let id: Vec<u32> = part.id.iter().map(|&i| i as u32).collect();
+    write_points(
+        w,
+        t,
+        &part.x,
+        &[
+            Field::scalar("radius", Data::F32(&radius)),
+            Field::vector("velocity", &velocity),
+            Field::vector("angular_velocity", &omega),
+            Field::scalar("contacts", Data::U32(&contacts)),
+            Field::scalar("id", Data::U32(&id)),
+        ],
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -540,71 +607,4 @@ mod tests {
                 .collect::<Vec<u8>>()
         );
     }
-}
-
-/// A shell part on its current configuration: displacement and velocity at the nodes;
-/// effective plastic strain (largest over the thickness), temperature (mean) and thickness
-/// per element.
-pub fn write_shell<W: Write>(w: W, part: &crate::shell::ShellPart, t: f64) -> io::Result<()> {
-    let disp: Vec<[f32; 3]> = part
-        .x
-        .iter()
-        .zip(&part.mesh.nodes)
-        .map(|(x, x0)| [0, 1, 2].map(|k| (x[k] - x0[k]) as f32))
-        .collect();
-    let vel: Vec<[f32; 3]> = part.v.iter().map(|v| v.map(|c| c as f32)).collect();
-    let eps: Vec<f32> = part
-        .element_plastic_strain()
-        .iter()
-        .map(|&e| e as f32)
-        .collect();
-    let temp: Vec<f32> = part
-        .element_temperature()
-        .iter()
-        .map(|&e| e as f32)
-        .collect();
-    let thick: Vec<f32> = part.element_thickness().iter().map(|&e| e as f32).collect();
-    write_quads(
-        w,
-        t,
-        &part.x,
-        &part.mesh.quads,
-        &[
-            Field::vector("displacement", &disp),
-            Field::vector("velocity", &vel),
-        ],
-        &[
-            Field::scalar("effective_plastic_strain", Data::F32(&eps)),
-            Field::scalar("temperature", Data::F32(&temp)),
-            Field::scalar("thickness", Data::F32(&thick)),
-        ],
-    )
-}
-
-/// The DEM spheres at time `t` as a point cloud: radius (m), velocity (m/s), angular
-/// velocity (rad/s), contact count (touching partners and walls) and id. In ParaView,
-/// the Glyph filter with a sphere scaled by `radius` draws them at their size.
-pub fn write_spheres<W: Write>(w: W, part: &crate::dem::DemPart, t: f64) -> io::Result<()> {
-    let f32s = |v: &[[f64; 3]]| -> Vec<[f32; 3]> {
-        v.iter()
-            .map(|a| [a[0] as f32, a[1] as f32, a[2] as f32])
-            .collect()
-    };
-    let radius: Vec<f32> = part.radius.iter().map(|&r| r as f32).collect();
-    let velocity = f32s(&part.v);
-    let omega = f32s(&part.omega);
-    let contacts: Vec<u32> = part.history.iter().map(|h| h.len() as u32).collect();
-    let id: Vec<u32> = part.id.iter().map(|&i| i as u32).collect();
-    write_points(
-        w,
-        t,
-        &part.x,
-        &[
-            Field::scalar("radius", Data::F32(&radius)),
-            Field::vector("velocity", &velocity),
-            Field::vector("angular_velocity", &omega),
-            Field::scalar("contacts", Data::U32(&contacts)),
-            Field::scalar("id", Data::U32(&id)),
-        ],
-    )
 }
