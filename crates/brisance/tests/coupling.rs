@@ -71,6 +71,19 @@ fn hit_the_triangle(rigid: bool, inv_mass: Vec<f64>) -> (DriftTally, [f64; 3]) {
     (tally, v)
 }
 
+/// The impulse `j` a surface took is the test particle's momentum change, from
+/// `PARTICLE_VELOCITY` to `v`, to round-off (1e-12 of its momentum).
+fn assert_particle_momentum_change(j: [f64; 3], v: [f64; 3]) {
+    for k in 0..3 {
+        let dp = PARTICLE_MASS * (PARTICLE_VELOCITY[k] - v[k]);
+        assert!(
+            (j[k] - dp).abs() <= 1e-12 * (PARTICLE_MASS * 400.0),
+            "axis {k}: {} vs {dp}",
+            j[k]
+        );
+    }
+}
+
 const TRIANGLE: [[f64; 3]; 3] = [[0.2, 0.2, 0.5], [0.8, 0.25, 0.5], [0.3, 0.9, 0.55]];
 const PARTICLE_MASS: f64 = 1.0e-4;
 const PARTICLE_START: [f64; 3] = [0.4, 0.45, 0.2];
@@ -93,14 +106,7 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
             jn[k] += j[k];
         }
     }
-    for k in 0..3 {
-        let dp = m * (v0[k] - v[k]);
-        assert!(
-            (jn[k] - dp).abs() <= 1e-12 * (m * 400.0),
-            "axis {k}: {} vs {dp}",
-            jn[k]
-        );
-    }
+    assert_particle_momentum_change(jn, v);
     // the split follows the barycentric weights of the hit point, found independently:
     // the hit point lies on the particle's straight path to the triangle's plane
     let p = TRIANGLE;
@@ -153,20 +159,13 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
 #[test]
 fn a_hit_on_a_held_facet_is_booked_as_the_parts_held_impulse() {
     let (tally, v) = hit_the_triangle(true, vec![0.0; 3]);
-    let (m, v0) = (PARTICLE_MASS, PARTICLE_VELOCITY);
+    let v0 = PARTICLE_VELOCITY;
     let dot = brisance::geometry::dot;
     assert!(tally.node_impulses.is_empty(), "a held facet moves nothing");
     assert_eq!(tally.held_impulses.len(), 1, "one hit");
     let (p, j) = tally.held_impulses[0];
     assert_eq!(p, 0);
-    for k in 0..3 {
-        let dp = m * (v0[k] - v[k]);
-        assert!(
-            (j[k] - dp).abs() <= 1e-12 * (m * 400.0),
-            "axis {k}: {} vs {dp}",
-            j[k]
-        );
-    }
+    assert_particle_momentum_change(j, v);
     // specular: the speed is kept and the impulse is along the normal
     assert!((dot(v, v) / dot(v0, v0) - 1.0).abs() < 1e-12);
     assert!(dot(j, j) > 0.0 && tally.work_on_shells == 0.0);
