@@ -60,6 +60,35 @@ impl CellLists {
                 }
             }
         }
+        self.sort_pairs(grid);
+    }
+
+    /// Rebuild from items that fill their boxes: each is listed in every cell its box
+    /// overlaps. The same lists as `build` with a box-overlap test, without a test per cell:
+    /// a box that overlaps the grid's cells (padded as `Grid::cell_box` pads them) overlaps
+    /// every cell of its clamped `cell_range`, one that does not overlaps none.
+    pub fn build_filled(&mut self, grid: &Grid, boxes: impl Iterator<Item = (Vec3, Vec3)>) {
+        let (g_lo, _) = grid.cell_box(0);
+        let (_, g_hi) = grid.cell_box(grid.cell_count() - 1);
+        self.pairs.clear();
+        for (i, (lo, hi)) in boxes.enumerate() {
+            if !(0..3).all(|k| lo[k] <= g_hi[k] && hi[k] >= g_lo[k]) {
+                continue;
+            }
+            let (c0, c1) = grid.cell_range(lo, hi);
+            for k in c0[2]..=c1[2] {
+                for j in c0[1]..=c1[1] {
+                    let row = (k * grid.n[1] + j) * grid.n[0];
+                    for ii in c0[0]..=c1[0] {
+                        self.pairs.push(((row + ii) as u32, i as u32));
+                    }
+                }
+            }
+        }
+        self.sort_pairs(grid);
+    }
+
+    fn sort_pairs(&mut self, grid: &Grid) {
         // a counting sort by cell: the pairs come in item order, so the scatter leaves the
         // items of a cell ascending (the order a sort by (cell, item) gives), in linear time
         let nc = grid.cell_count();

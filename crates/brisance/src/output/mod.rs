@@ -379,6 +379,7 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
                 "contacts": pairs,
                 "wall_contacts": walls,
                 "neighbour_builds": d.part.neighbour_builds(),
+                "gas_list_builds": sim.sphere_list_builds(),
             })
         }),
         "blast_over": sim.blast_over,

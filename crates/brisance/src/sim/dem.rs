@@ -381,14 +381,60 @@ fn inverse_masses(b: &ShellBody) -> Vec<f64> {
         .collect()
 }
 
-/// The spheres listed by the cells of `grid` they sweep over a step (a sphere outside the
-/// grid, thrown out of the domain, is listed nowhere: the gas no longer sees it).
-pub fn list_spheres(grid: &Grid, set: &SphereSet, dt: f64, lists: &mut CellLists) {
-    let boxes: Vec<(Vec3, Vec3)> = (0..set.len()).map(|i| set.swept_box(i, dt)).collect();
-    lists.build(grid, boxes.iter().copied(), &|i, lo, hi| {
-        let (a, b) = boxes[i as usize];
-        (0..3).all(|k| a[k] <= hi[k] && b[k] >= lo[k])
-    });
+/// Steps of its present motion a sphere's listing box reaches ahead.
+const LIST_STEPS_AHEAD: f64 = 8.0;
+/// Margin of a listing box all round, in sphere radii (room for the sphere to speed up).
+const LIST_MARGIN: f64 = 0.05;
+
+/// The spheres listed by the cells of the gas grid, kept over gas steps. Each sphere is
+/// listed with a box larger than the one it sweeps: its step's displacement carried
+/// `LIST_STEPS_AHEAD` steps further, and a margin. The lists are rebuilt only when a
+/// sphere's swept box leaves the box it is listed with, or the spheres were reordered (the
+/// DEM's sort). They then list every sphere a particle path can hit and some it cannot;
+/// the hit tests are exact, so the hits, and the results, are those of lists rebuilt from
+/// the swept boxes every step (most of the sand barely moves, and listing it every step was
+/// a tenth of a coarse buried run).
+#[derive(Debug, Default)]
+pub struct SphereLists {
+    pub cells: CellLists,
+    /// The box each sphere is listed with, in the set's order.
+    listed: Vec<(Vec3, Vec3)>,
+    /// The spheres' ids in the set's order when the lists were built.
+    ids: Vec<u64>,
+    /// Rebuilds so far.
+    pub builds: u64,
+}
+
+impl SphereLists {
+    /// List the spheres of `set` (ids `ids`, in the set's order) for a step of length `dt`
+    /// (a sphere outside the grid, thrown out of the domain, is listed nowhere: the gas no
+    /// longer sees it).
+    pub fn update(&mut self, grid: &Grid, set: &SphereSet, ids: &[u64], dt: f64) {
+        let holds = |i: usize| {
+            let (lo, hi) = set.swept_box(i, dt);
+            let (a, b) = self.listed[i];
+            (0..3).all(|k| lo[k] >= a[k] && hi[k] <= b[k])
+        };
+        if self.ids.as_slice() == ids && self.listed.len() == set.len() && (0..set.len()).all(holds)
+        {
+            return;
+        }
+        self.listed.clear();
+        for i in 0..set.len() {
+            let (mut lo, mut hi) = set.swept_box(i, dt);
+            let m = LIST_MARGIN * set.radius[i];
+            for k in 0..3 {
+                let ahead = LIST_STEPS_AHEAD * set.vel[i][k] * dt;
+                lo[k] += ahead.min(0.0) - m;
+                hi[k] += ahead.max(0.0) + m;
+            }
+            self.listed.push((lo, hi));
+        }
+        self.ids.clear();
+        self.ids.extend_from_slice(ids);
+        self.cells.build_filled(grid, self.listed.iter().copied());
+        self.builds += 1;
+    }
 }
 
 /// Whether points lie inside any sphere of a packing, by a hash of cells of the largest
@@ -443,6 +489,83 @@ mod tests {
         let mut part = DemPart::new(p.material, ContactModel::default(), [0.0; 3]).unwrap();
         part.add_sphere([0.0; 3], v, 5e-3);
         part
+    }
+
+    /// The cells each sphere's swept box touches, as exact lists would have it.
+    fn exact_cells(grid: &Grid, set: &SphereSet, dt: f64) -> Vec<Vec<usize>> {
+        let mut exact = CellLists::default();
+        exact.build(
+            grid,
+            (0..set.len()).map(|i| set.swept_box(i, dt)),
+            &|i, lo, hi| {
+                let (a, b) = set.swept_box(i as usize, dt);
+                (0..3).all(|k| a[k] <= hi[k] && b[k] >= lo[k])
+            },
+        );
+        let mut cells = vec![vec![]; set.len()];
+        for c in 0..grid.cell_count() {
+            for &i in &exact.items[exact.start[c] as usize..exact.start[c + 1] as usize] {
+                cells[i as usize].push(c);
+            }
+        }
+        cells
+    }
+
+    /// Spheres that stand, drift, speed up and leave the grid: over every step the kept lists
+    /// list each sphere in every cell its swept box touches (so that no hit is missed), and
+    /// they are rebuilt only when a sphere outgrows its listing box or the order changes.
+    #[test]
+    fn kept_sphere_lists_hold_every_cell_a_sphere_sweeps() {
+        let grid = Grid::new([0.0; 3], [0.1; 3], 0.01);
+        let dt = 1e-5;
+        let mut set = SphereSet::default();
+        let start = [
+            [0.05, 0.05, 0.05],
+            [0.02, 0.03, 0.04],
+            [0.08, 0.01, 0.05],
+            [0.095, 0.05, 0.05],
+        ];
+        let speed = [
+            [0.0; 3],
+            [30.0, -10.0, 5.0],
+            [-80.0, 0.0, 0.0],
+            [100.0, 0.0, 0.0],
+        ];
+        for (x, v) in start.iter().zip(&speed) {
+            set.x0.push(*x);
+            set.vel.push(*v);
+            set.v_end.push(*v);
+            set.radius.push(3e-3);
+            set.inv_mass.push(1.0);
+        }
+        let mut ids = vec![0u64, 1, 2, 3];
+        let mut lists = SphereLists::default();
+        for step in 0..60 {
+            if step == 30 {
+                ids.swap(0, 1); // the DEM's sort reorders the spheres
+            }
+            let before = lists.builds;
+            lists.update(&grid, &set, &ids, dt);
+            if step == 30 {
+                assert_eq!(lists.builds, before + 1, "a reorder rebuilds the lists");
+            }
+            for (i, cells) in exact_cells(&grid, &set, dt).iter().enumerate() {
+                for &c in cells {
+                    let l = &lists.cells;
+                    let listed = &l.items[l.start[c] as usize..l.start[c + 1] as usize];
+                    assert!(
+                        listed.contains(&(i as u32)),
+                        "step {step}: sphere {i} not in cell {c}"
+                    );
+                }
+            }
+            // move on; sphere 1 speeds up
+            for i in 0..set.len() {
+                set.x0[i] = add(set.x0[i], scale(set.vel[i], dt));
+            }
+            set.vel[1] = scale(set.vel[1], 1.1);
+        }
+        assert!(lists.builds < 30, "{} rebuilds in 60 steps", lists.builds);
     }
 
     #[test]

@@ -136,11 +136,11 @@ struct FacetScratch {
     boxes: Vec<(Vec3, Vec3)>,
 }
 
-/// The DEM spheres of the current gas step, listed by cell (rebuilt every step).
+/// The DEM spheres of the current gas step, listed by cell.
 #[derive(Default)]
 struct SphereScratch {
     set: SphereSet,
-    lists: CellLists,
+    lists: dem::SphereLists,
 }
 
 /// The model and its parts on one clock.
@@ -252,6 +252,11 @@ impl Sim {
         self.model.case.run.end_time
     }
 
+    /// How often the gas grid's lists of the spheres were rebuilt.
+    pub fn sphere_list_builds(&self) -> u64 {
+        self.spheres.lists.builds
+    }
+
     /// The DEM's stable step (infinite without spheres).
     fn dem_dt(&self) -> f64 {
         match &self.dem {
@@ -352,12 +357,9 @@ impl Sim {
                 .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
             if gas {
                 d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
-                dem::list_spheres(
-                    &self.model.grid,
-                    &self.spheres.set,
-                    dt,
-                    &mut self.spheres.lists,
-                );
+                self.spheres
+                    .lists
+                    .update(&self.model.grid, &self.spheres.set, &d.part.id, dt);
             }
             self.timing.dem += clock.elapsed().as_secs_f64();
         }
@@ -425,7 +427,7 @@ impl Sim {
             facet_ids: &self.facets.ids,
             facet_boxes: &self.facets.boxes,
             spheres: &self.spheres.set,
-            sphere_lists: &self.spheres.lists,
+            sphere_lists: &self.spheres.lists.cells,
             dt,
             sensors: &model.sensors,
         };
