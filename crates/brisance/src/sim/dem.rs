@@ -392,8 +392,8 @@ const LIST_MARGIN: f64 = 0.05;
 /// sphere's swept box leaves the box it is listed with, or the spheres were reordered (the
 /// DEM's sort). They then list every sphere a particle path can hit and some it cannot;
 /// the hit tests are exact, so the hits, and the results, are those of lists rebuilt from
-/// the swept boxes every step (most of the sand barely moves, and listing it every step was
-/// a tenth of a coarse buried run).
+/// the swept boxes every step (most of the sand barely moves; listing all of it every step
+/// took a quarter of a coarse buried run, BENCHMARKS.md).
 #[derive(Debug, Default)]
 pub struct SphereLists {
     pub cells: CellLists,
