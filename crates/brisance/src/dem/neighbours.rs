@@ -5,12 +5,15 @@
 //! meshes are listed in every cell their bounding box, padded by the largest contact
 //! distance, meets, so a sphere looks only at its own cell's list.
 //!
-//! Sphere pairs come from a Verlet list: each sphere's candidates are the spheres whose
-//! centres were nearer than the contact distance plus a skin when the list was built, found
-//! through cells of that size. The list is rebuilt when a sphere has moved by half the skin
-//! since (or the spheres, their order or the contact distance changed), so that every pair
-//! nearer than the contact distance is always in it; the contact pass then tests the
-//! candidates' distances exactly as it would test the cells' spheres.
+//! Sphere pairs come from a Verlet list: each sphere has a skin, and its candidates are the
+//! spheres whose centres were nearer than the contact distance plus both skins when the list
+//! was built, found through cells of the contact distance plus twice the common skin. The
+//! list is rebuilt when a sphere has moved by its skin since (or the spheres, their order or
+//! the contact distance changed), so that every pair nearer than the contact distance is
+//! always in it; the contact pass then tests the candidates' distances exactly as it would
+//! test the cells' spheres. The common skin is half the list's skin (below); a sphere that
+//! moved fast since the last build gets a skin of `FAST_STEPS` steps of its motion instead,
+//! so that a few spheres thrown by a blast do not rebuild the whole list every step or two.
 //!
 //! What the search finds depends only on the positions (the cut-off is a distance test), not
 //! on the sphere order, the grid, the skin or the thread count.
@@ -49,6 +52,10 @@ const MAX_SKIN_FRACTION: f64 = 0.5;
 const SKIN_GROWTH: f64 = 1.5;
 const SHORT_LIST: u64 = 5;
 const LONG_LIST: u64 = 50;
+/// Steps of its mean motion since the last build that a fast sphere's own skin holds.
+const FAST_STEPS: f64 = 32.0;
+/// Largest own skin, in contact distances (a sphere flung faster rebuilds more often).
+const MAX_OWN_SKIN: f64 = 4.0;
 
 /// The Verlet list: its state and the candidates of every sphere (sorted by the
 /// partners' ids).
@@ -59,9 +66,12 @@ pub struct Verlet {
     /// Positions and ids of the spheres at the build.
     pub x_ref: Vec<Vec3>,
     pub id_ref: Vec<u64>,
-    /// Contact distance and skin of the build, m.
+    /// Contact distance and skin of the build, m (the common skin of a sphere is half of it).
     pub size: f64,
     pub skin: f64,
+    /// Each sphere's own skin at the build where larger than the common one, as (index, skin),
+    /// ascending by index.
+    pub fast: Vec<(u32, f64)>,
     /// False: rebuild at the next contact pass.
     pub valid: bool,
     /// Builds since the part was made (or loaded).
@@ -94,16 +104,73 @@ impl Verlet {
         // a margin of 0.1% of the skin against the rounding of the distances
         let lim = 0.5 * self.skin * 0.999;
         let lim2 = lim * lim;
-        x.par_iter()
-            .zip(self.x_ref.par_iter())
-            .zip(id.par_iter().zip(self.id_ref.par_iter()))
-            .with_min_len(4096)
-            .any(|((a, b), (i, j))| {
-                let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-                let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                // (a NaN position rebuilds too)
-                i != j || d2.is_nan() || d2 >= lim2
-            })
+        let moved = |k: usize| {
+            let (a, b) = (x[k], self.x_ref[k]);
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        };
+        let fast_out = self.fast.iter().any(|&(k, s)| {
+            let lim = s * 0.999;
+            let d2 = moved(k as usize);
+            d2.is_nan() || d2 >= lim * lim
+        });
+        fast_out
+            || (0..x.len())
+                .into_par_iter()
+                .zip(id.par_iter().zip(self.id_ref.par_iter()))
+                .with_min_len(4096)
+                .any(|(k, (i, j))| {
+                    let d2 = moved(k);
+                    // (a NaN position rebuilds too)
+                    i != j || d2.is_nan() || (d2 >= lim2 && !self.is_fast(k))
+                })
+    }
+
+    /// Whether sphere `k` has its own skin.
+    fn is_fast(&self, k: usize) -> bool {
+        self.fast
+            .binary_search_by_key(&(k as u32), |&(i, _)| i)
+            .is_ok()
+    }
+
+    /// Each sphere's skin: half the list's, or, for a sphere that moved more than that in
+    /// `FAST_STEPS` of the steps since the last build (the same spheres in the same order),
+    /// that motion, up to `MAX_OWN_SKIN` contact distances.
+    fn own_skins(&mut self, x: &[Vec3], id: &[u64]) {
+        self.fast.clear();
+        if !self.valid || self.since_build == 0 || x.len() != self.x_ref.len() {
+            return;
+        }
+        // the positions at the last build, in the present order (the DEM's sort may have
+        // reordered the spheres since)
+        let reordered = id != self.id_ref;
+        let mut old: Vec<(u64, Vec3)> = vec![];
+        if reordered {
+            old = self
+                .id_ref
+                .iter()
+                .copied()
+                .zip(self.x_ref.iter().copied())
+                .collect();
+            old.sort_unstable_by_key(|&(i, _)| i);
+        }
+        let common = 0.5 * self.skin;
+        let per_step = FAST_STEPS / self.since_build as f64;
+        for (k, a) in x.iter().enumerate() {
+            let b = if reordered {
+                match old.binary_search_by_key(&id[k], |&(i, _)| i) {
+                    Ok(p) => old[p].1,
+                    Err(_) => continue,
+                }
+            } else {
+                self.x_ref[k]
+            };
+            let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            let s = per_step * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if s > common {
+                self.fast.push((k as u32, s.min(MAX_OWN_SKIN * self.size)));
+            }
+        }
     }
 
     /// Record a build at positions `x` for the contact distance `size`, the spheres binned in
@@ -118,9 +185,10 @@ impl Verlet {
         } else {
             self.fraction
         };
-        self.since_build = 0;
         self.skin = self.fraction * size;
         self.size = size;
+        self.own_skins(x, id);
+        self.since_build = 0;
         self.cells.build(x, size + self.skin);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(x);
@@ -164,6 +232,64 @@ impl Verlet {
             self.nbr.extend_from_slice(it);
         }
         self.parts = parts;
+        if !self.fast.is_empty() {
+            self.add_fast_partners(id);
+        }
+    }
+
+    /// A fast sphere's wide search found partners whose own search (narrower) may not have
+    /// found it: give each of them the fast sphere too, keeping every list sorted by id and
+    /// without repeats.
+    fn add_fast_partners(&mut self, id: &[u64]) {
+        let mut extra: Vec<(u32, u32)> = vec![];
+        for &(i, _) in &self.fast {
+            let (a, b) = (
+                self.start[i as usize] as usize,
+                self.start[i as usize + 1] as usize,
+            );
+            extra.extend(self.nbr[a..b].iter().map(|&j| (j, i)));
+        }
+        extra.sort_unstable_by_key(|&(j, i)| (j, id[i as usize]));
+        let n = self.start.len() - 1;
+        let mut start = Vec::with_capacity(n + 1);
+        let mut nbr = Vec::with_capacity(self.nbr.len() + extra.len());
+        start.push(0u32);
+        let mut e = 0;
+        for k in 0..n {
+            let own = &self.nbr[self.start[k] as usize..self.start[k + 1] as usize];
+            let e0 = e;
+            while e < extra.len() && extra[e].0 as usize == k {
+                e += 1;
+            }
+            let add = &extra[e0..e];
+            // merge two id-sorted runs
+            let (mut p, mut q) = (0, 0);
+            while p < own.len() || q < add.len() {
+                let take_own = q == add.len()
+                    || (p < own.len() && id[own[p] as usize] <= id[add[q].1 as usize]);
+                let j = if take_own {
+                    p += 1;
+                    own[p - 1]
+                } else {
+                    q += 1;
+                    add[q - 1].1
+                };
+                if nbr.len() as u32 == *start.last().unwrap() || *nbr.last().unwrap() != j {
+                    nbr.push(j);
+                }
+            }
+            start.push(nbr.len() as u32);
+        }
+        self.start = start;
+        self.nbr = nbr;
+    }
+
+    /// Sphere `k`'s skin: its own, or the common one.
+    fn skin_of(&self, k: usize) -> f64 {
+        match self.fast.binary_search_by_key(&(k as u32), |&(i, _)| i) {
+            Ok(p) => self.fast[p].1,
+            Err(_) => 0.5 * self.skin,
+        }
     }
 
     /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact
@@ -179,6 +305,11 @@ impl Verlet {
         let mut runs = [(0u32, 0u32); 9];
         for i in lo..hi {
             let xi = x[i];
+            if self.is_fast(i) {
+                self.wide_candidates(i, items);
+                start.push(items.len() as u32);
+                continue;
+            }
             let m = self
                 .cells
                 .neighbour_runs(self.cells.cell[i] as usize, &mut runs);
@@ -192,6 +323,41 @@ impl Verlet {
                 }
             }
             start.push(items.len() as u32);
+        }
+    }
+
+    /// The candidates of a fast sphere `i`: every sphere nearer than the contact distance
+    /// plus both skins, searched over the cells within the contact distance plus twice its
+    /// own skin (a partner with a larger skin finds `i` from its side).
+    fn wide_candidates(&self, i: usize, items: &mut Vec<u32>) {
+        let x = &self.x_ref;
+        let xi = x[i];
+        let si = self.skin_of(i);
+        let reach = self.size + 2.0 * si;
+        let g = self.cells.grid.as_ref().expect("cells built");
+        let (c0, c1) = g.cell_range(
+            [xi[0] - reach, xi[1] - reach, xi[2] - reach],
+            [xi[0] + reach, xi[1] + reach, xi[2] + reach],
+        );
+        for kk in c0[2]..=c1[2] {
+            for jj in c0[1]..=c1[1] {
+                let row = (kk * g.n[1] + jj) * g.n[0];
+                let (a, b) = (
+                    self.cells.start[row + c0[0]],
+                    self.cells.start[row + c1[0] + 1],
+                );
+                for &j in &self.cells.items[a as usize..b as usize] {
+                    if j as usize == i {
+                        continue;
+                    }
+                    let xj = x[j as usize];
+                    let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+                    let cut = self.size + si + self.skin_of(j as usize);
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut * cut {
+                        items.push(j);
+                    }
+                }
+            }
         }
     }
 }
@@ -384,6 +550,69 @@ mod tests {
         counting_sort(&cell, 4, &mut s, &mut it);
         assert_eq!(s, vec![0, 1, 3, 3, 6]);
         assert_eq!(it, vec![3, 1, 4, 0, 2, 5]);
+    }
+
+    /// Spheres at rest, a few of them thrown through the rest at different speeds, some
+    /// reordered on the way: after every step at which the list is not stale, every pair
+    /// nearer than the contact distance is among the candidates of both spheres, and the
+    /// thrown spheres' own skins keep the list from being rebuilt every step or two.
+    #[test]
+    fn the_verlet_list_holds_every_close_pair_with_fast_spheres() {
+        let size = 0.011;
+        let mut x = vec![];
+        let mut id = vec![];
+        for i in 0..6 {
+            for j in 0..6 {
+                for k in 0..6 {
+                    x.push([i as f64 * 0.01, j as f64 * 0.01, k as f64 * 0.01]);
+                    id.push(id.len() as u64);
+                }
+            }
+        }
+        let n = x.len();
+        // per-step displacements: three thrown spheres, the rest creeping
+        let mut step = vec![[1e-6, -2e-6, 5e-7]; n];
+        step[0] = [1.5e-3, 1.1e-3, 0.9e-3];
+        step[40] = [-4e-4, 2e-4, 7e-4];
+        step[100] = [0.0, 2.5e-3, -1e-4];
+        let mut v = Verlet::default();
+        let mut builds = 0;
+        for t in 0..200 {
+            if t == 90 {
+                // the DEM's sort: a new order
+                x.reverse();
+                id.reverse();
+                step.reverse();
+            }
+            v.since_build += 1;
+            if v.stale(&x, &id, size) {
+                v.rebuild(&x, &id, size);
+                builds += 1;
+            }
+            for i in 0..n {
+                for j in 0..n {
+                    let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
+                    if i != j && (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < size * size {
+                        let list = &v.nbr[v.start[i] as usize..v.start[i + 1] as usize];
+                        assert!(list.contains(&(j as u32)), "t {t}: pair {i}-{j} missing");
+                    }
+                }
+                let list = &v.nbr[v.start[i] as usize..v.start[i + 1] as usize];
+                assert!(
+                    list.windows(2)
+                        .all(|w| id[w[0] as usize] < id[w[1] as usize]),
+                    "t {t}: the list of {i} is not sorted by id without repeats"
+                );
+            }
+            for (p, s) in x.iter_mut().zip(&step) {
+                for k in 0..3 {
+                    p[k] += s[k];
+                }
+            }
+        }
+        // with one common skin the fastest sphere (2.5 mm a step against half a skin of
+        // at most 2.75 mm) would rebuild about every step
+        assert!(builds < 40, "{builds} builds in 200 steps");
     }
 
     #[test]
