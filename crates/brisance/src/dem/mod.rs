@@ -5,8 +5,9 @@
 //! - `contact.rs`: the one contact law, slot by slot (normal, damping, tangential, rolling,
 //!   cohesion), for spheres and walls alike;
 //! - `walls.rs`: planes, boxes and triangle meshes, and their sphere-contact geometry;
-//! - `neighbours.rs`: the cell grid and counting sort of the neighbour search, and the Verlet
-//!   list of sphere pairs (contact distance plus a skin) the contact pass takes them from;
+//! - `cells.rs`: the cell grid and counting sort of the neighbour search;
+//! - `neighbours.rs`: the Verlet list of sphere pairs (contact distance plus the spheres'
+//!   skins) the contact pass takes them from;
 //! - `history.rs`: the tangential springs, per sphere, keyed by the partner's id;
 //! - `step.rs`: the velocity-Verlet step and the contact pass;
 //! - `presets.rs`: dry and saturated sand.
@@ -16,6 +17,7 @@
 //! totals are summed in sphere-id order. Results are therefore bitwise the same for any
 //! thread count and any order of the spheres in memory.
 
+pub mod cells;
 pub mod contact;
 pub mod history;
 pub mod neighbours;

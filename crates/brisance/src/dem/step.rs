@@ -14,9 +14,10 @@
 //! sphere computes all its contacts (sphere pairs from both sides), sorts them by key and
 //! sums them in that order, so that nothing depends on the thread count or sphere order.
 
+use super::cells::Cells;
 use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
 use super::history::{sphere_key, surface_key, surface_of, Block, Entry, History, BLOCK};
-use super::neighbours::{Cells, Verlet};
+use super::neighbours::Verlet;
 use super::walls::{
     filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
 };
