@@ -107,9 +107,9 @@ impl Verlet {
             .is_ok()
     }
 
-    /// Each sphere's skin: half the list's, or, for a sphere that moved more than that in
-    /// `FAST_STEPS` of the steps since the last build (the same spheres in the same order),
-    /// that motion, up to `MAX_OWN_SKIN` contact distances.
+    /// Each sphere's skin: half the list's, or, for a sphere whose mean motion since the last
+    /// build (matched by id if the spheres were reordered) would take it further in
+    /// `FAST_STEPS` steps, that motion, up to `MAX_OWN_SKIN` contact distances.
     fn own_skins(&mut self, x: &[Vec3], id: &[u64]) {
         self.fast.clear();
         if !self.valid || self.since_build == 0 || x.len() != self.x_ref.len() {
