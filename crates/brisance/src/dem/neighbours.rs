@@ -223,11 +223,12 @@ impl Verlet {
             );
             extra.extend(self.nbr[a..b].iter().map(|&j| (j, i)));
         }
-        extra.sort_unstable_by_key(|&(j, i)| (j, id[i as usize]));
+        extra.sort_unstable_by_key(|&(j, _)| j);
         let n = self.start.len() - 1;
         let mut start = Vec::with_capacity(n + 1);
         let mut nbr = Vec::with_capacity(self.nbr.len() + extra.len());
         start.push(0u32);
+        let mut merged: Vec<u32> = vec![];
         let mut e = 0;
         for k in 0..n {
             let own = &self.nbr[self.start[k] as usize..self.start[k + 1] as usize];
@@ -235,22 +236,15 @@ impl Verlet {
             while e < extra.len() && extra[e].0 as usize == k {
                 e += 1;
             }
-            let add = &extra[e0..e];
-            // merge two id-sorted runs
-            let (mut p, mut q) = (0, 0);
-            while p < own.len() || q < add.len() {
-                let take_own = q == add.len()
-                    || (p < own.len() && id[own[p] as usize] <= id[add[q].1 as usize]);
-                let j = if take_own {
-                    p += 1;
-                    own[p - 1]
-                } else {
-                    q += 1;
-                    add[q - 1].1
-                };
-                if nbr.len() as u32 == *start.last().unwrap() || *nbr.last().unwrap() != j {
-                    nbr.push(j);
-                }
+            if e == e0 {
+                nbr.extend_from_slice(own);
+            } else {
+                merged.clear();
+                merged.extend_from_slice(own);
+                merged.extend(extra[e0..e].iter().map(|&(_, i)| i));
+                merged.sort_unstable_by_key(|&j| id[j as usize]);
+                merged.dedup();
+                nbr.extend_from_slice(&merged);
             }
             start.push(nbr.len() as u32);
         }
