@@ -20,6 +20,7 @@
 pub mod cells;
 pub mod contact;
 pub mod history;
+pub mod keywords;
 pub mod neighbours;
 pub mod presets;
 mod step;

@@ -26,7 +26,7 @@ pub struct ElementState {
     pub nodes: [u32; 4],
     /// Reference in-plane coordinates of the nodes (provisional frame, about the centroid).
     pub xref: [[f64; 2]; 4],
-    /// Reference shape-function gradients at the centre, [d/dx, d/dy][node].
+    /// Reference shape-function gradients at the centre, `[d/dx, d/dy][node]`.
     pub bref: [[f64; 4]; 2],
     /// Current thickness.
     pub thickness: f64,
@@ -47,7 +47,7 @@ pub struct ElementState {
 /// Corotational geometry of an element in some configuration.
 #[derive(Clone, Copy, Debug)]
 pub struct Geometry {
-    /// Local basis: e[0], e[1] in the plane, e[2] the normal.
+    /// Local basis: `e[0]`, `e[1]` in the plane, `e[2]` the normal.
     pub e: [Vec3; 3],
     /// Local in-plane nodal coordinates about the centroid.
     pub xl: [[f64; 2]; 4],

@@ -24,7 +24,7 @@ pub enum Material {
         poisson_ratio: f64,
     },
     /// LS-DYNA *MAT_107 form: sigma_y = (A + B eps_p^n)(1 + epsdot_p/epsdot0)^C (1 - T*^m),
-    /// T* = (T - T_room)/(T_melt - T_room) clamped to [0,1]; dT = chi sigma_y deps_p /(rho Cp)
+    /// T* = (T - T_room)/(T_melt - T_room) clamped to `[0, 1]`; dT = chi sigma_y deps_p /(rho Cp)
     /// when `adiabatic`.
     ModifiedJohnsonCook {
         density: f64,

@@ -243,7 +243,7 @@ impl ShellPart {
         }
     }
 
-    /// Symmetry plane x[axis] = coord (nodes within `tol` of it): fixes the translation
+    /// Symmetry plane `x[axis] = coord` (nodes within `tol` of it): fixes the translation
     /// along `axis` and the rotations about the two other axes. Returns the node count.
     pub fn symmetry_plane(&mut self, axis: usize, coord: f64, tol: f64) -> usize {
         let mut d = [false; 6];
