@@ -24,6 +24,13 @@ fn packing(name: &str, spheres: &[([f64; 3], f64)]) -> PathBuf {
     f
 }
 
+/// The folder `packing` made, once the case has read its file.
+fn remove_packing(file: &std::path::Path) {
+    if let Some(dir) = file.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 /// Eight free spheres (R = 5 mm, each of the mass of 100 gas particles, 50 mm apart) in air
 /// at rest in a closed box, no gravity, for 2 ms. The gas rebounds off them elastically, so
 /// kinetic theory gives:
@@ -77,6 +84,7 @@ vtk = false
         file.display()
     );
     let d = run(&text);
+    remove_packing(&file);
     let dem = d.sim.dem.as_ref().unwrap();
     let m = dem.part.mass[0];
     assert!(
@@ -173,6 +181,7 @@ vtk = false
         file.display()
     );
     let d = run(&text);
+    remove_packing(&file);
     let dem = d.sim.dem.as_ref().unwrap();
     let b = &d.sim.shells[0];
     let t = d.sim.t;
