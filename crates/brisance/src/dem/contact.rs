@@ -3,7 +3,7 @@
 //! `keywords.rs` ([`KEYWORDS`](super::keywords::KEYWORDS)).
 //! The same [`evaluate`] serves sphere-sphere, sphere-plane, sphere-box and sphere-triangle
 //! contacts: the geometry routine of the contact (see `walls.rs` and the sphere pair in
-//! `step.rs`) gives the normal, the overlap and the relative velocity at the contact point,
+//! `pass.rs`) gives the normal, the overlap and the relative velocity at the contact point,
 //! and [`Pair`] the effective radius, mass and elastic constants of the two sides, a rigid
 //! or flat side having infinite ones. See docs/dem-model.md for the formulas and sources.
 //!

@@ -4,12 +4,15 @@
 //!
 //! - `contact.rs`: the one contact law, slot by slot (normal, damping, tangential, rolling,
 //!   cohesion), for spheres and walls alike;
+//! - `keywords.rs`: the law read from and written as LS-DYNA's keywords (NORMK, FRICS, ...);
 //! - `walls.rs`: planes, boxes and triangle meshes, and their sphere-contact geometry;
 //! - `cells.rs`: the cell grid and counting sort of the neighbour search;
 //! - `neighbours.rs`: the Verlet list of sphere pairs (contact distance plus the spheres'
 //!   skins) the contact pass takes them from;
 //! - `history.rs`: the tangential springs, per sphere, keyed by the partner's id;
-//! - `step.rs`: the velocity-Verlet step and the contact pass;
+//! - `step.rs`: the velocity-Verlet step;
+//! - `pass.rs`: the contact pass of each step (contacts found, matched to their springs,
+//!   evaluated and booked);
 //! - `presets.rs`: dry and saturated sand.
 //!
 //! Determinism: each sphere computes all its own contacts (a pair is computed from both
@@ -22,6 +25,7 @@ pub mod contact;
 pub mod history;
 pub mod keywords;
 pub mod neighbours;
+mod pass;
 pub mod presets;
 mod step;
 pub mod walls;

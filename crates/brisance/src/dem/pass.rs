@@ -1,0 +1,467 @@
+//! The contact pass: each sphere's contacts found (Verlet-list partners, walls, mesh
+//! triangles), matched by key to the springs of its old history, evaluated with the one law
+//! of `contact.rs` and booked in the energy tally. The pass runs in parallel over chunks of
+//! spheres; a sphere computes all its contacts (sphere pairs from both sides), sorts them by
+//! key and sums them in that order, so that nothing depends on the thread count or sphere
+//! order. `step.rs` calls it at step 3 of the integrator.
+
+use super::cells::Cells;
+use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
+use super::history::{sphere_key, surface_key, surface_of, Block, Entry, BLOCK};
+use super::neighbours::Verlet;
+use super::walls::{
+    filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
+};
+use super::{ContactModel, SphereMaterial, Tally};
+use crate::geometry::{add, cross, dot, scale, sub, Vec3};
+
+/// Spheres per chunk of the contact pass: the history's blocks (results do not depend on
+/// it).
+pub(super) const CHUNK: usize = BLOCK;
+const NO_SLOT: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy)]
+enum Other {
+    Sphere(u32),
+    /// A plane or a box face.
+    Wall(u32),
+    Mesh {
+        wall: u32,
+        tri: u32,
+        weights: [f64; 3],
+    },
+}
+
+/// A contact of one sphere found by the search.
+#[derive(Debug, Clone, Copy)]
+struct Geo {
+    key: u64,
+    other: Other,
+    normal: Vec3,
+    overlap: f64,
+    /// Index of its spring in the sphere's old history (`NO_SLOT`: a new contact).
+    slot: u32,
+}
+
+/// A sphere's force on a triangle, for the nodes' reaction impulses.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Hit {
+    pub(super) wall: u32,
+    pub(super) tri: u32,
+    pub(super) id: u64,
+    pub(super) weights: [f64; 3],
+    pub(super) force: Vec3,
+}
+
+#[derive(Debug, Default, Clone)]
+pub(super) struct ChunkScratch {
+    geo: Vec<Geo>,
+    /// The block's new history, swapped with the old one after the pass.
+    pub(super) next: Block,
+    used: Vec<bool>,
+    tri_hits: Vec<TriangleHit>,
+    keep: Vec<bool>,
+    pub(super) hits: Vec<Hit>,
+}
+
+#[inline]
+fn neg(a: Vec3) -> Vec3 {
+    [-a[0], -a[1], -a[2]]
+}
+
+pub(super) fn wall_body(w: &Wall, mass: f64) -> Body {
+    Body {
+        radius: f64::INFINITY,
+        mass,
+        inertia: f64::INFINITY,
+        youngs_modulus: w.youngs_modulus,
+        poisson_ratio: w.poisson_ratio,
+    }
+}
+
+/// What the contact pass reads.
+pub(super) struct View<'a> {
+    pub(super) id: &'a [u64],
+    pub(super) x: &'a [Vec3],
+    pub(super) v: &'a [Vec3],
+    pub(super) w: &'a [Vec3],
+    pub(super) v_pred: &'a [Vec3],
+    pub(super) w_pred: &'a [Vec3],
+    pub(super) radius: &'a [f64],
+    pub(super) mass: &'a [f64],
+    pub(super) inertia: &'a [f64],
+    pub(super) cells: &'a Cells,
+    /// Whether `cells` lists meshes' triangles (and is built at the current positions).
+    pub(super) meshes: bool,
+    pub(super) walls: &'a [Wall],
+    pub(super) contact: &'a ContactModel,
+    pub(super) material: SphereMaterial,
+    pub(super) grain: Grain,
+    /// Damping ratios of the sphere law and of each wall's.
+    pub(super) zeta: (f64, f64),
+    pub(super) zeta_walls: &'a [(f64, f64)],
+    /// Largest gap a sphere-pair contact acts across.
+    pub(super) reach: f64,
+    pub(super) h: f64,
+}
+
+impl View<'_> {
+    #[inline]
+    fn body(&self, i: usize) -> Body {
+        Body {
+            radius: self.radius[i],
+            mass: self.mass[i],
+            inertia: self.inertia[i],
+            youngs_modulus: self.material.youngs_modulus,
+            poisson_ratio: self.material.poisson_ratio,
+        }
+    }
+}
+
+/// Book one side's energy of a contact over a step, exactly as the integrator moves it:
+/// the trapezoidal work of the force and torque on this side's body (`prev` and `now`,
+/// over its displacement `dx` and rotation `dth`) and on a wall (over the wall's
+/// displacement `dx_wall` at the contact), less this side's `share` of the change of the
+/// stored energy not caused by a stiffness change, is dissipated. The friction, rolling and
+/// cohesion estimates of the law are booked as they are; damping gets the rest.
+#[allow(clippy::too_many_arguments)]
+fn book(
+    t: &mut Tally,
+    share: f64,
+    prev: &Spring,
+    now: &Spring,
+    e: &ContactEnergy,
+    dx: Vec3,
+    dth: Vec3,
+    dx_wall: Option<Vec3>,
+) {
+    let f = add(prev.force, now.force);
+    let w_body = 0.5 * (dot(f, dx) + dot(add(prev.torque, now.torque), dth));
+    let w_wall = dx_wall.map_or(0.0, |d| -0.5 * dot(f, d));
+    let u_old = prev.energy_normal + prev.energy_tangential;
+    let u_new = now.energy_normal + now.energy_tangential;
+    let d = -w_body - w_wall - share * (u_new - u_old - e.stiffness_change);
+    let est = share * (e.friction + e.rolling + e.cohesion);
+    t.friction += share * e.friction;
+    t.rolling += share * e.rolling;
+    t.cohesion += share * e.cohesion;
+    t.damping += d - est;
+    t.stiffness_change += share * e.stiffness_change;
+    t.surface_work += w_wall;
+}
+
+/// Find sphere `i`'s contacts, evaluate them in key order against its old history `old`,
+/// push its new history onto `sc.next` and update its tally; returns its contact force and
+/// torque.
+pub(super) fn sphere_contacts(
+    i: usize,
+    s: &View,
+    verlet: &Verlet,
+    sc: &mut ChunkScratch,
+    old: &[Entry],
+    tally: &mut Tally,
+) -> (Vec3, Vec3) {
+    let (xi, ri) = (s.x[i], s.radius[i]);
+    let bi = s.body(i);
+    sc.geo.clear();
+
+    // spheres among the Verlet-list candidates (in id order, so that the sort below finds
+    // them sorted)
+    let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
+    for &j in &verlet.nbr[a..b] {
+        let j = j as usize;
+        let d = sub(s.x[j], xi);
+        let d2 = dot(d, d);
+        let rr = ri + s.radius[j];
+        let cut = rr + s.reach;
+        if d2 >= cut * cut || d2 == 0.0 {
+            continue;
+        }
+        let dist = d2.sqrt();
+        sc.geo.push(Geo {
+            key: sphere_key(s.id[j]),
+            other: Other::Sphere(j as u32),
+            normal: scale(d, 1.0 / dist),
+            overlap: rr - dist,
+            slot: NO_SLOT,
+        });
+    }
+
+    // planes and box faces
+    for (w, wall) in s.walls.iter().enumerate() {
+        let range = |m: f64| wall.contact.range(&bi, &wall_body(wall, m));
+        match &wall.shape {
+            WallShape::Plane(p) => {
+                if let Some(t) = sphere_plane(xi, ri, range(f64::INFINITY), p) {
+                    sc.geo.push(Geo {
+                        key: surface_key(w as u32, 0),
+                        other: Other::Wall(w as u32),
+                        normal: t.normal,
+                        overlap: t.overlap,
+                        slot: NO_SLOT,
+                    });
+                }
+            }
+            WallShape::Box(b) => {
+                let r = range(f64::INFINITY);
+                for f in (0..6).filter(|&f| b.faces[f]) {
+                    if let Some(t) = sphere_box_face(xi, ri, r, b, f) {
+                        sc.geo.push(Geo {
+                            key: surface_key(w as u32, f as u32),
+                            other: Other::Wall(w as u32),
+                            normal: t.normal,
+                            overlap: t.overlap,
+                            slot: NO_SLOT,
+                        });
+                    }
+                }
+            }
+            WallShape::Mesh(_) => {}
+        }
+    }
+
+    // triangles listed in the sphere's cell, mesh by mesh
+    let tris = if s.meshes {
+        s.cells.triangles(s.cells.cell[i] as usize)
+    } else {
+        &[]
+    };
+    let mut k = 0;
+    while k < tris.len() {
+        let w = tris[k].0;
+        let mut e = k;
+        while e < tris.len() && tris[e].0 == w {
+            e += 1;
+        }
+        let wall = &s.walls[w as usize];
+        let WallShape::Mesh(mesh) = &wall.shape else {
+            unreachable!("triangles are listed for meshes only")
+        };
+        let range = wall.contact.range(&bi, &wall_body(wall, f64::INFINITY));
+        sc.tri_hits.clear();
+        for &(_, t) in &tris[k..e] {
+            if let Some(hit) = sphere_triangle(xi, ri, range, mesh, t) {
+                sc.tri_hits.push(hit);
+            }
+        }
+        filter_mesh_hits(&sc.tri_hits, &mesh.tris, ri, &mut sc.keep);
+        for (hit, &keep) in sc.tri_hits.iter().zip(&sc.keep) {
+            if keep {
+                sc.geo.push(Geo {
+                    key: surface_key(w, hit.triangle),
+                    other: Other::Mesh {
+                        wall: w,
+                        tri: hit.triangle,
+                        weights: hit.weights,
+                    },
+                    normal: hit.touch.normal,
+                    overlap: hit.touch.overlap,
+                    slot: NO_SLOT,
+                });
+            }
+        }
+        k = e;
+    }
+
+    // keys are unique: the order is fixed
+    sc.geo.sort_unstable_by_key(|g| g.key);
+
+    // springs from the old history
+    sc.used.clear();
+    sc.used.resize(old.len(), false);
+    // both sorted by key: a merge
+    let mut k = 0;
+    for g in sc.geo.iter_mut() {
+        while k < old.len() && old[k].key < g.key {
+            k += 1;
+        }
+        if k < old.len() && old[k].key == g.key {
+            g.slot = k as u32;
+            sc.used[k] = true;
+        }
+    }
+    // a triangle contact new to its triangle takes over the spring of a triangle of the same
+    // mesh, sharing a node with it, that the sphere has left (rolling across an edge)
+    for g in sc.geo.iter_mut() {
+        let Other::Mesh { wall, tri, .. } = g.other else {
+            continue;
+        };
+        if g.slot != NO_SLOT {
+            continue;
+        }
+        let WallShape::Mesh(mesh) = &s.walls[wall as usize].shape else {
+            continue;
+        };
+        let nodes = mesh.tris[tri as usize];
+        for (k, e) in old.iter().enumerate() {
+            if sc.used[k] {
+                continue;
+            }
+            if let Some((w2, t2)) = surface_of(e.key) {
+                let shares = w2 == wall
+                    && mesh
+                        .tris
+                        .get(t2 as usize)
+                        .is_some_and(|n2| n2.iter().any(|a| nodes.contains(a)));
+                if shares {
+                    g.slot = k as u32;
+                    sc.used[k] = true;
+                    break;
+                }
+            }
+        }
+    }
+
+    // evaluate and sum in key order
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let (dx, dth) = (scale(vi, h), scale(wi, h));
+    let mut force = [0.0; 3];
+    let mut torque = [0.0; 3];
+    let mut stored = 0.0;
+    for g in &sc.geo {
+        let n = g.normal;
+        // relative velocity at the contact: (v_i - v_o) + (R_i w_i + R_o w_o) x n, both
+        // mid-step and predicted (for a sphere pair exactly the negative of the partner's)
+        let (model, zeta, pair, v_half, v_pred, spin_half, spin, share, surface) = match g.other {
+            Other::Sphere(j) => {
+                let j = j as usize;
+                let rj = s.radius[j];
+                let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
+                let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
+                (
+                    s.contact,
+                    s.zeta,
+                    Pair::spheres(&s.grain, &bi, &s.body(j)),
+                    add(sub(vi, s.v[j]), cross(arm_half, n)),
+                    add(sub(vpi, s.v_pred[j]), cross(arm, n)),
+                    sub(wi, s.w[j]),
+                    sub(wpi, s.w_pred[j]),
+                    0.5,
+                    None,
+                )
+            }
+            Other::Wall(w) => {
+                let wall = &s.walls[w as usize];
+                let vs = match &wall.shape {
+                    WallShape::Plane(p) => p.velocity,
+                    _ => [0.0; 3],
+                };
+                (
+                    &wall.contact,
+                    s.zeta_walls[w as usize],
+                    Pair::new(&bi, &wall_body(wall, f64::INFINITY)),
+                    add(sub(vi, vs), cross(scale(wi, ri), n)),
+                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
+                    wi,
+                    wpi,
+                    1.0,
+                    Some(vs),
+                )
+            }
+            Other::Mesh {
+                wall: w,
+                tri,
+                weights,
+            } => {
+                let wall = &s.walls[w as usize];
+                let WallShape::Mesh(mesh) = &wall.shape else {
+                    unreachable!()
+                };
+                let nodes = mesh.tris[tri as usize];
+                let mut vs = [0.0; 3];
+                let mut inv = 0.0;
+                for (&a, &wk) in nodes.iter().zip(&weights) {
+                    vs = add(vs, scale(mesh.v[a as usize], wk));
+                    inv += wk * wk * mesh.inverse_mass[a as usize];
+                }
+                (
+                    &wall.contact,
+                    s.zeta_walls[w as usize],
+                    Pair::new(&bi, &wall_body(wall, 1.0 / inv)),
+                    add(sub(vi, vs), cross(scale(wi, ri), n)),
+                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
+                    wi,
+                    wpi,
+                    1.0,
+                    Some(vs),
+                )
+            }
+        };
+        let kin = Kinematics {
+            velocity_half: v_half,
+            velocity: v_pred,
+            spin_half,
+            spin,
+        };
+        let prev = if g.slot == NO_SLOT {
+            Spring::default()
+        } else {
+            old[g.slot as usize].spring
+        };
+        let mut spring = prev;
+        let o = evaluate_with(model, zeta, &pair, n, g.overlap, &kin, &mut spring, h);
+        force = add(force, o.force);
+        torque = add(torque, o.torque);
+        if h > 0.0 {
+            let dx_wall = surface.map(|vs| scale(vs, h));
+            book(tally, share, &prev, &spring, &o.energy, dx, dth, dx_wall);
+        }
+        if o.acting {
+            stored += share * o.energy.stored;
+            sc.next.entries.push(Entry { key: g.key, spring });
+        }
+        if let Other::Mesh { wall, tri, weights } = g.other {
+            if o.force != [0.0; 3] {
+                sc.hits.push(Hit {
+                    wall,
+                    tri,
+                    id: s.id[i],
+                    weights,
+                    force: neg(o.force),
+                });
+            }
+        }
+    }
+    // contacts that ended beyond the search (apart by more than the reach): the last half
+    // of their trapezoid, with the wall's motion at the triangle's centroid for a mesh
+    if h > 0.0 {
+        for (e, &used) in old.iter().zip(&sc.used) {
+            if used {
+                continue;
+            }
+            let (share, dx_wall) = match surface_of(e.key) {
+                None => (0.5, None),
+                Some((w, el)) => {
+                    let vs = match &s.walls[w as usize].shape {
+                        WallShape::Plane(p) => p.velocity,
+                        WallShape::Box(_) => [0.0; 3],
+                        WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
+                            let sum = add(
+                                add(m.v[t[0] as usize], m.v[t[1] as usize]),
+                                m.v[t[2] as usize],
+                            );
+                            scale(sum, 1.0 / 3.0)
+                        }),
+                    };
+                    (1.0, Some(scale(vs, h)))
+                }
+            };
+            // the springs' energy is released: the dashpots' share (by the remainder rule)
+            let released = ContactEnergy::default();
+            book(
+                tally,
+                share,
+                &e.spring,
+                &Spring::default(),
+                &released,
+                dx,
+                dth,
+                dx_wall,
+            );
+        }
+    }
+    tally.stored = stored;
+    sc.next.close_sphere();
+    (force, torque)
+}
