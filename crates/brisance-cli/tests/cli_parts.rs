@@ -1,0 +1,369 @@
+//! The command line with plates and sand: determinism across thread counts, checkpoint
+//! and resume (also after SIGTERM), and bad shell and sand input refused.
+
+mod support;
+
+use std::process::Command;
+use support::*;
+
+/// The air-blast example, small: 1,250 explosive and about 10,000 air particles in the
+/// quarter, a 10 x 10 window, 0.3 ms.
+const SMALL_PLATE: [&str; 10] = [
+    "--resolution",
+    "0.1",
+    "--set",
+    "shells.0.plate.elements=[10, 10]",
+    "--set",
+    "run.end_time=0.3e-3",
+    "--set",
+    "run.particle_end_time=0",
+    "--set",
+    "output.vtk=false",
+];
+
+/// Gas and plate together: the same histories bit for bit with one and two threads, and
+/// after a stop and resume.
+#[test]
+fn plate_run_identical_with_any_thread_count_and_after_resume() {
+    let case = root().join("examples/airblast_al6xn_150mm.toml");
+    let (a, b, split) = (tmp("plate1"), tmp("plate2"), tmp("plate-split"));
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_ok(
+            &[
+                &[
+                    "run",
+                    case.to_str().unwrap(),
+                    "--out",
+                    dir.to_str().unwrap(),
+                    "--quiet",
+                    "--threads",
+                    n,
+                ][..],
+                &SMALL_PLATE,
+            ]
+            .concat(),
+        );
+    }
+    run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                split.to_str().unwrap(),
+                "--quiet",
+                "--stop-at",
+                "0.11e-3",
+            ][..],
+            &SMALL_PLATE,
+        ]
+        .concat(),
+    );
+    run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "sensors.csv", "nodes.csv"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f}: 1 and 2 threads differ"
+        );
+        assert_eq!(
+            read(&a.join(f)),
+            read(&split.join(f)),
+            "{f} differs after resume"
+        );
+    }
+    // the plate moved: the comparison is not of empty histories
+    let nodes = String::from_utf8(read(&a.join("nodes.csv"))).unwrap();
+    let last: Vec<f64> = nodes
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(last[4] > 1e-4, "centre deflection {} m", last[4]);
+}
+
+/// A run stopped by SIGTERM (a cluster's time limit) keeps its histories, leaves a summary
+/// and a checkpoint, says how to resume, and the resumed run ends as the straight run does.
+#[test]
+fn terminated_run_flushes_checkpoints_and_resumes() {
+    let case = root().join("examples/free_air_tnt_15kg.toml");
+    let small = [
+        "--resolution",
+        "0.05",
+        "--set",
+        "run.end_time=0.4e-3",
+        "--set",
+        "output.vtk=false",
+    ];
+    let (straight, cut) = (tmp("sigterm-straight"), tmp("sigterm-cut"));
+    run_ok(
+        &[
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--out",
+                straight.to_str().unwrap(),
+                "--quiet",
+            ][..],
+            &small,
+        ]
+        .concat(),
+    );
+    let child = bin()
+        .args(
+            [
+                &[
+                    "run",
+                    case.to_str().unwrap(),
+                    "--out",
+                    cut.to_str().unwrap(),
+                    "--quiet",
+                ][..],
+                &small,
+            ]
+            .concat(),
+        )
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait until the run has written some history rows, then terminate it
+    let energy = cut.join("energy.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&energy).map_or(0, |s| s.lines().count()) < 5 {
+        assert!(t0.elapsed().as_secs() < 120, "the run wrote no history");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("brisance resume"),
+        "{err}"
+    );
+    assert!(cut.join("checkpoint.bin").exists() && cut.join("summary.json").exists());
+    let rows = std::fs::read_to_string(&energy).unwrap().lines().count();
+    let all = std::fs::read_to_string(straight.join("energy.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(rows >= 5 && rows < all, "{rows} of {all} rows kept");
+    run_ok(&["resume", cut.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "sensors.csv", "front.csv"] {
+        assert_eq!(
+            read(&straight.join(f)),
+            read(&cut.join(f)),
+            "{f} differs after resume"
+        );
+    }
+}
+
+/// Bad shell input: a degenerate element in a mesh file, a material value out of range and
+/// a plate outside the domain are refused with the file, line and key, exit code 2, and
+/// nothing runs.
+#[test]
+fn bad_shell_input_is_refused() {
+    let good = std::fs::read_to_string(root().join("examples/airblast_al6xn_150mm.toml")).unwrap();
+    let dir = tmp("bad-shells");
+    std::fs::create_dir_all(&dir).unwrap();
+    // a keyword deck whose second element has two coincident corners
+    std::fs::write(
+        dir.join("plate.k"),
+        "*KEYWORD\n*NODE\n1,0,0,0\n2,0.1,0,0\n3,0.1,0.1,0\n4,0,0.1,0\n5,0.2,0,0\n*PART\nplate\n1,1,1\n*SECTION_SHELL\n1\n0.0034,0.0034,0.0034,0.0034\n*ELEMENT_SHELL\n1,1,1,2,3,4\n2,1,2,5,5,3\n*END\n",
+    )
+    .unwrap();
+    let plate_line = good
+        .lines()
+        .find(|l| l.starts_with("plate = {"))
+        .unwrap()
+        .to_string();
+    let cases = [
+        (
+            "degenerate",
+            good.replace(&plate_line, "mesh = \"plate.k\""),
+            vec!["shells.0.mesh", "plate.k", "element"],
+        ),
+        (
+            "yield",
+            good.replace(
+                "material = { preset = \"AL-6XN\" }",
+                "material = { preset = \"AL-6XN\", yield_stress = \"-410 MPa\" }",
+            ),
+            vec!["shells.0.material.yield_stress", "must be > 0"],
+        ),
+        (
+            "outside",
+            good.replace("position = 0,", "position = 0.2,"),
+            vec!["shells.0.plate", "outside the domain"],
+        ),
+    ];
+    assert_each_refused(&dir, &cases);
+}
+
+/// 64 spheres of 4 mm (pile.csv, written by the test) on a free plate, a small charge above.
+const SAND_CASE: &str = r#"
+[run]
+end_time = "4 ms"
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.1]
+[[charges]]
+explosive = "M46"
+geometry = { shape = "sphere", center = [0, 0, 0.07], radius = "5 mm" }
+n_particles = 2000
+[[shells]]
+name = "plate"
+thickness = "2 mm"
+material = { model = "elastic", density = 7850, youngs_modulus = "210 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0, min = [-0.04, -0.04], max = [0.04, 0.04], elements = [8, 8] }
+[dem]
+preset = "sand_dry"
+packing = "pile.csv"
+soil = { min = [-0.02, -0.02, 0.002], max = [0.02, 0.02, 0.04] }
+radius = "4 mm"
+box_walls = false
+gravity = [0, 0, -981]
+[output]
+history_interval = "0.05 ms"
+vtk = false
+"#;
+
+/// Bad sand input: a packing with a sphere in the charge, a missing packing file, a
+/// negative friction coefficient and spheres larger than the soil box allows are refused
+/// with the file, line and key, exit code 2, and nothing runs.
+#[test]
+fn bad_sand_input_is_refused() {
+    let dir = tmp("bad-sand");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("pile.csv"),
+        "x_m,y_m,z_m,radius_m\n0,0,0.007,0.004\n",
+    )
+    .unwrap();
+    // the second sphere sits in the charge (centre (0, 0, 0.07) m, radius 5 mm)
+    std::fs::write(
+        dir.join("incharge.csv"),
+        "x_m,y_m,z_m,radius_m\n0,0,0.007,0.004\n0.001,0,0.069,0.004\n",
+    )
+    .unwrap();
+    let cases = [
+        (
+            "incharge",
+            SAND_CASE.replace("packing = \"pile.csv\"", "packing = \"incharge.csv\""),
+            vec!["dem.packing", "incharge.csv:3", "lies in charge"],
+        ),
+        (
+            "missing",
+            SAND_CASE.replace("packing = \"pile.csv\"", "packing = \"nothere.csv\""),
+            vec!["dem.packing", "nothere.csv", "not found"],
+        ),
+        (
+            "friction",
+            SAND_CASE.replace(
+                "radius = \"4 mm\"",
+                "radius = \"4 mm\"\ncontact = { frics = -0.1 }",
+            ),
+            vec!["dem.contact.frics", ">= 0", "-0.1"],
+        ),
+        (
+            "big",
+            SAND_CASE.replace("radius = \"4 mm\"", "radius = \"30 mm\""),
+            vec!["dem.radius", "soil box"],
+        ),
+    ];
+    assert_each_refused(&dir, &cases);
+}
+
+/// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
+/// 100 g) and pile on it, blown down by a small charge above them. The histories are the same
+/// bit for bit with one and two threads, and after a stop in mid-contact and a resume (the
+/// contacts' tangential springs travel in the checkpoint).
+#[test]
+fn sand_run_identical_with_any_thread_count_and_after_resume() {
+    let base = tmp("sand-case");
+    std::fs::create_dir_all(&base).unwrap();
+    let r = 4e-3;
+    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
+    for k in 0..64 {
+        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
+        let x = [
+            -0.0123 + 2.05 * r * i as f64,
+            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
+            0.001 + 0.002 + r + 2.05 * r * l as f64,
+        ];
+        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
+    }
+    std::fs::write(base.join("pile.csv"), packing).unwrap();
+    let case = base.join("sand.toml");
+    std::fs::write(&case, SAND_CASE).unwrap();
+    let (a, b, split) = (tmp("sand1"), tmp("sand2"), tmp("sand-split"));
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_ok(&[
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            n,
+        ]);
+    }
+    run_ok(&[
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        split.to_str().unwrap(),
+        "--quiet",
+        "--stop-at",
+        "3.2e-3",
+    ]);
+    run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
+    for f in ["energy.csv", "nodes.csv"] {
+        assert_eq!(
+            read(&a.join(f)),
+            read(&b.join(f)),
+            "{f}: 1 and 2 threads differ"
+        );
+        assert_eq!(
+            read(&a.join(f)),
+            read(&split.join(f)),
+            "{f} differs after resume"
+        );
+    }
+    // the comparison is of a run with contacts: the spheres touch each other and the plate
+    let s: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
+    let contacts = s["dem"]["contacts"].as_u64().unwrap();
+    let on_plate = s["dem"]["wall_contacts"].as_u64().unwrap();
+    let j_dem = s["plate_impulse_dem_Ns"].as_f64().unwrap();
+    let j_gas = s["dem"]["gas_impulse_Ns"][2].as_f64().unwrap();
+    println!("sand: {contacts} sphere contacts, {on_plate} on the plate at the end, plate impulse from the sand {j_dem:.4e} N s, gas impulse on the sand {j_gas:.4e} N s");
+    assert!(
+        contacts > 4 && on_plate > 0 && j_dem > 0.0 && j_gas < 0.0,
+        "{s}"
+    );
+}
+
+/// `brisance repose` refuses options that cannot make a pile or a measurement, before
+/// pouring anything: exit code 2 and a message naming the option.
+#[test]
+fn repose_refuses_bad_options() {
+    for (args, word) in [
+        (&["--spheres", "10"][..], "spheres"),
+        (&["--preset", "clay"][..], "preset"),
+        (&["--friction=-0.5"][..], "friction must be"),
+        (&["--rolling-friction=-1"][..], "rolling friction must be"),
+        (&["--radius", "0"][..], "radius"),
+        (&["--normk", "0"][..], "normk"),
+    ] {
+        let o = bin().arg("repose").args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(word), "{args:?}: {err}");
+    }
+}
