@@ -19,18 +19,7 @@ const SMALL: [&str; 6] = [
 fn results_folder_has_every_output() {
     let out = tmp("outputs");
     let case = root().join("examples/closed_vessel_tnt.toml");
-    let text = run_ok(
-        &[
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ][..],
-            &SMALL,
-        ]
-        .concat(),
-    );
+    let text = run_case(&case, &out, &[&SMALL]);
     assert!(
         text.contains("[run]") && text.contains("particle-steps/s"),
         "start-up listing or timing block missing:\n{text}"
@@ -92,21 +81,7 @@ fn energy_history_identical_with_one_and_two_threads() {
     let case = root().join("examples/closed_vessel_tnt.toml");
     let (a, b) = (tmp("threads1"), tmp("threads2"));
     for (dir, n) in [(&a, "1"), (&b, "2")] {
-        run_ok(
-            &[
-                &[
-                    "run",
-                    case.to_str().unwrap(),
-                    "--out",
-                    dir.to_str().unwrap(),
-                    "--quiet",
-                    "--threads",
-                    n,
-                ][..],
-                &SMALL,
-            ]
-            .concat(),
-        );
+        run_case(&case, dir, &[&["--quiet", "--threads", n], &SMALL]);
     }
     assert_eq!(read(&a.join("energy.csv")), read(&b.join("energy.csv")));
     assert_eq!(read(&a.join("sensors.csv")), read(&b.join("sensors.csv")));
@@ -124,33 +99,8 @@ fn resumed_run_equals_straight_run() {
         "output.vtk=false",
     ];
     let (straight, split) = (tmp("straight"), tmp("split"));
-    run_ok(
-        &[
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--out",
-                straight.to_str().unwrap(),
-                "--quiet",
-            ][..],
-            &small,
-        ]
-        .concat(),
-    );
-    let text = run_ok(
-        &[
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--out",
-                split.to_str().unwrap(),
-                "--stop-at",
-                "0.043e-3",
-            ][..],
-            &small,
-        ]
-        .concat(),
-    );
+    run_case(&case, &straight, &[&["--quiet"], &small]);
+    let text = run_case(&case, &split, &[&["--stop-at", "0.043e-3"], &small]);
     assert!(text.contains("stopped at"), "{text}");
     assert!(!split.join("summary.json").exists());
     run_ok(&[

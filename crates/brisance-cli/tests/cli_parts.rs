@@ -28,36 +28,12 @@ fn plate_run_identical_with_any_thread_count_and_after_resume() {
     let case = root().join("examples/airblast_al6xn_150mm.toml");
     let (a, b, split) = (tmp("plate1"), tmp("plate2"), tmp("plate-split"));
     for (dir, n) in [(&a, "1"), (&b, "2")] {
-        run_ok(
-            &[
-                &[
-                    "run",
-                    case.to_str().unwrap(),
-                    "--out",
-                    dir.to_str().unwrap(),
-                    "--quiet",
-                    "--threads",
-                    n,
-                ][..],
-                &SMALL_PLATE,
-            ]
-            .concat(),
-        );
+        run_case(&case, dir, &[&["--quiet", "--threads", n], &SMALL_PLATE]);
     }
-    run_ok(
-        &[
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--out",
-                split.to_str().unwrap(),
-                "--quiet",
-                "--stop-at",
-                "0.11e-3",
-            ][..],
-            &SMALL_PLATE,
-        ]
-        .concat(),
+    run_case(
+        &case,
+        &split,
+        &[&["--quiet", "--stop-at", "0.11e-3"], &SMALL_PLATE],
     );
     run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
     for f in ["energy.csv", "sensors.csv", "nodes.csv"] {
@@ -98,19 +74,7 @@ fn terminated_run_flushes_checkpoints_and_resumes() {
         "output.vtk=false",
     ];
     let (straight, cut) = (tmp("sigterm-straight"), tmp("sigterm-cut"));
-    run_ok(
-        &[
-            &[
-                "run",
-                case.to_str().unwrap(),
-                "--out",
-                straight.to_str().unwrap(),
-                "--quiet",
-            ][..],
-            &small,
-        ]
-        .concat(),
-    );
+    run_case(&case, &straight, &[&["--quiet"], &small]);
     let child = bin()
         .args(
             [
@@ -304,25 +268,9 @@ fn sand_run_identical_with_any_thread_count_and_after_resume() {
     std::fs::write(&case, SAND_CASE).unwrap();
     let (a, b, split) = (tmp("sand1"), tmp("sand2"), tmp("sand-split"));
     for (dir, n) in [(&a, "1"), (&b, "2")] {
-        run_ok(&[
-            "run",
-            case.to_str().unwrap(),
-            "--out",
-            dir.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            n,
-        ]);
+        run_case(&case, dir, &[&["--quiet", "--threads", n]]);
     }
-    run_ok(&[
-        "run",
-        case.to_str().unwrap(),
-        "--out",
-        split.to_str().unwrap(),
-        "--quiet",
-        "--stop-at",
-        "3.2e-3",
-    ]);
+    run_case(&case, &split, &[&["--quiet", "--stop-at", "3.2e-3"]]);
     run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
     for f in ["energy.csv", "nodes.csv"] {
         assert_eq!(

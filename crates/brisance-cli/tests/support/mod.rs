@@ -52,6 +52,21 @@ pub fn run_ok(args: &[&str]) -> String {
     text
 }
 
+/// `brisance run CASE --out OUT` with the option lists appended, which must succeed; its
+/// output.
+pub fn run_case(case: &Path, out: &Path, options: &[&[&str]]) -> String {
+    let mut args = vec![
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for o in options {
+        args.extend_from_slice(o);
+    }
+    run_ok(&args)
+}
+
 pub fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
