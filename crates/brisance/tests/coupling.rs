@@ -489,3 +489,81 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
     assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
     println!("sphere hit: impulse {j:?}, particle {v0:?} -> {v:?}");
 }
+
+/// A particle rattling in the closing gap between a reflecting face and a sphere that moves
+/// towards it hits the sphere several times in one step. Each hit meets the sphere as the
+/// particle's earlier hits left it (one binary collision after the other), so the
+/// particle's loss of kinetic energy is exactly what the sphere gains when kicked by the
+/// summed impulse, `J . u + |J|^2 / 2M`. Against the same velocity every time the hits
+/// would make the cross terms `j_a . j_b / M` from nothing.
+#[test]
+fn a_particle_rattling_against_one_sphere_makes_no_energy() {
+    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
+    let dt = 1e-3;
+    let big_m = 0.1;
+    let u = [-20.0, 0.0, 0.0];
+    let spheres = SphereSet {
+        x0: vec![[0.1, 0.5, 0.5]],
+        vel: vec![u],
+        v_end: vec![u],
+        radius: vec![0.05],
+        inv_mass: vec![1.0 / big_m],
+    };
+    let mut lists = CellLists::default();
+    lists.build(
+        &grid,
+        std::iter::once(spheres.swept_box(0, dt)),
+        &|_, _, _| true,
+    );
+    let faces = [brisance::case::FaceCondition::Reflect; 6];
+    let none = CellLists::default();
+    let surfaces = Surfaces {
+        grid: &grid,
+        lo: [0.0; 3],
+        hi: [1.0; 3],
+        faces: &faces,
+        walls: &[],
+        wall_lists: &none,
+        parts: &[],
+        facet_lists: &none,
+        facet_ids: &[],
+        facet_boxes: &[],
+        spheres: &spheres,
+        sphere_lists: &lists,
+        dt,
+        sensors: &[],
+    };
+    let m = 5.0e-4;
+    let mut x = [0.02, 0.5, 0.5];
+    let v0 = [-300.0, 0.0, 0.0];
+    let mut v = v0;
+    let mut tally = DriftTally::default();
+    let mut scratch = vec![];
+    assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
+    let hits = &tally.sphere_hits;
+    assert!(hits.len() >= 3, "rattles: {} hits", hits.len());
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let j = hits.iter().fold([0.0; 3], |a, h| {
+        [
+            a[0] + h.impulse[0],
+            a[1] + h.impulse[1],
+            a[2] + h.impulse[2],
+        ]
+    });
+    let gain = dot(u, j) + dot(j, j) / (2.0 * big_m);
+    let e = |v: [f64; 3]| 0.5 * m * dot(v, v);
+    let lost = e(v0) - e(v);
+    let cross: f64 = (0..hits.len())
+        .flat_map(|a| (a + 1..hits.len()).map(move |b| (a, b)))
+        .map(|(a, b)| dot(hits[a].impulse, hits[b].impulse) / big_m)
+        .sum();
+    assert!(
+        cross > 1e-3 * lost,
+        "the cross terms matter: {cross} of {lost}"
+    );
+    assert!(
+        (lost - gain).abs() <= 1e-12 * e(v0),
+        "energy lost {lost} against gained {gain}"
+    );
+    assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
+}

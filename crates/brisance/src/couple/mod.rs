@@ -321,6 +321,7 @@ impl Surfaces<'_> {
     ) -> bool {
         let lo = self.lo;
         let hi = self.hi;
+        let path_start = tally.sphere_hits.len();
         for _ in 0..32 {
             let d = [v[0] * tau, v[1] * tau, v[2] * tau];
             let mut best_s = f64::INFINITY;
@@ -412,7 +413,7 @@ impl Surfaces<'_> {
                     self.facet_rebound(x, v, m, f, &h, tally);
                 }
                 Target::Sphere(i, n) => {
-                    self.sphere_rebound(x, v, m, i, n, tally);
+                    self.sphere_rebound(x, v, m, i, n, path_start, tally);
                 }
             }
             if tau <= 0.0 {
@@ -525,9 +526,14 @@ impl Surfaces<'_> {
 
 impl Surfaces<'_> {
     /// Elastic rebound off a moving sphere, through its centre: with `w` the normal
-    /// approach speed relative to the sphere's end-of-step velocity and M its mass, the particle leaves with
-    /// `v' = v - 2 M/(m + M) w n` and the sphere receives `I = m (v - v')`. Momentum and
-    /// kinetic energy of the pair are conserved exactly; the sphere's spin is untouched.
+    /// approach speed relative to the sphere's velocity `u` and M its mass, the particle
+    /// leaves with `v' = v - 2 M/(m + M) w n` and the sphere receives `I = m (v - v')`.
+    /// Momentum and kinetic energy of the pair are conserved exactly; the sphere's spin is
+    /// untouched. `u` is the end-of-step velocity plus what this particle's earlier hits on
+    /// the same sphere in this step gave it (from `path_start` in the tally): a particle
+    /// rattling in a closing pore meets the sphere as its own hits left it, one binary
+    /// collision after the other, and its hits make no energy among themselves.
+    #[allow(clippy::too_many_arguments)]
     fn sphere_rebound(
         &self,
         x: &mut Vec3,
@@ -535,14 +541,22 @@ impl Surfaces<'_> {
         m: f64,
         i: usize,
         n: Vec3,
+        path_start: usize,
         tally: &mut DriftTally,
     ) {
         *x = add(*x, scale(n, FACET_STANDOFF));
-        let w = dot(crate::geometry::sub(*v, self.spheres.v_end[i]), n);
+        let inv_big_m = self.spheres.inv_mass[i];
+        let mut u = self.spheres.v_end[i];
+        for h in &tally.sphere_hits[path_start..] {
+            if h.sphere == i as u32 {
+                u = add(u, scale(h.impulse, inv_big_m));
+            }
+        }
+        let w = dot(crate::geometry::sub(*v, u), n);
         if w >= 0.0 {
             return;
         }
-        let factor = 2.0 / (1.0 + m * self.spheres.inv_mass[i]);
+        let factor = 2.0 / (1.0 + m * inv_big_m);
         let v_pre = *v;
         let e0 = 0.5 * m * dot(*v, *v);
         *v = add(*v, scale(n, -factor * w));
@@ -552,6 +566,7 @@ impl Surfaces<'_> {
             sphere: i as u32,
             particle: u32::MAX,
             last: false,
+            left: false,
             mass: m,
             normal: n,
             v_pre,

@@ -72,11 +72,13 @@ impl SphereSet {
 pub struct SphereHit {
     /// Index in the sphere set.
     pub sphere: u32,
-    /// Index of the gas particle; valid where `last`.
+    /// Index of the gas particle.
     pub particle: u32,
     /// Whether the rebound left the particle with its final velocity of the step (no other
     /// surface changed it afterwards, it did not leave the domain).
     pub last: bool,
+    /// Whether the particle left the domain later in the step.
+    pub left: bool,
     /// Mass of the gas particle, kg.
     pub mass: f64,
     /// Outward unit normal of the sphere at the hit.
@@ -98,10 +100,10 @@ pub struct SphereHit {
 /// 0.2 ms of the coarse buried case, docs/soil-coupling.md). In the replay the hits that left their particle with its final
 /// velocity are redone in hit order against `v_end` plus what the earlier hits gave; their
 /// particles' velocities and impulses are replaced. The other hits (the particle hit
-/// something else afterwards or left the domain) keep theirs and are counted first: the
-/// balance is then exact but for the cross terms among those (in the buried case 7% of the
-/// hits on spheres hit several times, and 0.08% of the charge's energy by 0.2 ms). Returns the
-/// change of the energy the gas gives the spheres, J.
+/// something else afterwards or left the domain) keep theirs and are counted first; the
+/// cross terms among those (in the buried case 7% of the hits on spheres hit several times)
+/// are then taken from the gas by [`balance_cross_terms`]. Returns the change of the energy
+/// the gas gives the spheres, J.
 pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) -> f64 {
     // (sphere, hit) sorted by sphere; stable, so each sphere's hits stay in hit order
     // (deterministic: the particle order)
@@ -110,6 +112,8 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
         .collect();
     order.sort_by_key(|&(s, _)| s);
     let mut de = 0.0;
+    let mut scratch = vec![];
+    let scratch = &mut scratch;
     for group in order.chunk_by(|a, b| a.0 == b.0) {
         if group.len() < 2 {
             continue;
@@ -148,8 +152,93 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
             h.impulse = impulse;
             u = add(u, scale(impulse, inv_big_m));
         }
+        de += balance_cross_terms(group, hits, inv_big_m, vel, scratch);
     }
     de
+}
+
+/// Take from the gas what the cross terms of a sphere's hits that could not be replayed
+/// would make from nothing, by cooling the particles that hit the sphere in the step in
+/// their own centre-of-mass frame: their momentum, and so the exchange's, stays what it was.
+///
+/// One particle's hits on a sphere already follow one another (`Surfaces::sphere_rebound`),
+/// so its not-replayed hits act as one of impulse `J_p` and cost the gas `J_p.v_end +
+/// |J_p|^2 / 2M`. Kicked by their sum the sphere gains the cross terms `J_p.J_q / M` of
+/// different particles more. In a sequence of binary collisions the later particles would
+/// have rebounded from a sphere already receding a little faster and lost that energy; the
+/// cooling puts it on the particles of the same sphere and step, spread over their relative
+/// motion (docs/soil-coupling.md section 4). Left undone where fewer than two of them are
+/// still in the domain or the excess is more than half their energy of relative motion.
+/// Returns the gas's loss, J.
+fn balance_cross_terms(
+    group: &[(u32, u32)],
+    hits: &[SphereHit],
+    inv_big_m: f64,
+    vel: &mut [Vec3],
+    scratch: &mut Vec<(u32, Vec3, f64)>,
+) -> f64 {
+    // the not-replayed impulses summed per particle, in particle order
+    scratch.clear();
+    scratch.extend(
+        group
+            .iter()
+            .map(|&(_, k)| &hits[k as usize])
+            .filter(|h| !h.last)
+            .map(|h| (h.particle, h.impulse, h.mass)),
+    );
+    if scratch.len() < 2 {
+        return 0.0;
+    }
+    scratch.sort_by_key(|&(p, _, _)| p);
+    let mut sum = [0.0; 3];
+    let mut squares = 0.0;
+    for run in scratch.chunk_by(|a, b| a.0 == b.0) {
+        let j = run.iter().fold([0.0; 3], |a, &(_, j, _)| add(a, j));
+        sum = add(sum, j);
+        squares += dot(j, j);
+    }
+    let excess = 0.5 * inv_big_m * (dot(sum, sum) - squares);
+    if excess == 0.0 {
+        return 0.0;
+    }
+    // the distinct particles of the sphere's hits still in the domain, in particle order
+    scratch.clear();
+    scratch.extend(
+        group
+            .iter()
+            .map(|&(_, k)| &hits[k as usize])
+            .filter(|h| !h.left)
+            .map(|h| (h.particle, [0.0; 3], h.mass)),
+    );
+    scratch.sort_by_key(|&(p, _, _)| p);
+    scratch.dedup_by_key(|&mut (p, _, _)| p);
+    if scratch.len() < 2 {
+        return 0.0;
+    }
+    let (mut total_m, mut momentum) = (0.0, [0.0; 3]);
+    for &(p, _, m) in scratch.iter() {
+        total_m += m;
+        momentum = add(momentum, scale(vel[p as usize], m));
+    }
+    let centre = scale(momentum, 1.0 / total_m);
+    let mut relative = 0.0;
+    for &(p, _, m) in scratch.iter() {
+        let c = sub(vel[p as usize], centre);
+        relative += 0.5 * m * dot(c, c);
+    }
+    // the cross terms are of order m/M of the particles' energy
+    if excess > 0.5 * relative {
+        return 0.0;
+    }
+    let f = (1.0 - excess / relative).sqrt();
+    let mut lost = 0.0;
+    for &(p, _, m) in scratch.iter() {
+        let v = &mut vel[p as usize];
+        let after = add(centre, scale(sub(*v, centre), f));
+        lost += 0.5 * m * (dot(*v, *v) - dot(after, after));
+        *v = after;
+    }
+    lost
 }
 
 /// First contact of the path `x + s d`, `s` in `[0, 1]`, with the sphere of radius `r`
@@ -224,6 +313,7 @@ mod tests {
                 sphere: 0,
                 particle: k as u32,
                 last: true,
+                left: false,
                 mass: m,
                 normal: *n,
                 v_pre: v,
@@ -257,6 +347,92 @@ mod tests {
             for (a, b) in dp.iter().zip(&h.impulse) {
                 assert!((a - b).abs() < 1e-15, "momentum of hit {k}");
             }
+        }
+    }
+
+    /// Four hits on one sphere, two of them not replayable (their particles went on to hit
+    /// something else): after the replay and the cooling the gas loses exactly what the
+    /// sphere gains, and the gas's momentum changes by minus the summed impulse.
+    #[test]
+    fn cross_terms_of_hits_not_replayed_are_taken_from_the_gas() {
+        let big_m = 1.0e-3;
+        let u = [3.0, -1.0, 0.5];
+        let set = SphereSet {
+            x0: vec![[0.0; 3]],
+            vel: vec![u],
+            v_end: vec![u],
+            radius: vec![0.01],
+            inv_mass: vec![1.0 / big_m],
+        };
+        let masses = [2.0e-5, 3.0e-5, 2.0e-5, 1.0e-5];
+        let normals = [
+            [-1.0, 0.0, 0.0],
+            [-0.6, 0.8, 0.0],
+            [-0.6, 0.0, -0.8],
+            [-0.8, 0.0, -0.6],
+        ];
+        let v_pre = [
+            [900.0, 10.0, 0.0],
+            [700.0, -650.0, 5.0],
+            [-20.0, 400.0, 550.0],
+            [300.0, 50.0, 800.0],
+        ];
+        let last = [false, true, false, true];
+        let mut hits = vec![];
+        let mut vel = vec![];
+        for k in 0..4 {
+            let (m, n, v) = (masses[k], normals[k], v_pre[k]);
+            let w = dot(sub(v, u), n);
+            assert!(w < 0.0, "particle {k} approaches");
+            let factor = 2.0 / (1.0 + m / big_m);
+            let v_post = add(v, scale(n, -factor * w));
+            vel.push(v_post);
+            hits.push(SphereHit {
+                sphere: 0,
+                particle: k as u32,
+                last: last[k],
+                left: false,
+                mass: m,
+                normal: n,
+                v_pre: v,
+                v_post,
+                impulse: scale(n, m * factor * w),
+            });
+        }
+        let energy = |vel: &[Vec3]| -> f64 {
+            vel.iter()
+                .zip(masses)
+                .map(|(v, m)| 0.5 * m * dot(*v, *v))
+                .sum()
+        };
+        let momentum = |vel: &[Vec3]| -> Vec3 {
+            vel.iter()
+                .zip(masses)
+                .fold([0.0; 3], |a, (v, m)| add(a, scale(*v, m)))
+        };
+        let e_pre = energy(&v_pre);
+        let e_post = energy(&vel);
+        let de = replay_hits(&mut hits, &set, &mut vel);
+        let j = hits.iter().fold([0.0; 3], |a, h| add(a, h.impulse));
+        let gain = dot(j, u) + 0.5 * dot(j, j) / big_m;
+        let lost = e_pre - energy(&vel);
+        assert!(
+            (lost - gain).abs() < 1e-12 * e_pre,
+            "gas lost {lost}, sphere gains {gain}"
+        );
+        assert!((e_post - energy(&vel) - de).abs() < 1e-12 * e_pre);
+        // the cross term of the two not replayed is what the cooling took
+        let (a, b) = (hits[0].impulse, hits[2].impulse);
+        assert!(
+            dot(a, b) / big_m > 1e-3 * e_pre,
+            "a cross term that matters"
+        );
+        let dp = sub(momentum(&v_pre), momentum(&vel));
+        for c in 0..3 {
+            assert!(
+                (dp[c] - j[c]).abs() < 1e-14,
+                "momentum {dp:?} against {j:?}"
+            );
         }
     }
 

@@ -197,14 +197,16 @@ impl GasPart {
                         &mut t,
                         &mut scratch,
                     );
-                    // a sphere hit that left the particle with its final velocity can be
-                    // replayed against the sphere's motion (couple::spheres::replay_hits)
-                    if moved && t.sphere_hits.len() > hits_before {
-                        let h = t.sphere_hits.last_mut().expect("a hit");
-                        if h.v_post == vel[i] {
-                            h.particle = gi as u32;
-                            h.last = true;
-                        }
+                    // the hits name their particle; one that left it in the domain with its
+                    // final velocity can be replayed against the sphere's motion
+                    // (couple::spheres::replay_hits)
+                    let hits = &mut t.sphere_hits[hits_before..];
+                    for h in hits.iter_mut() {
+                        h.particle = gi as u32;
+                        h.left = !moved;
+                    }
+                    if let Some(h) = hits.last_mut() {
+                        h.last = moved && h.v_post == vel[i];
                     }
                     if !moved {
                         let v = vel[i];
