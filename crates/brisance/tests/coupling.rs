@@ -542,6 +542,7 @@ fn a_particle_rattling_against_one_sphere_makes_no_energy() {
     assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
     let hits = &tally.sphere_hits;
     assert!(hits.len() >= 3, "rattles: {} hits", hits.len());
+    println!("{} hits on the sphere", hits.len());
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let j = hits.iter().fold([0.0; 3], |a, h| {
         [

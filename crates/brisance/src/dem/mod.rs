@@ -132,6 +132,9 @@ pub struct DemEnergies {
     pub surface_work: f64,
     /// Work of the external impulses on the spheres.
     pub external_work: f64,
+    /// What the pending impulses will add when the next advance gives them as kicks,
+    /// `sum J.v + |J|^2 / 2M`: given by the gas, not yet the part's (not in `balance`).
+    pub pending_kick: f64,
     /// What the velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of
     /// the forces: `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres (`F`, `T` the total
     /// force, gravity included, and torque of the last half-kick, `h` the last step), less
@@ -487,6 +490,10 @@ impl DemPart {
             e.stiffness_change += t.stiffness_change;
             e.surface_work += t.surface_work;
             e.external_work += t.external_work;
+            let j = self.impulse[i];
+            if j != [0.0; 3] {
+                e.pending_kick += dot(j, v) + 0.5 * dot(j, j) / self.mass[i];
+            }
         }
         e
     }

@@ -536,8 +536,10 @@ impl Sim {
         if let Some(d) = &self.dem {
             let e = d.part.energies();
             v.push(term("to_spheres_J", g.work_on_spheres, Role::Detail));
-            // the same exchange as the spheres book it: the difference is the coupling error
+            // the same exchange as the spheres book it, with the gas's impulses of the last
+            // step still to be given as kicks: the difference is the coupling error
             v.push(term("dem_external_work_J", e.external_work, Role::Detail));
+            v.push(term("dem_pending_kick_J", e.pending_kick, Role::Stored));
             v.push(term("dem_translational_J", e.translational, Role::Stored));
             v.push(term("dem_rotational_J", e.rotational, Role::Stored));
             v.push(term("dem_spring_J", e.spring, Role::Stored));
