@@ -112,8 +112,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
         .collect();
     order.sort_by_key(|&(s, _)| s);
     let mut de = 0.0;
-    let mut scratch = vec![];
-    let scratch = &mut scratch;
+    let mut scratch = CrossScratch::default();
     for group in order.chunk_by(|a, b| a.0 == b.0) {
         if group.len() < 2 {
             continue;
@@ -152,7 +151,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
             h.impulse = impulse;
             u = add(u, scale(impulse, inv_big_m));
         }
-        de += balance_cross_terms(group, hits, inv_big_m, vel, scratch);
+        de += balance_cross_terms(group, hits, inv_big_m, vel, &mut scratch);
     }
     de
 }
@@ -175,25 +174,26 @@ fn balance_cross_terms(
     hits: &[SphereHit],
     inv_big_m: f64,
     vel: &mut [Vec3],
-    scratch: &mut Vec<(u32, Vec3, f64)>,
+    scratch: &mut CrossScratch,
 ) -> f64 {
-    // the not-replayed impulses summed per particle, in particle order
-    scratch.clear();
-    scratch.extend(
+    // the not-replayed impulses, summed per particle in particle order
+    let impulses = &mut scratch.impulses;
+    impulses.clear();
+    impulses.extend(
         group
             .iter()
             .map(|&(_, k)| &hits[k as usize])
             .filter(|h| !h.last)
-            .map(|h| (h.particle, h.impulse, h.mass)),
+            .map(|h| (h.particle, h.impulse)),
     );
-    if scratch.len() < 2 {
+    if impulses.len() < 2 {
         return 0.0;
     }
-    scratch.sort_by_key(|&(p, _, _)| p);
+    impulses.sort_by_key(|&(p, _)| p);
     let mut sum = [0.0; 3];
     let mut squares = 0.0;
-    for run in scratch.chunk_by(|a, b| a.0 == b.0) {
-        let j = run.iter().fold([0.0; 3], |a, &(_, j, _)| add(a, j));
+    for run in impulses.chunk_by(|a, b| a.0 == b.0) {
+        let j = run.iter().fold([0.0; 3], |a, &(_, j)| add(a, j));
         sum = add(sum, j);
         squares += dot(j, j);
     }
@@ -201,28 +201,29 @@ fn balance_cross_terms(
     if excess == 0.0 {
         return 0.0;
     }
-    // the distinct particles of the sphere's hits still in the domain, in particle order
-    scratch.clear();
-    scratch.extend(
+    // the distinct particles of the sphere's hits still in the domain, with their masses
+    let particles = &mut scratch.particles;
+    particles.clear();
+    particles.extend(
         group
             .iter()
             .map(|&(_, k)| &hits[k as usize])
             .filter(|h| !h.left)
-            .map(|h| (h.particle, [0.0; 3], h.mass)),
+            .map(|h| (h.particle, h.mass)),
     );
-    scratch.sort_by_key(|&(p, _, _)| p);
-    scratch.dedup_by_key(|&mut (p, _, _)| p);
-    if scratch.len() < 2 {
+    particles.sort_by_key(|&(p, _)| p);
+    particles.dedup_by_key(|&mut (p, _)| p);
+    if particles.len() < 2 {
         return 0.0;
     }
     let (mut total_m, mut momentum) = (0.0, [0.0; 3]);
-    for &(p, _, m) in scratch.iter() {
+    for &(p, m) in particles.iter() {
         total_m += m;
         momentum = add(momentum, scale(vel[p as usize], m));
     }
     let centre = scale(momentum, 1.0 / total_m);
     let mut relative = 0.0;
-    for &(p, _, m) in scratch.iter() {
+    for &(p, m) in particles.iter() {
         let c = sub(vel[p as usize], centre);
         relative += 0.5 * m * dot(c, c);
     }
@@ -232,13 +233,22 @@ fn balance_cross_terms(
     }
     let f = (1.0 - excess / relative).sqrt();
     let mut lost = 0.0;
-    for &(p, _, m) in scratch.iter() {
+    for &(p, m) in particles.iter() {
         let v = &mut vel[p as usize];
         let after = add(centre, scale(sub(*v, centre), f));
         lost += 0.5 * m * (dot(*v, *v) - dot(after, after));
         *v = after;
     }
     lost
+}
+
+/// Scratch of [`balance_cross_terms`].
+#[derive(Default)]
+struct CrossScratch {
+    /// (particle, impulse) of the hits not replayed.
+    impulses: Vec<(u32, Vec3)>,
+    /// (particle, mass) of the particles still in the domain.
+    particles: Vec<(u32, f64)>,
 }
 
 /// First contact of the path `x + s d`, `s` in `[0, 1]`, with the sphere of radius `r`
