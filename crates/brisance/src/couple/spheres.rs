@@ -112,11 +112,8 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
         .collect();
     order.sort_by_key(|&(s, _)| s);
     let mut de = 0.0;
-    let mut scratch = CrossScratch::default();
-    for group in order.chunk_by(|a, b| a.0 == b.0) {
-        if group.len() < 2 {
-            continue;
-        }
+    let several = || order.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1);
+    for group in several() {
         let s = group[0].0 as usize;
         let inv_big_m = set.inv_mass[s];
         let mut u = set.v_end[s];
@@ -151,6 +148,12 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
             h.impulse = impulse;
             u = add(u, scale(impulse, inv_big_m));
         }
+    }
+    // after every replay, which sets its particle's final velocity: the cooling acts on the
+    // velocities the particles leave the step with
+    let mut scratch = CrossScratch::default();
+    for group in several() {
+        let inv_big_m = set.inv_mass[group[0].0 as usize];
         de += balance_cross_terms(group, hits, inv_big_m, vel, &mut scratch);
     }
     de
