@@ -245,12 +245,16 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
     except OSError:
         commit = "?"
     r0 = rows[0]
+    # each depth has its own packing: a range where their sphere counts differ
+    counts = sorted({r["spheres"] for r in rows})
+    spheres = (f"{counts[0]:,}" if len(counts) == 1
+               else f"{counts[0]:,} to {counts[-1]:,}")
     band = {"max_mm": 10, "res_mm": 20, "impulse_Ns": 20}
     lines = [
         "# Buried charge under a Weldox 700E plate (Teng 2016, Table 6)",
         "",
         f"brisance {s['brisance_version']} (commit {commit}), `python -m brisance.report buried`:"
-        f" {r0['explosive_particles']:,} explosive particles and {r0['spheres']:,} sand spheres"
+        f" {r0['explosive_particles']:,} explosive particles and {spheres} sand spheres"
         f" in the whole model (a quarter is run). One"
         " model for all four cases: only the depth (and its packing) or the sand changes."
         " Case and parameters: docs/validation/buried-charge.md.",
