@@ -420,7 +420,6 @@ fn spatial_smoothing_cuts_the_nodal_shot_noise_as_the_kernel_predicts() {
 /// to round-off), and the kinetic energy of the pair is conserved to round-off.
 #[test]
 fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
-    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
     let dt = 1e-3;
     let big_m = 2.0e-3;
     let spheres = SphereSet {
@@ -432,37 +431,11 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
         radius: vec![0.05],
         inv_mass: vec![1.0 / big_m],
     };
-    let mut lists = CellLists::default();
-    lists.build(
-        &grid,
-        std::iter::once(spheres.swept_box(0, dt)),
-        &|_, _, _| true,
-    );
-    let faces = [brisance::case::FaceCondition::Reflect; 6];
-    let none = CellLists::default();
-    let surfaces = Surfaces {
-        grid: &grid,
-        lo: [0.0; 3],
-        hi: [1.0; 3],
-        faces: &faces,
-        walls: &[],
-        wall_lists: &none,
-        parts: &[],
-        facet_lists: &none,
-        facet_ids: &[],
-        facet_boxes: &[],
-        spheres: &spheres,
-        sphere_lists: &lists,
-        dt,
-        sensors: &[],
-    };
     let m = 5.0e-4;
     let mut x = [0.2, 0.52, 0.49];
     let v0 = [300.0, 0.0, 10.0];
     let mut v = v0;
-    let mut tally = DriftTally::default();
-    let mut scratch = vec![];
-    assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
+    let tally = move_among_spheres(&spheres, dt, &mut x, &mut v, m);
     assert_eq!(tally.sphere_hits.len(), 1, "one hit");
     let (i, j) = (tally.sphere_hits[0].sphere, tally.sphere_hits[0].impulse);
     assert_eq!(i, 0);
@@ -498,7 +471,6 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
 /// would make the cross terms `j_a . j_b / M` from nothing.
 #[test]
 fn a_particle_rattling_against_one_sphere_makes_no_energy() {
-    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
     let dt = 1e-3;
     let big_m = 0.1;
     let u = [-20.0, 0.0, 0.0];
@@ -509,37 +481,11 @@ fn a_particle_rattling_against_one_sphere_makes_no_energy() {
         radius: vec![0.05],
         inv_mass: vec![1.0 / big_m],
     };
-    let mut lists = CellLists::default();
-    lists.build(
-        &grid,
-        std::iter::once(spheres.swept_box(0, dt)),
-        &|_, _, _| true,
-    );
-    let faces = [brisance::case::FaceCondition::Reflect; 6];
-    let none = CellLists::default();
-    let surfaces = Surfaces {
-        grid: &grid,
-        lo: [0.0; 3],
-        hi: [1.0; 3],
-        faces: &faces,
-        walls: &[],
-        wall_lists: &none,
-        parts: &[],
-        facet_lists: &none,
-        facet_ids: &[],
-        facet_boxes: &[],
-        spheres: &spheres,
-        sphere_lists: &lists,
-        dt,
-        sensors: &[],
-    };
     let m = 5.0e-4;
     let mut x = [0.02, 0.5, 0.5];
     let v0 = [-300.0, 0.0, 0.0];
     let mut v = v0;
-    let mut tally = DriftTally::default();
-    let mut scratch = vec![];
-    assert!(surfaces.move_particle(&mut x, &mut v, dt, dt, m, &mut tally, &mut scratch));
+    let tally = move_among_spheres(&spheres, dt, &mut x, &mut v, m);
     let hits = &tally.sphere_hits;
     assert!(hits.len() >= 3, "rattles: {} hits", hits.len());
     println!("{} hits on the sphere", hits.len());
@@ -567,4 +513,44 @@ fn a_particle_rattling_against_one_sphere_makes_no_energy() {
         "energy lost {lost} against gained {gain}"
     );
     assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
+}
+
+/// Move one particle of mass `m` for a step `dt` in the unit box with reflecting faces,
+/// among `spheres` (each listed with its swept box); returns the drift's tally.
+fn move_among_spheres(
+    spheres: &SphereSet,
+    dt: f64,
+    x: &mut [f64; 3],
+    v: &mut [f64; 3],
+    m: f64,
+) -> DriftTally {
+    let grid = Grid::new([0.0; 3], [1.0; 3], 0.25);
+    let mut lists = CellLists::default();
+    lists.build(
+        &grid,
+        (0..spheres.len()).map(|i| spheres.swept_box(i, dt)),
+        &|_, _, _| true,
+    );
+    let faces = [brisance::case::FaceCondition::Reflect; 6];
+    let none = CellLists::default();
+    let surfaces = Surfaces {
+        grid: &grid,
+        lo: [0.0; 3],
+        hi: [1.0; 3],
+        faces: &faces,
+        walls: &[],
+        wall_lists: &none,
+        parts: &[],
+        facet_lists: &none,
+        facet_ids: &[],
+        facet_boxes: &[],
+        spheres,
+        sphere_lists: &lists,
+        dt,
+        sensors: &[],
+    };
+    let mut tally = DriftTally::default();
+    let mut scratch = vec![];
+    assert!(surfaces.move_particle(x, v, dt, dt, m, &mut tally, &mut scratch));
+    tally
 }

@@ -292,6 +292,35 @@ pub fn swept_sphere_hit(c: Vec3, b: Vec3, r: f64, x: Vec3, d: Vec3) -> Option<(f
 mod tests {
     use super::*;
 
+    fn one_sphere(u: Vec3, big_m: f64) -> SphereSet {
+        SphereSet {
+            x0: vec![[0.0; 3]],
+            vel: vec![u],
+            v_end: vec![u],
+            radius: vec![0.01],
+            inv_mass: vec![1.0 / big_m],
+        }
+    }
+
+    /// Particle `k`'s hit on sphere 0 with normal `n`, as the drift finds it: against the
+    /// sphere's end-of-step velocity.
+    fn found_hit(k: usize, m: f64, n: Vec3, v: Vec3, set: &SphereSet, last: bool) -> SphereHit {
+        let w = dot(sub(v, set.v_end[0]), n);
+        assert!(w < 0.0, "particle {k} approaches");
+        let factor = 2.0 / (1.0 + m * set.inv_mass[0]);
+        SphereHit {
+            sphere: 0,
+            particle: k as u32,
+            last,
+            left: false,
+            mass: m,
+            normal: n,
+            v_pre: v,
+            v_post: add(v, scale(n, -factor * w)),
+            impulse: scale(n, m * factor * w),
+        }
+    }
+
     /// Three particles hit one free sphere in a step, each found (as in the drift) against
     /// the same end-of-step velocity. After the replay the gas's loss of kinetic energy is
     /// what the sphere gains when kicked by their summed impulse, `J.u + |J|^2 / 2M`, and
@@ -300,13 +329,7 @@ mod tests {
     fn replayed_hits_give_the_sphere_exactly_the_energy_the_gas_loses() {
         let big_m = 1.0e-3;
         let u = [3.0, -1.0, 0.5];
-        let set = SphereSet {
-            x0: vec![[0.0; 3]],
-            vel: vec![u],
-            v_end: vec![u],
-            radius: vec![0.01],
-            inv_mass: vec![1.0 / big_m],
-        };
+        let set = one_sphere(u, big_m);
         let m = 2.0e-5;
         let normals = [[-1.0, 0.0, 0.0], [-0.6, 0.8, 0.0], [0.0, -0.6, -0.8]];
         let v_pre = [
@@ -314,26 +337,11 @@ mod tests {
             [700.0, -650.0, 5.0],
             [-20.0, 400.0, 550.0],
         ];
-        let mut hits = vec![];
-        let mut vel = vec![];
-        for (k, (n, v)) in normals.iter().zip(v_pre).enumerate() {
-            let w = dot(sub(v, u), *n);
-            assert!(w < 0.0, "particle {k} approaches");
-            let factor = 2.0 / (1.0 + m / big_m);
-            let v_post = add(v, scale(*n, -factor * w));
-            vel.push(v_post);
-            hits.push(SphereHit {
-                sphere: 0,
-                particle: k as u32,
-                last: true,
-                left: false,
-                mass: m,
-                normal: *n,
-                v_pre: v,
-                v_post,
-                impulse: scale(*n, m * factor * w),
-            });
-        }
+        let hits: Vec<SphereHit> = (0..3)
+            .map(|k| found_hit(k, m, normals[k], v_pre[k], &set, true))
+            .collect();
+        let mut vel: Vec<Vec3> = hits.iter().map(|h| h.v_post).collect();
+        let mut hits = hits;
         let e = |v: Vec3| 0.5 * m * dot(v, v);
         let lost =
             |vel: &[Vec3]| -> f64 { v_pre.iter().zip(vel).map(|(a, b)| e(*a) - e(*b)).sum() };
@@ -370,13 +378,7 @@ mod tests {
     fn cross_terms_of_hits_not_replayed_are_taken_from_the_gas() {
         let big_m = 1.0e-3;
         let u = [3.0, -1.0, 0.5];
-        let set = SphereSet {
-            x0: vec![[0.0; 3]],
-            vel: vec![u],
-            v_end: vec![u],
-            radius: vec![0.01],
-            inv_mass: vec![1.0 / big_m],
-        };
+        let set = one_sphere(u, big_m);
         let masses = [2.0e-5, 3.0e-5, 2.0e-5, 1.0e-5];
         let normals = [
             [-1.0, 0.0, 0.0],
@@ -391,27 +393,10 @@ mod tests {
             [300.0, 50.0, 800.0],
         ];
         let last = [false, true, false, true];
-        let mut hits = vec![];
-        let mut vel = vec![];
-        for k in 0..4 {
-            let (m, n, v) = (masses[k], normals[k], v_pre[k]);
-            let w = dot(sub(v, u), n);
-            assert!(w < 0.0, "particle {k} approaches");
-            let factor = 2.0 / (1.0 + m / big_m);
-            let v_post = add(v, scale(n, -factor * w));
-            vel.push(v_post);
-            hits.push(SphereHit {
-                sphere: 0,
-                particle: k as u32,
-                last: last[k],
-                left: false,
-                mass: m,
-                normal: n,
-                v_pre: v,
-                v_post,
-                impulse: scale(n, m * factor * w),
-            });
-        }
+        let mut hits: Vec<SphereHit> = (0..4)
+            .map(|k| found_hit(k, masses[k], normals[k], v_pre[k], &set, last[k]))
+            .collect();
+        let mut vel: Vec<Vec3> = hits.iter().map(|h| h.v_post).collect();
         let energy = |vel: &[Vec3]| -> f64 {
             vel.iter()
                 .zip(masses)

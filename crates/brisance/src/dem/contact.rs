@@ -541,10 +541,6 @@ pub fn evaluate_with(
 mod tests {
     use super::*;
 
-    fn table(s: &str) -> toml::Table {
-        s.parse().unwrap()
-    }
-
     fn grain() -> Body {
         Body {
             radius: 1e-3,

@@ -132,8 +132,8 @@ pub struct DemEnergies {
     pub surface_work: f64,
     /// Work of the external impulses on the spheres.
     pub external_work: f64,
-    /// What the pending impulses will add when the next advance gives them as kicks,
-    /// `sum J.v + |J|^2 / 2M`: given by the gas, not yet the part's (not in `balance`).
+    /// What the pending impulses will add as kicks at the next advance, `sum J.v + |J|^2 /
+    /// 2M`: given by the gas, not yet the part's (not in `balance`).
     pub pending_kick: f64,
     /// What the velocity-Verlet kicks give the kinetic energy beyond the trapezoidal work of
     /// the forces: `sum h^2 |F|^2 / 8M + h^2 |T|^2 / 8I` over the spheres (`F`, `T` the total
@@ -491,9 +491,7 @@ impl DemPart {
             e.surface_work += t.surface_work;
             e.external_work += t.external_work;
             let j = self.impulse[i];
-            if j != [0.0; 3] {
-                e.pending_kick += dot(j, v) + 0.5 * dot(j, j) / self.mass[i];
-            }
+            e.pending_kick += dot(j, v) + 0.5 * dot(j, j) / self.mass[i];
         }
         e
     }
