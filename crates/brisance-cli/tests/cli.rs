@@ -110,13 +110,8 @@ fn resumed_run_equals_straight_run() {
         "--threads",
         "1",
     ]);
-    for f in ["energy.csv", "sensors.csv", "front.csv"] {
-        assert_eq!(
-            read(&straight.join(f)),
-            read(&split.join(f)),
-            "{f} differs after resume"
-        );
-    }
+    let files = &["energy.csv", "sensors.csv", "front.csv"];
+    assert_same_files(&straight, &split, files, "differs after resume");
 }
 
 /// Each kind of bad input: exit code 2, a message naming the file, line, key and what is

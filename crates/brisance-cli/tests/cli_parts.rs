@@ -36,18 +36,9 @@ fn plate_run_identical_with_any_thread_count_and_after_resume() {
         &[&["--quiet", "--stop-at", "0.11e-3"], &SMALL_PLATE],
     );
     run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
-    for f in ["energy.csv", "sensors.csv", "nodes.csv"] {
-        assert_eq!(
-            read(&a.join(f)),
-            read(&b.join(f)),
-            "{f}: 1 and 2 threads differ"
-        );
-        assert_eq!(
-            read(&a.join(f)),
-            read(&split.join(f)),
-            "{f} differs after resume"
-        );
-    }
+    let files = &["energy.csv", "sensors.csv", "nodes.csv"];
+    assert_same_files(&a, &b, files, "1 and 2 threads differ");
+    assert_same_files(&a, &split, files, "differs after resume");
     // the plate moved: the comparison is not of empty histories
     let nodes = String::from_utf8(read(&a.join("nodes.csv"))).unwrap();
     let last: Vec<f64> = nodes
@@ -119,13 +110,8 @@ fn terminated_run_flushes_checkpoints_and_resumes() {
         .count();
     assert!(rows >= 5 && rows < all, "{rows} of {all} rows kept");
     run_ok(&["resume", cut.to_str().unwrap(), "--quiet"]);
-    for f in ["energy.csv", "sensors.csv", "front.csv"] {
-        assert_eq!(
-            read(&straight.join(f)),
-            read(&cut.join(f)),
-            "{f} differs after resume"
-        );
-    }
+    let files = &["energy.csv", "sensors.csv", "front.csv"];
+    assert_same_files(&straight, &cut, files, "differs after resume");
 }
 
 /// Bad shell input: a degenerate element in a mesh file, a material value out of range and
@@ -272,18 +258,9 @@ fn sand_run_identical_with_any_thread_count_and_after_resume() {
     }
     run_case(&case, &split, &[&["--quiet", "--stop-at", "3.2e-3"]]);
     run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
-    for f in ["energy.csv", "nodes.csv"] {
-        assert_eq!(
-            read(&a.join(f)),
-            read(&b.join(f)),
-            "{f}: 1 and 2 threads differ"
-        );
-        assert_eq!(
-            read(&a.join(f)),
-            read(&split.join(f)),
-            "{f} differs after resume"
-        );
-    }
+    let files = &["energy.csv", "nodes.csv"];
+    assert_same_files(&a, &b, files, "1 and 2 threads differ");
+    assert_same_files(&a, &split, files, "differs after resume");
     // the comparison is of a run with contacts: the spheres touch each other and the plate
     let s: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
     let contacts = s["dem"]["contacts"].as_u64().unwrap();

@@ -71,6 +71,14 @@ pub fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// Each of `files` equal byte for byte in the results folders `a` and `b`; `what` names
+/// the difference in the message ("1 and 2 threads differ").
+pub fn assert_same_files(a: &Path, b: &Path, files: &[&str], what: &str) {
+    for f in files {
+        assert_eq!(read(&a.join(f)), read(&b.join(f)), "{f}: {what}");
+    }
+}
+
 /// Writes each (name, case text, needles) into `dir` as NAME.toml and runs it: exit code 2,
 /// a message naming NAME.toml and its line number and holding every needle, and no results
 /// folder.
