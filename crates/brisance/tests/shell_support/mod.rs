@@ -1,5 +1,6 @@
-//! Helpers of tests/shell_physics.rs: meshes, drivers and the independent reference
-//! integrations.
+//! Helpers of tests/shell_physics.rs and tests/shell_patch.rs: meshes, drivers and the
+//! independent reference integrations. Each test crate uses some of them.
+#![allow(dead_code)]
 
 use brisance::geometry::{dot, norm, scale, sub, Vec3};
 use brisance::shell::*;
