@@ -21,11 +21,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Dict, Mapping, Optional, Sequence
 
 from . import read_results, run
 from .plots import plot_plate
@@ -46,6 +45,17 @@ def _paper_pbm(standoff: int, resolution: float) -> Optional[float]:
         if abs(r - resolution) < 1e-9:
             return v
     return None
+
+
+def _engines(summaries: Sequence[Mapping[str, Any]], names: Sequence[str]) -> str:
+    """Which engine made the runs, from their summaries: one commit, or each commit with
+    the runs it made (runs from before the commit was recorded say so)."""
+    by: Dict[str, list] = {}
+    for s, n in zip(summaries, names):
+        by.setdefault(s.get("brisance_commit", "not recorded"), []).append(n)
+    if len(by) == 1:
+        return f"engine commit {next(iter(by))}"
+    return "engine commits " + "; ".join(f"{c} ({', '.join(ns)})" for c, ns in by.items())
 
 
 def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Optional[int],
@@ -88,6 +98,7 @@ def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Op
             "air_particles": 4 * s["air_particles"],
             "rung_down": s["rung_down"],
             "ledger": s["energy_drift"],
+            "commit": s.get("brisance_commit"),
             "wall_s": wall,
             "steps": s["steps"],
         })
@@ -96,16 +107,12 @@ def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Op
     plot_plate(results, [f"R = {r} mm" for r in standoffs], out / "plate.png",
                title="150 g C-4 on 3.4 mm AL-6XN (quarter model; impulse of the quarter)")
     (out / "report.json").write_text(json.dumps(rows, indent=1) + "\n")
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=EXAMPLE.parent).stdout.strip()
-    except OSError:
-        commit = "?"
+    engines = _engines([r.summary for r in results], [f"{r} mm" for r in standoffs])
     r0 = rows[0]
     lines = [
         "# Air blast on AL-6XN plates (Teng 2016, Table 4)",
         "",
-        f"brisance {s['brisance_version']} (commit {commit}), `python -m brisance.report airblast"
+        f"brisance {s['brisance_version']} ({engines}), `python -m brisance.report airblast"
         f" --resolution {resolution:g}`: {r0['explosive_particles']:,} explosive and about "
         f"{r0['air_particles']:,} air particles in the whole model (a quarter is run), "
         f"{threads or os.cpu_count()} threads. One model for all stand-offs: only the charge "
@@ -226,6 +233,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
             "explosive_particles": 4 * s["explosive_particles"],
             "rung_down": s["rung_down"],
             "ledger": s["energy_drift"],
+            "commit": s.get("brisance_commit"),
             "wall_s": wall,
             "threads": s["threads"],
             "dem_s": s["timing_s"].get("dem"),
@@ -239,11 +247,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
     plot_plate(results, [BURIED_LABELS[c] for c in cases], out / "plate.png",
                title="0.75 kg m/46 in sand, 8 mm Weldox 700E (quarter model)")
     (out / "report.json").write_text(json.dumps(rows, indent=1) + "\n")
-    try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, cwd=BURIED).stdout.strip()
-    except OSError:
-        commit = "?"
+    engines = _engines([r.summary for r in results], list(cases))
     r0 = rows[0]
     # each depth has its own packing: a range where their sphere counts differ
     counts = sorted({r["spheres"] for r in rows})
@@ -253,7 +257,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
     lines = [
         "# Buried charge under a Weldox 700E plate (Teng 2016, Table 6)",
         "",
-        f"brisance {s['brisance_version']} (commit {commit}), `python -m brisance.report buried`:"
+        f"brisance {s['brisance_version']} ({engines}), `python -m brisance.report buried`:"
         f" {r0['explosive_particles']:,} explosive particles and {spheres} sand spheres"
         f" in the whole model (a quarter is run). One"
         " model for all four cases: only the depth (and its packing) or the sand changes."

@@ -2,6 +2,7 @@
 plate histories with the sand's impulse apart, and the trends over the cases present."""
 
 import json
+import re
 
 import pytest
 
@@ -65,6 +66,9 @@ def test_buried_report_of_a_small_sand_run(tmp_path):
     assert row["max_mm"] == pytest.approx(s["center_max_deflection_m"] * 1e3)
     text = md.read_text()
     assert "| DOB 50, wet | 102.5 / 102.0 |" in text
+    # the run names the engine that made it, and the report repeats it
+    assert re.fullmatch(r"[0-9a-f]{7,}(-modified)?|unknown", s["brisance_commit"])
+    assert f"engine commit {s['brisance_commit']}" in text
     assert (tmp_path / "plate.png").stat().st_size > 10_000
 
 
@@ -80,3 +84,11 @@ def test_trends_of_table6():
     assert not t["I(0 wet) < I(50 wet) < I(150 wet)"]
     assert t["delta_max(50 wet) > delta_max(50 dry)"]
     assert not t["I(50 wet) > I(50 dry) (D-4, diagnostic)"]
+
+
+def test_engines_of_runs_made_by_different_commits():
+    one = report._engines([{"brisance_commit": "abc1234"}] * 2, ["a", "b"])
+    assert one == "engine commit abc1234"
+    mixed = report._engines([{"brisance_commit": "abc1234"}, {}, {"brisance_commit": "abc1234"}],
+                            ["a", "b", "c"])
+    assert mixed == "engine commits abc1234 (a, c); not recorded (b)"

@@ -20,7 +20,7 @@ mod bench;
 #[derive(Parser)]
 #[command(
     name = "brisance",
-    version,
+    version = brisance::VERSION,
     about = "Particle blast simulation: CPM and PBM gas particles"
 )]
 struct Cli {

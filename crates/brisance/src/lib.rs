@@ -20,3 +20,16 @@ pub mod units;
 pub use case::{load_file, load_str, Case, CaseError, Overrides};
 pub use driver::Driver;
 pub use sim::{RunError, Sim};
+
+/// The git commit this engine was built from (`-modified`: with uncommitted changes to the
+/// engine; `unknown`: not built from a git checkout), as `build.rs` found it. Written into
+/// every `summary.json` and resolved case.
+pub const COMMIT: &str = env!("BRISANCE_COMMIT");
+
+/// Version and commit, as `brisance --version` prints them.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("BRISANCE_COMMIT"),
+    ")"
+);

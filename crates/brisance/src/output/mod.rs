@@ -93,7 +93,7 @@ pub fn resolved_toml(model: &Model) -> Result<String, String> {
     let body = toml::to_string(&model.case).map_err(|e| e.to_string())?;
     let d = &model.derived;
     let mut head = String::from("# brisance resolved case: every default filled in.\n");
-    head += &format!("# brisance {}\n", env!("CARGO_PKG_VERSION"));
+    head += &format!("# brisance {}\n", crate::VERSION);
     head += &format!(
         "# derived: particle mass {:.6e} kg, {} explosive + {} air particles\n",
         d.particle_mass_kg, d.n_explosive, d.n_air
@@ -337,6 +337,7 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
         .collect();
     serde_json::json!({
         "brisance_version": env!("CARGO_PKG_VERSION"),
+        "brisance_commit": crate::COMMIT,
         "title": model.case.title,
         "model": match model.case.gas.model {
             crate::case::ExchangeModel::Pbm => "pbm".to_string(),
