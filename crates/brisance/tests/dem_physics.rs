@@ -6,15 +6,8 @@ use brisance::dem::*;
 use brisance::geometry::{dot, norm, sub, Vec3};
 use std::f64::consts::PI;
 
-const GRAIN: SphereMaterial = SphereMaterial {
-    density: 2700.0,
-    youngs_modulus: 70e9,
-    poisson_ratio: 0.2,
-};
-
-fn sphere_mass(r: f64) -> f64 {
-    GRAIN.density * 4.0 / 3.0 * PI * r.powi(3)
-}
+mod dem_support;
+use dem_support::*;
 
 /// Two spheres of radius `r` on the x axis, just apart, approaching at `v_rel`.
 fn head_on(model: ContactModel, r: f64, v_rel: f64) -> DemPart {

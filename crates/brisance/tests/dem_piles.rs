@@ -8,11 +8,8 @@ use brisance::geometry::Vec3;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-const GRAIN: SphereMaterial = SphereMaterial {
-    density: 2700.0,
-    youngs_modulus: 70e9,
-    poisson_ratio: 0.2,
-};
+mod dem_support;
+use dem_support::*;
 
 /// Spheres of radius `r` (within 5%) on a jittered cubic lattice `n`, 5 to 15% of a radius
 /// apart, in a box open at the top, random velocities up to `v` m/s, under gravity;
