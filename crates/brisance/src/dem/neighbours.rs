@@ -61,6 +61,9 @@ pub struct Verlet {
     /// `j`'s list: the lists are symmetric, and the contact pass reads a pair's result,
     /// evaluated by the sphere of smaller id, from the owner's place.
     pub mirror: Vec<u32>,
+    /// Where sphere `i`'s partners of larger id begin in its list (`own[i]..start[i + 1]`):
+    /// the pairs it owns and evaluates (`pass.rs`).
+    pub own: Vec<u32>,
     /// Per-chunk scratch of the build.
     parts: Vec<(Vec<u32>, Vec<u32>)>,
     /// The skin fraction of the last build (0 before the first) and the contact passes
@@ -214,6 +217,18 @@ impl Verlet {
             self.add_fast_partners(id);
         }
         self.build_mirror(id);
+        self.build_own(id);
+    }
+
+    /// `own` of the current lists.
+    fn build_own(&mut self, id: &[u64]) {
+        let n = self.start.len() - 1;
+        let (start, nbr) = (&self.start, &self.nbr);
+        self.own.clear();
+        self.own.par_extend((0..n).into_par_iter().with_min_len(LIST_CHUNK).map(|i| {
+            let (a, b) = (start[i] as usize, start[i + 1] as usize);
+            start[i] + nbr[a..b].partition_point(|&k| id[k as usize] < id[i]) as u32
+        }));
     }
 
     /// `mirror` of the current lists.

@@ -197,17 +197,12 @@ pub(super) fn sphere_contacts(
     let bi = s.body(i);
     sc.geo.clear();
 
-    // spheres among the Verlet-list candidates that this sphere owns (in id order, so that
-    // the sort below finds them sorted)
-    let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
-    let id_i = s.id[i];
+    // the Verlet-list candidates that this sphere owns, those of larger id (in id order, so
+    // that the sort below finds them sorted); `at` holds `NO_RECORD` at every place until
+    // a pair's owner marks it
+    let (a, b) = (verlet.own[i] as usize, verlet.start[i + 1] as usize);
     for (c, &j) in (a..b).zip(&verlet.nbr[a..b]) {
         let j = j as usize;
-        if s.id[j] < id_i {
-            continue;
-        }
-        at[c].store(NO_RECORD, Relaxed);
-        at[verlet.mirror[c] as usize].store(NO_RECORD, Relaxed);
         let d = sub(s.x[j], xi);
         let d2 = dot(d, d);
         let rr = ri + s.radius[j];
@@ -520,28 +515,32 @@ pub(super) struct Results<'a> {
 
 /// The second pass for sphere `i`, the `m`-th of chunk `chunk`: sum its contacts' forces and
 /// torques in key order (the sphere pairs by the partner's id, each from the record of its
-/// owner, then the walls), book their work on the sphere against its contact force and
-/// torque of the last step `last`, and return the sums.
+/// owner, then the walls), book their work on the sphere (mid-step velocity and spin `v`,
+/// `w`, step `h`) against its contact force and torque of the last step `last`, and return
+/// the sums. Its places of `r.at` are left
+/// `NO_RECORD` for the next pass.
 ///
 /// The sums are those a sphere evaluating all its pairs itself would make, bit for bit: a
 /// partner's side is the exact negative of the owner's (`contact.rs`), and the contacts
 /// are added in the same order. Candidates apart add nothing, as zeros would add nothing.
 pub(super) fn sum_contacts(
     (i, chunk, m): (usize, usize, usize),
-    s: &View,
     verlet: &Verlet,
     r: &Results,
+    (v, w, h): (Vec3, Vec3, f64),
     last: (Vec3, Vec3),
     tally: &mut Tally,
 ) -> (Vec3, Vec3) {
     let mut force = [0.0; 3];
     let mut torque = [0.0; 3];
     let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
-    for place in &r.at[a..b] {
-        let place = place.load(Relaxed);
+    for mark in &r.at[a..b] {
+        let place = mark.load(Relaxed);
         if place == NO_RECORD {
             continue;
         }
+        // cleared for the next pass (this sphere alone reads and writes its places now)
+        mark.store(NO_RECORD, Relaxed);
         let k = place & !PARTNER;
         let rec = &r.chunks[(k >> 32) as usize].records[(k & 0xffff_ffff) as usize];
         if place & PARTNER == 0 {
@@ -558,8 +557,8 @@ pub(super) fn sum_contacts(
         force = add(force, f);
         torque = add(torque, t);
     }
-    if s.h > 0.0 {
-        let (dx, dth) = (scale(s.v[i], s.h), scale(s.w[i], s.h));
+    if h > 0.0 {
+        let (dx, dth) = (scale(v, h), scale(w, h));
         book_body(tally, add(last.0, force), add(last.1, torque), dx, dth);
     }
     (force, torque)

@@ -46,8 +46,9 @@ pub(super) struct Work {
     pub spare_h: History,
 }
 
-/// Where each Verlet candidate's pair result lies (see `pass::Results`). Every contact pass
-/// writes all of it before reading it, so a clone starts empty.
+/// Where each Verlet candidate's pair result lies (see `pass::Results`). It holds
+/// `NO_RECORD` at every place between contact passes: the first pass marks the pairs in
+/// contact, the second clears each mark as it reads it. A clone starts empty.
 #[derive(Debug, Default)]
 struct Places(Vec<AtomicU64>);
 
@@ -88,7 +89,6 @@ impl DemPart {
         self.move_walls(h);
         self.time += h;
         self.compute_forces(h);
-        self.second_half(h);
         self.steps += 1;
         self.last_step = h;
         self.sphere_steps += self.len() as u64;
@@ -154,35 +154,9 @@ impl DemPart {
         }
     }
 
-    fn second_half(&mut self, h: f64) {
-        let hh = 0.5 * h;
-        let g = self.gravity;
-        self.v
-            .par_iter_mut()
-            .zip(self.force.par_iter().zip(self.mass.par_iter()))
-            .with_min_len(1024)
-            .for_each(|(v, (f, m))| {
-                let inv = 1.0 / m;
-                for k in 0..3 {
-                    v[k] += hh * (f[k] * inv + g[k]);
-                }
-            });
-        if self.contact.rotations() {
-            self.omega
-                .par_iter_mut()
-                .zip(self.torque.par_iter().zip(self.inertia.par_iter()))
-                .with_min_len(1024)
-                .for_each(|(o, (t, i))| {
-                    let inv = 1.0 / i;
-                    for k in 0..3 {
-                        o[k] += hh * t[k] * inv;
-                    }
-                });
-        }
-    }
-
     /// Contact forces and torques at the current positions, springs advanced by `h`
-    /// (0: the initial state), mesh reactions added to the meshes' impulses.
+    /// (0: the initial state), mesh reactions added to the meshes' impulses; for `h > 0`,
+    /// the closing half-kick of the step too (step 4).
     pub(super) fn compute_forces(&mut self, h: f64) {
         let (r_max, reach_pairs, reach_walls) = self.reaches();
         let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
@@ -221,6 +195,7 @@ impl DemPart {
             walls,
             contact,
             material,
+            gravity,
             work,
             ..
         } = self;
@@ -301,28 +276,44 @@ impl DemPart {
                 }
                 std::mem::swap(block, &mut sc.next);
             });
-        // second pass: each sphere sums its contacts from the records
+        // second pass: each sphere sums its contacts from the records, then takes the
+        // closing half-kick of the step
         let results = Results {
             at: record_at,
             chunks: &chunks[..nch],
         };
+        let (hh, g, rotations) = (0.5 * h, *gravity, contact.rotations());
         force
             .par_chunks_mut(CHUNK)
             .zip(torque.par_chunks_mut(CHUNK))
             .zip(tally.par_chunks_mut(CHUNK))
+            .zip(v.par_chunks_mut(CHUNK).zip(omega.par_chunks_mut(CHUNK)))
+            .zip(mass.par_chunks(CHUNK).zip(inertia.par_chunks(CHUNK)))
             .enumerate()
-            .for_each(|(k, ((f, t), ts))| {
+            .for_each(|(k, ((((f, t), ts), (v, w)), (ms, is)))| {
                 for m in 0..f.len() {
                     let (a, b) = sum_contacts(
                         (k * CHUNK + m, k, m),
-                        &view,
                         verlet,
                         &results,
+                        (v[m], w[m], h),
                         (f[m], t[m]),
                         &mut ts[m],
                     );
                     f[m] = a;
                     t[m] = b;
+                    if h > 0.0 {
+                        let inv = 1.0 / ms[m];
+                        for c in 0..3 {
+                            v[m][c] += hh * (a[c] * inv + g[c]);
+                        }
+                        if rotations {
+                            let inv = 1.0 / is[m];
+                            for c in 0..3 {
+                                w[m][c] += hh * b[c] * inv;
+                            }
+                        }
+                    }
                 }
             });
         // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
