@@ -225,10 +225,11 @@ impl Verlet {
         let n = self.start.len() - 1;
         let (start, nbr) = (&self.start, &self.nbr);
         self.own.clear();
-        self.own.par_extend((0..n).into_par_iter().with_min_len(LIST_CHUNK).map(|i| {
-            let (a, b) = (start[i] as usize, start[i + 1] as usize);
-            start[i] + nbr[a..b].partition_point(|&k| id[k as usize] < id[i]) as u32
-        }));
+        self.own
+            .par_extend((0..n).into_par_iter().with_min_len(LIST_CHUNK).map(|i| {
+                let (a, b) = (start[i] as usize, start[i + 1] as usize);
+                start[i] + nbr[a..b].partition_point(|&k| id[k as usize] < id[i]) as u32
+            }));
     }
 
     /// `mirror` of the current lists.

@@ -24,9 +24,9 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 pub(super) const CHUNK: usize = BLOCK;
 const NO_SLOT: u32 = u32::MAX;
 
+/// The surface a sphere touches.
 #[derive(Debug, Clone, Copy)]
-enum Other {
-    Sphere(u32),
+enum Surface {
     /// A plane or a box face.
     Wall(u32),
     Mesh {
@@ -36,17 +36,15 @@ enum Other {
     },
 }
 
-/// A contact of one sphere found by the search.
+/// A surface contact of one sphere found by the search.
 #[derive(Debug, Clone, Copy)]
 struct Geo {
     key: u64,
-    other: Other,
+    surface: Surface,
     normal: Vec3,
     overlap: f64,
     /// Index of its spring in the sphere's old history (`NO_SLOT`: a new contact).
     slot: u32,
-    /// For a sphere pair, the partner's place in the Verlet lists.
-    candidate: u32,
 }
 
 /// A pair's result lies at `(chunk << 32) | index`, into that chunk's `records`, with
@@ -178,7 +176,9 @@ fn book_body(t: &mut Tally, force: Vec3, torque: Vec3, dx: Vec3, dth: Vec3) {
 /// `sc.next`, the pairs' results onto `sc.records` (where they lie into `at`, at the
 /// places of the pair in both spheres' Verlet lists, for the chunk `chunk`) and the
 /// walls' onto `sc.walls_out`, and book the contacts' energies in its tally. Each place of
-/// `at` is written by the owner of its pair alone.
+/// `at` is written by the owner of its pair alone. The sphere pairs come straight from the
+/// Verlet list, already in key order (sphere keys sort before surface keys); the surfaces
+/// through a short list of their own.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn sphere_contacts(
     i: usize,
@@ -195,32 +195,67 @@ pub(super) fn sphere_contacts(
     let first_surface = old.len() - old_forces.len();
     let (xi, ri) = (s.x[i], s.radius[i]);
     let bi = s.body(i);
-    sc.geo.clear();
+    let h = s.h;
+    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    sc.used.clear();
+    sc.used.resize(old.len(), false);
+    let mut stored = 0.0;
 
-    // the Verlet-list candidates that this sphere owns, those of larger id (in id order, so
-    // that the sort below finds them sorted); `at` holds `NO_RECORD` at every place until
-    // a pair's owner marks it
+    // the sphere pairs it owns: the Verlet-list candidates of larger id, in id order (the
+    // key order), each matched to its spring in the old history (sorted by key too) and
+    // evaluated. `at` holds `NO_RECORD` at every place until a pair's owner marks it.
     let (a, b) = (verlet.own[i] as usize, verlet.start[i + 1] as usize);
+    let mut k = 0;
     for (c, &j) in (a..b).zip(&verlet.nbr[a..b]) {
         let j = j as usize;
         let d = sub(s.x[j], xi);
         let d2 = dot(d, d);
-        let rr = ri + s.radius[j];
+        let rj = s.radius[j];
+        let rr = ri + rj;
         let cut = rr + s.reach;
         if d2 >= cut * cut || d2 == 0.0 {
             continue;
         }
         let dist = d2.sqrt();
-        sc.geo.push(Geo {
-            key: sphere_key(s.id[j]),
-            other: Other::Sphere(j as u32),
-            normal: scale(d, 1.0 / dist),
-            overlap: rr - dist,
-            slot: NO_SLOT,
-            candidate: c as u32,
-        });
+        let n = scale(d, 1.0 / dist);
+        let key = sphere_key(s.id[j]);
+        while k < first_surface && old[k].key < key {
+            k += 1;
+        }
+        let prev = if k < first_surface && old[k].key == key {
+            sc.used[k] = true;
+            old[k].spring
+        } else {
+            Spring::default()
+        };
+        // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
+        // mid-step and predicted (exactly the negative of the partner's)
+        let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
+        let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
+        let kin = Kinematics {
+            velocity_half: add(sub(vi, s.v[j]), cross(arm_half, n)),
+            velocity: add(sub(vpi, s.v_pred[j]), cross(arm, n)),
+            spin_half: sub(wi, s.w[j]),
+            spin: sub(wpi, s.w_pred[j]),
+        };
+        let pair = Pair::spheres(&s.grain, &bi, &s.body(j));
+        let mut spring = prev;
+        let o = evaluate_with(s.contact, s.zeta, &pair, n, rr - dist, &kin, &mut spring, h);
+        let place = ((chunk as u64) << 32) | sc.records.len() as u64;
+        at[c].store(place, Relaxed);
+        at[verlet.mirror[c] as usize].store(place | PARTNER, Relaxed);
+        sc.records.push([o.force, o.torque, o.torque_other]);
+        if h > 0.0 {
+            book(tally, &prev, &spring, &o.energy, None);
+        }
+        if o.acting {
+            stored += o.energy.stored;
+            sc.next.entries.push(Entry { key, spring });
+        }
     }
 
+    // surfaces: planes, box faces and mesh triangles
+    sc.geo.clear();
     // planes and box faces
     for (w, wall) in s.walls.iter().enumerate() {
         let range = |m: f64| wall.contact.range(&bi, &wall_body(wall, m));
@@ -229,11 +264,10 @@ pub(super) fn sphere_contacts(
                 if let Some(t) = sphere_plane(xi, ri, range(f64::INFINITY), p) {
                     sc.geo.push(Geo {
                         key: surface_key(w as u32, 0),
-                        other: Other::Wall(w as u32),
+                        surface: Surface::Wall(w as u32),
                         normal: t.normal,
                         overlap: t.overlap,
                         slot: NO_SLOT,
-                        candidate: 0,
                     });
                 }
             }
@@ -243,11 +277,10 @@ pub(super) fn sphere_contacts(
                     if let Some(t) = sphere_box_face(xi, ri, r, b, f) {
                         sc.geo.push(Geo {
                             key: surface_key(w as u32, f as u32),
-                            other: Other::Wall(w as u32),
+                            surface: Surface::Wall(w as u32),
                             normal: t.normal,
                             overlap: t.overlap,
                             slot: NO_SLOT,
-                            candidate: 0,
                         });
                     }
                 }
@@ -285,7 +318,7 @@ pub(super) fn sphere_contacts(
             if keep {
                 sc.geo.push(Geo {
                     key: surface_key(w, hit.triangle),
-                    other: Other::Mesh {
+                    surface: Surface::Mesh {
                         wall: w,
                         tri: hit.triangle,
                         weights: hit.weights,
@@ -293,21 +326,21 @@ pub(super) fn sphere_contacts(
                     normal: hit.touch.normal,
                     overlap: hit.touch.overlap,
                     slot: NO_SLOT,
-                    candidate: 0,
                 });
             }
         }
         k = e;
     }
 
-    // keys are unique: the order is fixed
-    sc.geo.sort_unstable_by_key(|g| g.key);
+    // the planes' and box faces' keys come in order (walls by index, faces by number); the
+    // triangles' need the sort (keys are unique: the order is fixed)
+    if !tris.is_empty() {
+        sc.geo.sort_unstable_by_key(|g| g.key);
+    }
+    debug_assert!(sc.geo.is_sorted_by_key(|g| g.key));
 
-    // springs from the old history
-    sc.used.clear();
-    sc.used.resize(old.len(), false);
-    // both sorted by key: a merge
-    let mut k = 0;
+    // springs from the old history's surface contacts: both sorted by key, a merge
+    let mut k = first_surface;
     for g in sc.geo.iter_mut() {
         while k < old.len() && old[k].key < g.key {
             k += 1;
@@ -320,7 +353,7 @@ pub(super) fn sphere_contacts(
     // a triangle contact new to its triangle takes over the spring of a triangle of the same
     // mesh, sharing a node with it, that the sphere has left (rolling across an edge)
     for g in sc.geo.iter_mut() {
-        let Other::Mesh { wall, tri, .. } = g.other else {
+        let Surface::Mesh { wall, tri, .. } = g.surface else {
             continue;
         };
         if g.slot != NO_SLOT {
@@ -330,7 +363,7 @@ pub(super) fn sphere_contacts(
             continue;
         };
         let nodes = mesh.tris[tri as usize];
-        for (k, e) in old.iter().enumerate() {
+        for (k, e) in old.iter().enumerate().skip(first_surface) {
             if sc.used[k] {
                 continue;
             }
@@ -350,48 +383,19 @@ pub(super) fn sphere_contacts(
     }
 
     // evaluate in key order
-    let h = s.h;
-    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
-    let mut stored = 0.0;
     for g in &sc.geo {
         let n = g.normal;
-        // relative velocity at the contact: (v_i - v_o) + (R_i w_i + R_o w_o) x n, both
-        // mid-step and predicted (for a sphere pair exactly the negative of the partner's)
-        let (model, zeta, pair, v_half, v_pred, spin_half, spin, surface) = match g.other {
-            Other::Sphere(j) => {
-                let j = j as usize;
-                let rj = s.radius[j];
-                let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
-                let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
-                (
-                    s.contact,
-                    s.zeta,
-                    Pair::spheres(&s.grain, &bi, &s.body(j)),
-                    add(sub(vi, s.v[j]), cross(arm_half, n)),
-                    add(sub(vpi, s.v_pred[j]), cross(arm, n)),
-                    sub(wi, s.w[j]),
-                    sub(wpi, s.w_pred[j]),
-                    None,
-                )
-            }
-            Other::Wall(w) => {
+        // the surface's velocity at the contact and the law's pair
+        let (wall, vs, pair) = match g.surface {
+            Surface::Wall(w) => {
                 let wall = &s.walls[w as usize];
                 let vs = match &wall.shape {
                     WallShape::Plane(p) => p.velocity,
                     _ => [0.0; 3],
                 };
-                (
-                    &wall.contact,
-                    s.zeta_walls[w as usize],
-                    Pair::new(&bi, &wall_body(wall, f64::INFINITY)),
-                    add(sub(vi, vs), cross(scale(wi, ri), n)),
-                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
-                    wi,
-                    wpi,
-                    Some(vs),
-                )
+                (wall, vs, Pair::new(&bi, &wall_body(wall, f64::INFINITY)))
             }
-            Other::Mesh {
+            Surface::Mesh {
                 wall: w,
                 tri,
                 weights,
@@ -407,58 +411,48 @@ pub(super) fn sphere_contacts(
                     vs = add(vs, scale(mesh.v[a as usize], wk));
                     inv += wk * wk * mesh.inverse_mass[a as usize];
                 }
-                (
-                    &wall.contact,
-                    s.zeta_walls[w as usize],
-                    Pair::new(&bi, &wall_body(wall, 1.0 / inv)),
-                    add(sub(vi, vs), cross(scale(wi, ri), n)),
-                    add(sub(vpi, vs), cross(scale(wpi, ri), n)),
-                    wi,
-                    wpi,
-                    Some(vs),
-                )
+                (wall, vs, Pair::new(&bi, &wall_body(wall, 1.0 / inv)))
             }
         };
+        let w = match g.surface {
+            Surface::Wall(w) | Surface::Mesh { wall: w, .. } => w as usize,
+        };
+        // relative velocity at the contact: (v_i - v_s) + R_i w_i x n, mid-step and predicted
         let kin = Kinematics {
-            velocity_half: v_half,
-            velocity: v_pred,
-            spin_half,
-            spin,
+            velocity_half: add(sub(vi, vs), cross(scale(wi, ri), n)),
+            velocity: add(sub(vpi, vs), cross(scale(wpi, ri), n)),
+            spin_half: wi,
+            spin: wpi,
         };
         let (prev, prev_force) = if g.slot == NO_SLOT {
             (Spring::default(), [0.0; 3])
         } else {
             let k = g.slot as usize;
-            let f = match surface {
-                Some(_) => old_forces[k - first_surface],
-                None => [0.0; 3],
-            };
-            (old[k].spring, f)
+            (old[k].spring, old_forces[k - first_surface])
         };
         let mut spring = prev;
-        let o = evaluate_with(model, zeta, &pair, n, g.overlap, &kin, &mut spring, h);
-        match g.other {
-            Other::Sphere(_) => {
-                let c = g.candidate as usize;
-                let place = ((chunk as u64) << 32) | sc.records.len() as u64;
-                at[c].store(place, Relaxed);
-                at[verlet.mirror[c] as usize].store(place | PARTNER, Relaxed);
-                sc.records.push([o.force, o.torque, o.torque_other]);
-            }
-            _ => sc.walls_out.push((o.force, o.torque)),
-        }
+        let zeta = s.zeta_walls[w];
+        let o = evaluate_with(
+            &wall.contact,
+            zeta,
+            &pair,
+            n,
+            g.overlap,
+            &kin,
+            &mut spring,
+            h,
+        );
+        sc.walls_out.push((o.force, o.torque));
         if h > 0.0 {
-            let wall = surface.map(|vs| (add(prev_force, o.force), scale(vs, h)));
-            book(tally, &prev, &spring, &o.energy, wall);
+            let work = (add(prev_force, o.force), scale(vs, h));
+            book(tally, &prev, &spring, &o.energy, Some(work));
         }
         if o.acting {
             stored += o.energy.stored;
             sc.next.entries.push(Entry { key: g.key, spring });
-            if surface.is_some() {
-                sc.next.surface_force.push(o.force);
-            }
+            sc.next.surface_force.push(o.force);
         }
-        if let Other::Mesh { wall, tri, weights } = g.other {
+        if let Surface::Mesh { wall, tri, weights } = g.surface {
             if o.force != [0.0; 3] {
                 sc.hits.push(Hit {
                     wall,
