@@ -8,7 +8,8 @@
 //! 3. contacts at `x^{n+1}`: springs incremented by the relative motion `h v^{n+1/2}`,
 //!    dashpots, friction decay and rolling resistance driven by `v*` (which is off the true
 //!    end-of-step velocity by O(h^2), where `v^{n+1/2}` is off by O(h));
-//! 4. `v^{n+1} = v^{n+1/2} + h/2 a^{n+1}`.
+//! 4. `v^{n+1} = v^{n+1/2} + h/2 a^{n+1}`, sphere by sphere as the contact pass's second
+//!    pass finishes its forces (one pass over the spheres fewer).
 //!
 //! `a = f / M + g` (external impulses are kicks between steps, `DemPart::advance`). The
 //! contact pass of step 3 is `pass.rs`.
