@@ -386,14 +386,14 @@ pub(super) fn sphere_contacts(
     for g in &sc.geo {
         let n = g.normal;
         // the surface's velocity at the contact and the law's pair
-        let (wall, vs, pair) = match g.surface {
+        let (w, vs, pair) = match g.surface {
             Surface::Wall(w) => {
                 let wall = &s.walls[w as usize];
                 let vs = match &wall.shape {
                     WallShape::Plane(p) => p.velocity,
                     _ => [0.0; 3],
                 };
-                (wall, vs, Pair::new(&bi, &wall_body(wall, f64::INFINITY)))
+                (w, vs, Pair::new(&bi, &wall_body(wall, f64::INFINITY)))
             }
             Surface::Mesh {
                 wall: w,
@@ -411,12 +411,10 @@ pub(super) fn sphere_contacts(
                     vs = add(vs, scale(mesh.v[a as usize], wk));
                     inv += wk * wk * mesh.inverse_mass[a as usize];
                 }
-                (wall, vs, Pair::new(&bi, &wall_body(wall, 1.0 / inv)))
+                (w, vs, Pair::new(&bi, &wall_body(wall, 1.0 / inv)))
             }
         };
-        let w = match g.surface {
-            Surface::Wall(w) | Surface::Mesh { wall: w, .. } => w as usize,
-        };
+        let (wall, zeta) = (&s.walls[w as usize], s.zeta_walls[w as usize]);
         // relative velocity at the contact: (v_i - v_s) + R_i w_i x n, mid-step and predicted
         let kin = Kinematics {
             velocity_half: add(sub(vi, vs), cross(scale(wi, ri), n)),
@@ -431,7 +429,6 @@ pub(super) fn sphere_contacts(
             (old[k].spring, old_forces[k - first_surface])
         };
         let mut spring = prev;
-        let zeta = s.zeta_walls[w];
         let o = evaluate_with(
             &wall.contact,
             zeta,
@@ -511,8 +508,7 @@ pub(super) struct Results<'a> {
 /// torques in key order (the sphere pairs by the partner's id, each from the record of its
 /// owner, then the walls), book their work on the sphere (mid-step velocity and spin `v`,
 /// `w`, step `h`) against its contact force and torque of the last step `last`, and return
-/// the sums. Its places of `r.at` are left
-/// `NO_RECORD` for the next pass.
+/// the sums. Its places of `r.at` are left `NO_RECORD` for the next pass.
 ///
 /// The sums are those a sphere evaluating all its pairs itself would make, bit for bit: a
 /// partner's side is the exact negative of the owner's (`contact.rs`), and the contacts
