@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust engine and command line, then the Python package.
-# About 3-4 minutes on two cores from a fresh clone (most of it compiling).
+# About 9 minutes on two cores (most of it compiling; 8 min 55 s on 2026-12-23 after a
+# change to the build settings, 404 s in CI before it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py
