@@ -117,30 +117,33 @@ pub fn run(w: Which) -> Result<()> {
     let t = Instant::now();
     pool.install(|| -> Result<()> {
         sim.start().map_err(|e| anyhow!("{e}"))?;
-        while sim.sim.t < warmup {
+        while sim.sim.t() < warmup {
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
         Ok(())
     })?;
     println!(
         "  warm-up: {} steps in {:.1} s, {} particles active",
-        sim.sim.step,
+        sim.sim.step(),
         t.elapsed().as_secs_f64(),
-        sim.sim.gas.state.particles.len()
+        sim.sim.gas().state.particles.len()
     );
     println!(
         "  {:>7} {:>8} {:>14} {:>14} {:>10}",
         "threads", "steps", "particle-st/s", "collisions/s", "s/step"
     );
-    let saved = sim.sim.state();
+    let saved = sim.sim.state.clone();
     let hist = sim.hist.clone();
     for &nt in &threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(nt).build()?;
         let mut s = pool
-            .install(|| Driver::from_checkpoint(&case, saved.clone(), hist.clone()))
+            .install(|| Driver::from_state(&case, saved.clone(), hist.clone()))
             .map_err(|e| anyhow!("{e}"))?;
-        s.sim.timing = Default::default();
-        let (ps0, c0) = (s.sim.gas.state.particle_steps, s.sim.gas.state.collisions);
+        s.sim.state.clock.stages.reset();
+        let (ps0, c0) = (
+            s.sim.gas().state.particle_steps,
+            s.sim.gas().state.collisions,
+        );
         let t = Instant::now();
         pool.install(|| -> Result<()> {
             for _ in 0..steps {
@@ -149,18 +152,17 @@ pub fn run(w: Which) -> Result<()> {
             Ok(())
         })?;
         let el = t.elapsed().as_secs_f64();
-        let ps = (s.sim.gas.state.particle_steps - ps0) as f64;
-        let cs = (s.sim.gas.state.collisions - c0) as f64;
+        let ps = (s.sim.gas().state.particle_steps - ps0) as f64;
+        let cs = (s.sim.gas().state.collisions - c0) as f64;
         println!(
             "  {nt:>7} {steps:>8} {:>14.3e} {:>14.3e} {:>10.4}",
             ps / el,
             cs / el,
             el / steps as f64
         );
-        let tm = &s.sim.timing;
+        let tm = &s.sim.state.clock.stages;
         let tot = tm.total();
         let parts: Vec<String> = tm
-            .phases()
             .iter()
             .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
             .collect();

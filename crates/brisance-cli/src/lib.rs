@@ -2,13 +2,13 @@
 //! this library so that the Python package can install the same `brisance` command.
 
 use anyhow::{anyhow, Context, Result};
-use brisance::driver::Progress;
-use brisance::output::{self, Writer};
+use brisance::driver::{Ending, Progress};
+use brisance::output;
 use brisance::{Driver, Overrides};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -47,14 +47,16 @@ enum Command {
         /// Multiply every gas particle count by this factor.
         #[arg(long)]
         resolution: Option<f64>,
-        /// Write checkpoint.bin into the results folder every T seconds of simulated time.
-        #[arg(long, value_name = "T")]
+        /// Write checkpoint.bin into the results folder every T of simulated time (seconds,
+        /// or with a unit: `0.5 ms`).
+        #[arg(long, value_name = "T", value_parser = positive_time)]
         checkpoint_every: Option<f64>,
         /// Write into a results folder that is not empty.
         #[arg(long)]
         force: bool,
-        /// Stop once simulated time reaches T, leaving a checkpoint for `brisance resume`.
-        #[arg(long, value_name = "T")]
+        /// Stop once simulated time reaches T (seconds, or with a unit), leaving a
+        /// checkpoint for `brisance resume`.
+        #[arg(long, value_name = "T", value_parser = positive_time)]
         stop_at: Option<f64>,
     },
     /// Continue a run from the checkpoint in its results folder.
@@ -64,7 +66,7 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
-        #[arg(long, value_name = "T")]
+        #[arg(long, value_name = "T", value_parser = positive_time)]
         checkpoint_every: Option<f64>,
     },
     /// Check a case file and print it with every default filled in.
@@ -128,9 +130,62 @@ enum Command {
     },
 }
 
+/// Bad input (a case, an option, a file): reported as `error: ...` with exit status 2,
+/// where a run that fails exits with 1.
+#[derive(Debug)]
+pub struct BadInput(pub String);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for BadInput {}
+
+fn bad(m: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(BadInput(m.into()))
+}
+
+/// Run the command line on `args` and return its exit status: 0, 1 for a run that
+/// failed, 2 for bad input, 128 + the signal's number for a run stopped by SIGINT (130)
+/// or SIGTERM (143). Errors are printed as `error: ...`.
+pub fn main_status<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    match main_from(args) {
+        Ok(status) => status,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<BadInput>().is_some() {
+                2
+            } else {
+                1
+            }
+        }
+    }
+}
+
+/// A time option: seconds, or a number with a time unit as in a case file (`0.5 ms`);
+/// it must be finite and above 0.
+fn positive_time(s: &str) -> std::result::Result<f64, String> {
+    let t = brisance::units::parse(s, brisance::units::Kind::Time)?;
+    if t.is_finite() && t > 0.0 {
+        Ok(t)
+    } else {
+        Err(format!(
+            "`{s}` is not allowed: a time > 0 (s, ms, us or ns)"
+        ))
+    }
+}
+
 fn threads(n: Option<usize>) -> Result<rayon::ThreadPool> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = n {
+        if n == 0 {
+            return Err(bad("--threads 0 is not allowed: at least 1"));
+        }
         b = b.num_threads(n);
     }
     Ok(b.build()?)
@@ -152,17 +207,22 @@ fn progress_bar(quiet: bool, end: f64) -> ProgressBar {
     pb
 }
 
-fn drive(sim: &mut Driver, quiet: bool) -> Result<()> {
-    // Ctrl-C or SIGTERM (a cluster's time limit): finish the step, flush, checkpoint
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    // (a second run in the same process keeps the handler of the first)
-    if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed)) {
-        if !matches!(e, ctrlc::Error::MultipleHandlers) {
-            return Err(anyhow!("cannot install the signal handler: {e}"));
-        }
+/// SIGINT (Ctrl-C) and SIGTERM (a cluster's time limit) stop the run after its step, with
+/// the histories flushed and a checkpoint; `signal` keeps which one arrived.
+fn on_signals(stop: &Arc<AtomicBool>, signal: &Arc<AtomicUsize>) -> Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    for s in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_usize(s, signal.clone(), s as usize)
+            .and_then(|_| signal_hook::flag::register(s, stop.clone()))
+            .map_err(|e| anyhow!("cannot install the signal handler: {e}"))?;
     }
-    sim.interrupt = Some(flag);
+    Ok(())
+}
+
+/// Run the driver to its end, a stop or a signal; returns the exit status.
+fn drive(sim: &mut Driver, quiet: bool) -> Result<i32> {
+    let signal = Arc::new(AtomicUsize::new(0));
+    on_signals(&sim.stop_flag(), &signal)?;
     let pb = progress_bar(quiet, sim.end_time());
     let mut last = Instant::now();
     let mut cb = |p: &Progress| {
@@ -177,28 +237,34 @@ fn drive(sim: &mut Driver, quiet: bool) -> Result<()> {
     };
     let r = sim.run(&mut cb);
     pb.finish_and_clear();
-    r.map_err(|e| anyhow!("{e}"))?;
-    if sim.interrupted {
-        let dir = sim.writer.as_ref().map(|w| w.dir.display().to_string());
-        eprintln!(
-            "# interrupted at t = {:.6e} s (step {}): histories flushed and a checkpoint written; continue with `brisance resume {}`",
-            sim.sim.t,
-            sim.sim.step,
-            dir.unwrap_or_default()
-        );
-        std::process::exit(130);
+    let dir = sim
+        .writer
+        .as_ref()
+        .map(|w| w.dir.display().to_string())
+        .unwrap_or_default();
+    match r.map_err(|e| anyhow!("{e}"))? {
+        Ending::Interrupted => {
+            eprintln!(
+                "# interrupted at t = {:.6e} s (step {}): histories flushed and a checkpoint written; continue with `brisance resume {dir}`",
+                sim.sim.t(),
+                sim.sim.step(),
+            );
+            Ok(128 + signal.load(Ordering::Relaxed).max(1) as i32)
+        }
+        Ending::Stopped => {
+            println!(
+                "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume {dir}`",
+                sim.sim.t()
+            );
+            Ok(0)
+        }
+        Ending::Complete => {
+            if !quiet {
+                print_end(sim);
+            }
+            Ok(0)
+        }
     }
-    if !sim.finished() {
-        println!(
-            "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume`",
-            sim.sim.t
-        );
-        return Ok(());
-    }
-    if !quiet {
-        print_end(sim);
-    }
-    Ok(())
 }
 
 fn print_end(d: &Driver) {
@@ -206,7 +272,7 @@ fn print_end(d: &Driver) {
     if let Some(f) = h.last_front {
         println!(
             "front at t = {:.4e} s: radius {:.3} m, peak air density {:.3} kg/m^3 at {:.3} m, 99% explosive mass within {:.3} m",
-            d.sim.t, f.radius, f.peak_air_density, f.peak_air_density_radius, f.he_99_radius
+            d.sim.t(), f.radius, f.peak_air_density, f.peak_air_density_radius, f.he_99_radius
         );
     }
     println!(
@@ -214,6 +280,162 @@ fn print_end(d: &Driver) {
         h.max_ledger_residual
     );
     print!("{}", output::timing_report(&d.sim));
+}
+
+/// A case file with `--set` and `--resolution` applied and validated.
+fn load_case(case: &std::path::Path, ov: &Overrides) -> Result<brisance::Case> {
+    brisance::load_file(case, ov).map_err(|e| bad(e.to_string()))
+}
+
+/// `brisance run`.
+#[allow(clippy::too_many_arguments)]
+fn run_case(
+    case: PathBuf,
+    out: PathBuf,
+    nt: Option<usize>,
+    quiet: bool,
+    set: Vec<String>,
+    resolution: Option<f64>,
+    checkpoint_every: Option<f64>,
+    force: bool,
+    stop_at: Option<f64>,
+) -> Result<i32> {
+    let ov = Overrides { set, resolution };
+    let c = load_case(&case, &ov)?;
+    let pool = threads(nt)?;
+    pool.install(|| -> Result<i32> {
+        let mut sim = match Driver::open(&c, &out, force) {
+            Ok(d) => d,
+            Err(brisance::RunError::Io(m)) => return Err(bad(m)),
+            Err(e) => refuse_setup(&case, &e, &ov.set),
+        };
+        for w in &sim.sim.model.derived.warnings {
+            eprintln!("warning: {w}");
+        }
+        if !quiet {
+            print!(
+                "{}",
+                output::resolved_toml(&sim.sim.model).map_err(|e| anyhow!(e))?
+            );
+            println!("# running on {} threads", rayon::current_num_threads());
+        }
+        sim.checkpoint_every = checkpoint_every;
+        sim.stop_at = stop_at;
+        drive(&mut sim, quiet)
+    })
+}
+
+/// `brisance resume`.
+fn resume_run(
+    dir: PathBuf,
+    nt: Option<usize>,
+    quiet: bool,
+    checkpoint_every: Option<f64>,
+) -> Result<i32> {
+    let pool = threads(nt)?;
+    pool.install(|| -> Result<i32> {
+        let mut sim = Driver::resume(&dir).map_err(|e| bad(e.to_string()))?;
+        sim.checkpoint_every = checkpoint_every;
+        if !quiet {
+            println!(
+                "# resuming {} at t = {:.6e} s, step {}",
+                dir.display(),
+                sim.sim.t(),
+                sim.sim.step()
+            );
+        }
+        drive(&mut sim, quiet)
+    })
+}
+
+/// `brisance validate`: the case checked and printed with every default filled in, and
+/// its model built (which reads its meshes and packing).
+fn validate_case(case: PathBuf, set: Vec<String>, resolution: Option<f64>) -> Result<i32> {
+    let ov = Overrides { set, resolution };
+    let c = load_case(&case, &ov)?;
+    let sim = match brisance::Sim::new(&c) {
+        Ok(s) => s,
+        Err(e) => refuse_setup(&case, &e, &ov.set),
+    };
+    print!(
+        "{}",
+        output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
+    );
+    println!("# {}: valid", case.display());
+    Ok(0)
+}
+
+/// `brisance pack`.
+fn pack_case(
+    case: PathBuf,
+    out: Option<PathBuf>,
+    n: Option<usize>,
+    set: Vec<String>,
+) -> Result<i32> {
+    let text = std::fs::read_to_string(&case)
+        .map_err(|e| bad(format!("cannot read {}: {e}", case.display())))?;
+    let ov = Overrides {
+        set,
+        resolution: None,
+    };
+    let c = brisance::load_str(&text, &case.display().to_string(), &ov)
+        .map_err(|e| bad(e.to_string()))?;
+    let Some(d) = c.dem.as_ref() else {
+        return Err(bad(format!(
+            "{}: the case has no [dem] table to pack",
+            case.display()
+        )));
+    };
+    let base = case.parent().unwrap_or(std::path::Path::new(""));
+    let out = match (out, &d.packing) {
+        (Some(o), _) => o,
+        (None, Some(p)) => base.join(p),
+        (None, None) => {
+            return Err(bad(format!(
+                "{}: give --out FILE or dem.packing for the packing to write",
+                case.display()
+            )))
+        }
+    };
+    let pool = threads(n)?;
+    let clock = std::time::Instant::now();
+    let mut last = std::time::Instant::now();
+    let (body, report) = pool
+        .install(|| {
+            brisance::sim::packing::pack(&c, &mut |phase, t, ke| {
+                if last.elapsed().as_secs_f64() > 5.0 {
+                    eprintln!("  {phase}: t = {t:.3} s, kinetic energy {ke:.3e} J");
+                    last = std::time::Instant::now();
+                }
+            })
+        })
+        .map_err(|e| anyhow!("{e}"))?;
+    brisance::part::soil::write_packing(&out, &body.part).map_err(|e| anyhow!(e))?;
+    println!(
+        "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
+        report.spheres,
+        out.display(),
+        report.packing_fraction,
+        report.sphere_density,
+        report.deposition_time,
+        report.settling_time,
+        report.steps,
+        clock.elapsed().as_secs_f64(),
+        pool.current_num_threads()
+    );
+    if !report.at_rest {
+        eprintln!(
+            "warning: the packing reached its time bound before coming to rest (kinetic energy above 1e-4 of M g R per sphere); check its packing fraction and profile below before using it"
+        );
+    }
+    println!("packing fraction by depth (slab: lower and upper face, m; fraction; against the whole box):");
+    for (z1, z2, phi) in &report.profile {
+        println!(
+            "  {z1:+.4} .. {z2:+.4}  {phi:.4}  {:+.2}%",
+            100.0 * (phi / report.packing_fraction - 1.0)
+        );
+    }
+    Ok(0)
 }
 
 /// `brisance repose --measure`: the angle of a pile written by `--out`, with the fit's
@@ -266,8 +488,148 @@ fn measure_pile(path: &std::path::Path, radius: f64) -> Result<()> {
     Ok(())
 }
 
-/// Run the command line on `args` (the first is the program name).
-pub fn main_from<I, T>(args: I) -> Result<()>
+/// `brisance repose`: pour a pile and fit its angle (or fit a pile written before).
+#[allow(clippy::too_many_arguments)]
+fn repose_pile(
+    preset: String,
+    spheres: usize,
+    radius: f64,
+    seed: u64,
+    n: Option<usize>,
+    friction: Option<f64>,
+    rolling_friction: Option<f64>,
+    normk: Option<f64>,
+    out: Option<PathBuf>,
+    measure: Option<PathBuf>,
+) -> Result<i32> {
+    if let Some(path) = measure {
+        return measure_pile(&path, radius).map(|_| 0);
+    }
+    let opts = brisance::repose::ReposeOptions {
+        preset,
+        spheres,
+        radius,
+        seed,
+        friction,
+        rolling: rolling_friction,
+        normk,
+        ..Default::default()
+    };
+    if let Err(e) = opts.validate() {
+        return Err(bad(format!("repose: {e}")));
+    }
+    let pool = threads(n)?;
+    let clock = Instant::now();
+    let mut last = Instant::now();
+    let (part, r) = pool
+        .install(|| {
+            brisance::repose::pour(&opts, &mut |t, released, ke| {
+                if last.elapsed().as_secs_f64() > 10.0 {
+                    eprintln!(
+                        "  t = {t:.3} s, {released} spheres released, kinetic energy {ke:.3e} J"
+                    );
+                    last = Instant::now();
+                }
+            })
+        })
+        .map_err(|e| anyhow!("repose: {e}"))?;
+    let wall = clock.elapsed().as_secs_f64();
+    if let Some(path) = &out {
+        let floor = r.floor_spheres as u64;
+        let mut text = String::from("x_m,y_m,z_m,radius_m,fixed\n");
+        let mut order: Vec<usize> = (0..part.len()).collect();
+        order.sort_unstable_by_key(|&i| part.id[i]);
+        for i in order {
+            let p = part.x[i];
+            text += &format!(
+                "{:.9e},{:.9e},{:.9e},{:.9e},{}\n",
+                p[0],
+                p[1],
+                p[2],
+                part.radius[i],
+                u8::from(part.id[i] < floor)
+            );
+        }
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let angles: Vec<String> = r
+        .fit
+        .sectors
+        .iter()
+        .map(|f| format!("{:.1}", f.angle_deg))
+        .collect();
+    println!(
+        "angle of repose {:.1} deg, sd {:.1} deg over {} sectors ({}), fitted over {:.0}-{:.0}% of the pile radius",
+        r.fit.angle_deg,
+        r.fit.sector_sd_deg,
+        r.fit.sectors.len(),
+        angles.join(", "),
+        100.0 * opts.band.0,
+        100.0 * opts.band.1
+    );
+    println!(
+        "pile of {} spheres (mean radius {:.2} mm, {} preset{}) on a floor of {} fixed spheres: radius {:.3} m, height {:.3} m; {} ended off the floor",
+        r.spheres,
+        opts.radius * 1e3,
+        opts.preset,
+        match (opts.friction, opts.rolling, opts.normk) {
+            (None, None, None) => String::new(),
+            (f, c, k) => format!(
+                " with{}{}{}",
+                f.map(|f| format!(" friction {f}")).unwrap_or_default(),
+                c.map(|c| format!(" rolling friction {c}")).unwrap_or_default(),
+                k.map(|k| format!(" normk {k}")).unwrap_or_default()
+            ),
+        },
+        r.floor_spheres,
+        r.pile_radius,
+        r.height,
+        r.off_floor
+    );
+    println!(
+        "poured in {:.3} s, settled {:.3} s more ({}: kinetic energy {:.2e} of its peak {:.3e} J); {} steps of {:.3e} s, {:.3e} sphere-steps, {:.1} s wall on {} threads",
+        r.pour_time,
+        r.settling_time,
+        if r.settled { "at rest" } else { "time bound reached" },
+        r.final_kinetic / r.peak_kinetic.max(f64::MIN_POSITIVE),
+        r.peak_kinetic,
+        r.steps,
+        r.step,
+        r.sphere_steps as f64,
+        wall,
+        pool.current_num_threads()
+    );
+    if r.pile_radius > r.floor_radius - 2.0 * opts.radius {
+        eprintln!("warning: the pile reached the edge of the rough floor; the angle is that of a truncated pile");
+    }
+    Ok(0)
+}
+
+/// `brisance info`.
+fn print_info() -> Result<i32> {
+    println!("brisance {}", env!("CARGO_PKG_VERSION"));
+    println!("threads available: {}", rayon::current_num_threads());
+    println!("\nexplosive presets (charges.explosive):");
+    for p in brisance::case::presets::EXPLOSIVES {
+        println!(
+            "  {:<4} density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}, detonation_velocity {} m/s, co_volume {}",
+            p.name, p.density, p.energy_density, p.gamma, p.detonation_velocity, p.co_volume
+        );
+        println!("       source: {}", p.source);
+    }
+    let a = &brisance::case::presets::AIR;
+    println!("\nair preset (air.preset = \"air\"):");
+    println!(
+        "  density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}",
+        a.density, a.energy_density, a.gamma
+    );
+    println!("  source: {}", a.source);
+    Ok(0)
+}
+
+/// Run the command line on `args` (the first is the program name); returns the exit
+/// status of a run (see [`main_status`]).
+pub fn main_from<I, T>(args: I) -> Result<i32>
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
@@ -277,308 +639,65 @@ where
         Command::Run {
             case,
             out,
-            threads: nt,
+            threads,
             quiet,
             set,
             resolution,
             checkpoint_every,
             force,
             stop_at,
-        } => {
-            let ov = Overrides { set, resolution };
-            let c = match brisance::load_file(&case, &ov) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    std::process::exit(2);
-                }
-            };
-            let pool = threads(nt)?;
-            pool.install(|| -> Result<()> {
-                let mut sim = match Driver::new(&c) {
-                    Ok(d) => d,
-                    Err(e) => refuse_setup(&case, &e, &ov.set),
-                };
-                for w in &sim.sim.model.derived.warnings {
-                    eprintln!("warning: {w}");
-                }
-                if !quiet {
-                    print!(
-                        "{}",
-                        output::resolved_toml(&sim.sim.model).map_err(|e| anyhow!(e))?
-                    );
-                    println!("# running on {} threads", rayon::current_num_threads());
-                }
-                sim.writer =
-                    Some(Writer::create(&out, &sim.sim, &sim.hist, force).map_err(|e| anyhow!(e))?);
-                sim.checkpoint_every = checkpoint_every;
-                sim.stop_at = stop_at;
-                drive(&mut sim, quiet)
-            })
-        }
+        } => run_case(
+            case,
+            out,
+            threads,
+            quiet,
+            set,
+            resolution,
+            checkpoint_every,
+            force,
+            stop_at,
+        ),
         Command::Resume {
             dir,
-            threads: nt,
+            threads,
             quiet,
             checkpoint_every,
-        } => {
-            let (case, state, hist) = output::read_checkpoint(&dir).map_err(|e| anyhow!(e))?;
-            let pool = threads(nt)?;
-            pool.install(|| -> Result<()> {
-                let mut sim =
-                    Driver::from_checkpoint(&case, state, hist).map_err(|e| anyhow!("{e}"))?;
-                sim.writer =
-                    Some(Writer::reopen(&dir, &sim.sim, &sim.hist).map_err(|e| anyhow!(e))?);
-                sim.checkpoint_every = checkpoint_every;
-                if !quiet {
-                    println!(
-                        "# resuming {} at t = {:.6e} s, step {}",
-                        dir.display(),
-                        sim.sim.t,
-                        sim.sim.step
-                    );
-                }
-                drive(&mut sim, quiet)
-            })
-        }
+        } => resume_run(dir, threads, quiet, checkpoint_every),
         Command::Validate {
             case,
             set,
             resolution,
-        } => {
-            let ov = Overrides { set, resolution };
-            let c = match brisance::load_file(&case, &ov) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    std::process::exit(2);
-                }
-            };
-            let sim = match brisance::Sim::new(&c) {
-                Ok(s) => s,
-                Err(e) => refuse_setup(&case, &e, &ov.set),
-            };
-            print!(
-                "{}",
-                output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
-            );
-            println!("# {}: valid", case.display());
-            Ok(())
-        }
+        } => validate_case(case, set, resolution),
         Command::Pack {
             case,
             out,
-            threads: n,
+            threads,
             set,
-        } => {
-            let text = std::fs::read_to_string(&case)
-                .with_context(|| format!("cannot read {}", case.display()))?;
-            let ov = Overrides {
-                set,
-                resolution: None,
-            };
-            let c = match brisance::load_str(&text, &case.display().to_string(), &ov) {
-                Ok(c) => c,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    std::process::exit(2);
-                }
-            };
-            let Some(d) = c.dem.as_ref() else {
-                eprintln!(
-                    "error: {}: the case has no [dem] table to pack",
-                    case.display()
-                );
-                std::process::exit(2);
-            };
-            let base = case.parent().unwrap_or(std::path::Path::new(""));
-            let out = match (out, &d.packing) {
-                (Some(o), _) => o,
-                (None, Some(p)) => base.join(p),
-                (None, None) => {
-                    eprintln!(
-                        "error: {}: give --out FILE or dem.packing for the packing to write",
-                        case.display()
-                    );
-                    std::process::exit(2);
-                }
-            };
-            let pool = threads(n)?;
-            let clock = std::time::Instant::now();
-            let mut last = std::time::Instant::now();
-            let (body, report) = pool
-                .install(|| {
-                    brisance::sim::packing::pack(&c, &mut |phase, t, ke| {
-                        if last.elapsed().as_secs_f64() > 5.0 {
-                            eprintln!("  {phase}: t = {t:.3} s, kinetic energy {ke:.3e} J");
-                            last = std::time::Instant::now();
-                        }
-                    })
-                })
-                .map_err(|e| anyhow!("{e}"))?;
-            brisance::sim::dem::write_packing(&out, &body.part).map_err(|e| anyhow!(e))?;
-            println!(
-                "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
-                report.spheres,
-                out.display(),
-                report.packing_fraction,
-                report.sphere_density,
-                report.deposition_time,
-                report.settling_time,
-                report.steps,
-                clock.elapsed().as_secs_f64(),
-                pool.current_num_threads()
-            );
-            if !report.at_rest {
-                eprintln!(
-                    "warning: the packing reached its time bound before coming to rest (kinetic energy above 1e-4 of M g R per sphere); check its packing fraction and profile below before using it"
-                );
-            }
-            println!("packing fraction by depth (slab: lower and upper face, m; fraction; against the whole box):");
-            for (z1, z2, phi) in &report.profile {
-                println!(
-                    "  {z1:+.4} .. {z2:+.4}  {phi:.4}  {:+.2}%",
-                    100.0 * (phi / report.packing_fraction - 1.0)
-                );
-            }
-            Ok(())
-        }
+        } => pack_case(case, out, threads, set),
         Command::Repose {
             preset,
             spheres,
             radius,
             seed,
-            threads: n,
+            threads,
             friction,
             rolling_friction,
             normk,
             out,
             measure,
-        } => {
-            if let Some(path) = measure {
-                return measure_pile(&path, radius);
-            }
-            let opts = brisance::repose::ReposeOptions {
-                preset,
-                spheres,
-                radius,
-                seed,
-                friction,
-                rolling: rolling_friction,
-                normk,
-                ..Default::default()
-            };
-            if let Err(e) = opts.validate() {
-                eprintln!("error: repose: {e}");
-                std::process::exit(2);
-            }
-            let pool = threads(n)?;
-            let clock = Instant::now();
-            let mut last = Instant::now();
-            let (part, r) = pool
-                .install(|| {
-                    brisance::repose::pour(&opts, &mut |t, released, ke| {
-                        if last.elapsed().as_secs_f64() > 10.0 {
-                            eprintln!(
-                                "  t = {t:.3} s, {released} spheres released, kinetic energy {ke:.3e} J"
-                            );
-                            last = Instant::now();
-                        }
-                    })
-                })
-                .map_err(|e| anyhow!("repose: {e}"))?;
-            let wall = clock.elapsed().as_secs_f64();
-            if let Some(path) = &out {
-                let floor = r.floor_spheres as u64;
-                let mut text = String::from("x_m,y_m,z_m,radius_m,fixed\n");
-                let mut order: Vec<usize> = (0..part.len()).collect();
-                order.sort_unstable_by_key(|&i| part.id[i]);
-                for i in order {
-                    let p = part.x[i];
-                    text += &format!(
-                        "{:.9e},{:.9e},{:.9e},{:.9e},{}\n",
-                        p[0],
-                        p[1],
-                        p[2],
-                        part.radius[i],
-                        u8::from(part.id[i] < floor)
-                    );
-                }
-                std::fs::write(path, text)
-                    .with_context(|| format!("cannot write {}", path.display()))?;
-            }
-            let angles: Vec<String> = r
-                .fit
-                .sectors
-                .iter()
-                .map(|f| format!("{:.1}", f.angle_deg))
-                .collect();
-            println!(
-                "angle of repose {:.1} deg, sd {:.1} deg over {} sectors ({}), fitted over {:.0}-{:.0}% of the pile radius",
-                r.fit.angle_deg,
-                r.fit.sector_sd_deg,
-                r.fit.sectors.len(),
-                angles.join(", "),
-                100.0 * opts.band.0,
-                100.0 * opts.band.1
-            );
-            println!(
-                "pile of {} spheres (mean radius {:.2} mm, {} preset{}) on a floor of {} fixed spheres: radius {:.3} m, height {:.3} m; {} ended off the floor",
-                r.spheres,
-                opts.radius * 1e3,
-                opts.preset,
-                match (opts.friction, opts.rolling, opts.normk) {
-                    (None, None, None) => String::new(),
-                    (f, c, k) => format!(
-                        " with{}{}{}",
-                        f.map(|f| format!(" friction {f}")).unwrap_or_default(),
-                        c.map(|c| format!(" rolling friction {c}")).unwrap_or_default(),
-                        k.map(|k| format!(" normk {k}")).unwrap_or_default()
-                    ),
-                },
-                r.floor_spheres,
-                r.pile_radius,
-                r.height,
-                r.off_floor
-            );
-            println!(
-                "poured in {:.3} s, settled {:.3} s more ({}: kinetic energy {:.2e} of its peak {:.3e} J); {} steps of {:.3e} s, {:.3e} sphere-steps, {:.1} s wall on {} threads",
-                r.pour_time,
-                r.settling_time,
-                if r.settled { "at rest" } else { "time bound reached" },
-                r.final_kinetic / r.peak_kinetic.max(f64::MIN_POSITIVE),
-                r.peak_kinetic,
-                r.steps,
-                r.step,
-                r.sphere_steps as f64,
-                wall,
-                pool.current_num_threads()
-            );
-            if r.pile_radius > r.floor_radius - 2.0 * opts.radius {
-                eprintln!("warning: the pile reached the edge of the rough floor; the angle is that of a truncated pile");
-            }
-            Ok(())
-        }
-        Command::Info => {
-            println!("brisance {}", env!("CARGO_PKG_VERSION"));
-            println!("threads available: {}", rayon::current_num_threads());
-            println!("\nexplosive presets (charges.explosive):");
-            for p in brisance::case::presets::EXPLOSIVES {
-                println!(
-                    "  {:<4} density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}, detonation_velocity {} m/s, co_volume {}",
-                    p.name, p.density, p.energy_density, p.gamma, p.detonation_velocity, p.co_volume
-                );
-                println!("       source: {}", p.source);
-            }
-            let a = &brisance::case::presets::AIR;
-            println!("\nair preset (air.preset = \"air\"):");
-            println!(
-                "  density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}",
-                a.density, a.energy_density, a.gamma
-            );
-            println!("  source: {}", a.source);
-            Ok(())
-        }
-        Command::Bench { which } => bench::run(which).context("benchmark"),
+        } => repose_pile(
+            preset,
+            spheres,
+            radius,
+            seed,
+            threads,
+            friction,
+            rolling_friction,
+            normk,
+            out,
+            measure,
+        ),
+        Command::Info => print_info(),
+        Command::Bench { which } => bench::run(which).context("benchmark").map(|_| 0),
     }
 }

@@ -1,5 +1,5 @@
 //! The `brisance` command.
 
-fn main() -> anyhow::Result<()> {
-    brisance_cli::main_from(std::env::args_os())
+fn main() {
+    std::process::exit(brisance_cli::main_status(std::env::args_os()));
 }

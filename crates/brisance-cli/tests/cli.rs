@@ -101,8 +101,19 @@ fn resumed_run_equals_straight_run() {
     let (straight, split) = (tmp("straight"), tmp("split"));
     run_case(&case, &straight, &[&["--quiet"], &small]);
     let text = run_case(&case, &split, &[&["--stop-at", "0.043e-3"], &small]);
-    assert!(text.contains("stopped at"), "{text}");
-    assert!(!split.join("summary.json").exists());
+    // a stop leaves a summary marked as not final, and the hint names the folder to resume
+    assert!(
+        text.contains("stopped at")
+            && text.contains(&format!("brisance resume {}", split.display())),
+        "{text}"
+    );
+    let summary = |dir: &std::path::Path| -> serde_json::Value {
+        serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap()
+    };
+    let cut = summary(&split);
+    assert_eq!(cut["complete"], serde_json::json!(false), "{cut}");
+    let t = cut["end_time_s"].as_f64().unwrap();
+    assert!((0.043e-3..0.05e-3).contains(&t), "stopped at {t} s");
     run_ok(&[
         "resume",
         split.to_str().unwrap(),
@@ -112,6 +123,7 @@ fn resumed_run_equals_straight_run() {
     ]);
     let files = &["energy.csv", "sensors.csv", "front.csv"];
     assert_same_files(&straight, &split, files, "differs after resume");
+    assert_eq!(summary(&split)["complete"], serde_json::json!(true));
 }
 
 /// Each kind of bad input: exit code 2, a message naming the file, line, key and what is

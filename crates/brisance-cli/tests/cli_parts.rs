@@ -51,8 +51,9 @@ fn plate_run_identical_with_any_thread_count_and_after_resume() {
     assert!(last[4] > 1e-4, "centre deflection {} m", last[4]);
 }
 
-/// A run stopped by SIGTERM (a cluster's time limit) keeps its histories, leaves a summary
-/// and a checkpoint, says how to resume, and the resumed run ends as the straight run does.
+/// A run stopped by SIGTERM (a cluster's time limit) or SIGINT (Ctrl-C) keeps its
+/// histories, leaves a summary marked not complete and a checkpoint, says how to resume,
+/// exits with 128 + the signal's number, and the resumed run ends as the straight run does.
 #[test]
 fn terminated_run_flushes_checkpoints_and_resumes() {
     let case = root().join("examples/free_air_tnt_15kg.toml");
@@ -64,54 +65,61 @@ fn terminated_run_flushes_checkpoints_and_resumes() {
         "--set",
         "output.vtk=false",
     ];
-    let (straight, cut) = (tmp("sigterm-straight"), tmp("sigterm-cut"));
+    let straight = tmp("sigterm-straight");
     run_case(&case, &straight, &[&["--quiet"], &small]);
-    let child = bin()
-        .args(
-            [
-                &[
-                    "run",
-                    case.to_str().unwrap(),
-                    "--out",
-                    cut.to_str().unwrap(),
-                    "--quiet",
-                ][..],
-                &small,
-            ]
-            .concat(),
-        )
-        .stderr(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // wait until the run has written some history rows, then terminate it
-    let energy = cut.join("energy.csv");
-    let t0 = std::time::Instant::now();
-    while std::fs::read_to_string(&energy).map_or(0, |s| s.lines().count()) < 5 {
-        assert!(t0.elapsed().as_secs() < 120, "the run wrote no history");
-        std::thread::sleep(std::time::Duration::from_millis(20));
+    for (signal, status) in [("TERM", 143), ("INT", 130)] {
+        let cut = tmp(&format!("sig{signal}-cut"));
+        let child = bin()
+            .args(
+                [
+                    &[
+                        "run",
+                        case.to_str().unwrap(),
+                        "--out",
+                        cut.to_str().unwrap(),
+                        "--quiet",
+                    ][..],
+                    &small,
+                ]
+                .concat(),
+            )
+            .stderr(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // wait until the run has written some history rows, then signal it
+        let energy = cut.join("energy.csv");
+        let t0 = std::time::Instant::now();
+        while std::fs::read_to_string(&energy).map_or(0, |s| s.lines().count()) < 5 {
+            assert!(t0.elapsed().as_secs() < 120, "the run wrote no history");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(out.status.code(), Some(status), "SIG{signal}: {err}");
+        assert!(
+            err.contains("interrupted")
+                && err.contains(&format!("brisance resume {}", cut.display())),
+            "{err}"
+        );
+        assert!(cut.join("checkpoint.bin").exists());
+        let summary: serde_json::Value =
+            serde_json::from_slice(&read(&cut.join("summary.json"))).unwrap();
+        assert_eq!(summary["complete"], serde_json::json!(false), "{summary}");
+        let rows = std::fs::read_to_string(&energy).unwrap().lines().count();
+        let all = std::fs::read_to_string(straight.join("energy.csv"))
+            .unwrap()
+            .lines()
+            .count();
+        assert!(rows >= 5 && rows < all, "{rows} of {all} rows kept");
+        run_ok(&["resume", cut.to_str().unwrap(), "--quiet"]);
+        let files = &["energy.csv", "sensors.csv", "front.csv"];
+        assert_same_files(&straight, &cut, files, "differs after resume");
     }
-    Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(130), "{err}");
-    assert!(
-        err.contains("interrupted") && err.contains("brisance resume"),
-        "{err}"
-    );
-    assert!(cut.join("checkpoint.bin").exists() && cut.join("summary.json").exists());
-    let rows = std::fs::read_to_string(&energy).unwrap().lines().count();
-    let all = std::fs::read_to_string(straight.join("energy.csv"))
-        .unwrap()
-        .lines()
-        .count();
-    assert!(rows >= 5 && rows < all, "{rows} of {all} rows kept");
-    run_ok(&["resume", cut.to_str().unwrap(), "--quiet"]);
-    let files = &["energy.csv", "sensors.csv", "front.csv"];
-    assert_same_files(&straight, &cut, files, "differs after resume");
 }
 
 /// Bad shell input: a degenerate element in a mesh file, a material value out of range and

@@ -4,13 +4,16 @@
 // pyo3 0.22 macros trip this lint on every `PyResult` return.
 #![allow(clippy::useless_conversion)]
 
-use brisance::output::{self, Writer};
+use brisance::driver::Ending;
+use brisance::output;
 use brisance::{CaseError, Driver, Overrides};
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// What a finished run hands back, in plain Rust data (built without the GIL).
 struct Outcome {
@@ -28,6 +31,8 @@ enum Failure {
     Case(String),
     Io(String),
     Run(String),
+    /// What a signal handler raised (KeyboardInterrupt) during the run.
+    Signal(PyErr),
 }
 
 impl From<Failure> for PyErr {
@@ -36,6 +41,7 @@ impl From<Failure> for PyErr {
             Failure::Case(m) => PyValueError::new_err(m),
             Failure::Io(m) => PyOSError::new_err(m),
             Failure::Run(m) => PyRuntimeError::new_err(m),
+            Failure::Signal(e) => e,
         }
     }
 }
@@ -117,7 +123,7 @@ fn dict_case_text(json: &str) -> Result<String, Failure> {
     toml::to_string(&t).map_err(|e| Failure::Case(format!("<dict>: {e}")))
 }
 
-fn collect(d: &Driver, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
+fn collect(d: &Driver, dir: Option<PathBuf>, complete: bool) -> Result<Outcome, Failure> {
     let m = &d.sim.model;
     let s = &d.hist;
     Ok(Outcome {
@@ -128,17 +134,49 @@ fn collect(d: &Driver, dir: Option<PathBuf>) -> Result<Outcome, Failure> {
             .as_ref()
             .map(|_| (output::front_columns(), s.front_rows.clone())),
         nodes: (output::node_columns(&d.sim), s.node_rows.clone()),
-        summary: serde_json::to_string(&output::summary(&d.sim, s))
+        summary: serde_json::to_string(&output::summary(&d.sim, s, complete))
             .map_err(|e| Failure::Run(e.to_string()))?,
         resolved_case: output::resolved_toml(m).map_err(Failure::Run)?,
         dir,
     })
 }
 
-fn drive(sim: &mut Driver) -> Result<(), Failure> {
+fn drive(sim: &mut Driver) -> Result<Ending, Failure> {
     sim.run(&mut |_| {}).map_err(|e| match e {
         brisance::RunError::Io(_) => Failure::Io(e.to_string()),
         _ => Failure::Run(e.to_string()),
+    })
+}
+
+/// Do `work` (a run, given the flag that stops it) in another thread while this one runs
+/// Python's signal handlers every 50 ms. They run only on Python's main thread with the
+/// GIL, which the run does not hold; a KeyboardInterrupt (Ctrl-C) raised there sets the
+/// flag, so the run stops after its step as the command line's SIGINT stops it (histories
+/// flushed, a checkpoint written), and the exception is raised when it has.
+fn watched<R: Send>(
+    work: impl FnOnce(Arc<AtomicBool>) -> Result<R, Failure> + Send,
+) -> Result<R, Failure> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    std::thread::scope(|scope| {
+        let run = scope.spawn(move || work(flag));
+        let mut raised = None;
+        while !run.is_finished() {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+            if raised.is_none() {
+                if let Err(e) = Python::with_gil(|py| py.check_signals()) {
+                    raised = Some(e);
+                    stop.store(true, Ordering::Relaxed);
+                }
+            }
+        }
+        let r = run
+            .join()
+            .unwrap_or_else(|_| Err(Failure::Run("the run panicked".into())));
+        match raised {
+            Some(e) => Err(Failure::Signal(e)),
+            None => r,
+        }
     })
 }
 
@@ -173,6 +211,16 @@ fn to_python(py: Python<'_>, o: Outcome) -> PyResult<PyObject> {
     d.set_item("resolved_case", o.resolved_case)?;
     d.set_item("dir", o.dir.map(|p| p.display().to_string()))?;
     Ok(d.into_any().unbind())
+}
+
+fn check_interval(c: f64) -> Result<(), Failure> {
+    if c > 0.0 && c.is_finite() {
+        Ok(())
+    } else {
+        Err(Failure::Case(format!(
+            "checkpoint_every = {c} is not allowed: must be > 0 s"
+        )))
+    }
 }
 
 /// Run a case (a file, or a JSON text of a case dict); write a results folder when `out`
@@ -211,21 +259,24 @@ fn run(
                     "checkpoint_every needs a results folder (out)".into(),
                 ));
             }
-            if !(c > 0.0 && c.is_finite()) {
-                return Err(Failure::Case(format!(
-                    "checkpoint_every = {c} is not allowed: must be > 0 s"
-                )));
-            }
+            check_interval(c)?;
         }
-        pool(threads)?.install(|| {
-            let mut sim = Driver::new(&case).map_err(|e| Failure::Run(e.to_string()))?;
-            if let Some(dir) = &out {
-                sim.writer =
-                    Some(Writer::create(dir, &sim.sim, &sim.hist, force).map_err(Failure::Io)?);
-            }
-            sim.checkpoint_every = checkpoint_every;
-            drive(&mut sim)?;
-            collect(&sim, out.clone())
+        let pool = pool(threads)?;
+        watched(|stop| {
+            pool.install(|| {
+                let mut sim = match &out {
+                    Some(dir) => Driver::open(&case, dir, force),
+                    None => Driver::new(&case),
+                }
+                .map_err(|e| match e {
+                    brisance::RunError::Io(m) => Failure::Io(m),
+                    e => Failure::Run(e.to_string()),
+                })?;
+                sim.set_stop_flag(stop);
+                sim.checkpoint_every = checkpoint_every;
+                let ending = drive(&mut sim)?;
+                collect(&sim, out.clone(), ending == Ending::Complete)
+            })
         })
     })?;
     to_python(py, outcome)
@@ -241,14 +292,21 @@ fn resume(
     checkpoint_every: Option<f64>,
 ) -> PyResult<PyObject> {
     let outcome = py.allow_threads(move || -> Result<Outcome, Failure> {
-        let (case, state, hist) = output::read_checkpoint(Path::new(&dir)).map_err(Failure::Io)?;
-        pool(threads)?.install(|| {
-            let mut sim = Driver::from_checkpoint(&case, state, hist)
-                .map_err(|e| Failure::Run(e.to_string()))?;
-            sim.writer = Some(Writer::reopen(&dir, &sim.sim, &sim.hist).map_err(Failure::Io)?);
-            sim.checkpoint_every = checkpoint_every;
-            drive(&mut sim)?;
-            collect(&sim, Some(dir.clone()))
+        let pool = pool(threads)?;
+        watched(|stop| {
+            pool.install(|| {
+                let mut sim = Driver::resume(&dir).map_err(|e| match e {
+                    brisance::RunError::Io(m) => Failure::Io(m),
+                    e => Failure::Run(e.to_string()),
+                })?;
+                if let Some(c) = checkpoint_every {
+                    check_interval(c)?;
+                }
+                sim.set_stop_flag(stop);
+                sim.checkpoint_every = checkpoint_every;
+                let ending = drive(&mut sim)?;
+                collect(&sim, Some(dir.clone()), ending == Ending::Complete)
+            })
         })
     })?;
     to_python(py, outcome)
@@ -258,13 +316,7 @@ fn resume(
 /// PATH: returns the exit status.
 #[pyfunction]
 fn main(py: Python<'_>, args: Vec<String>) -> i32 {
-    py.allow_threads(move || match brisance_cli::main_from(args) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("Error: {e:#}");
-            1
-        }
-    })
+    py.allow_threads(move || brisance_cli::main_status(args))
 }
 
 #[pymodule]

@@ -1,12 +1,13 @@
 //! The run: the simulation stepped from event to event (histories, snapshots, the end),
 //! with the results folder, checkpoints, resume and stop. The command line and the Python
-//! package call this and nothing below it.
+//! package call this and nothing below it: [`Driver::open`] or [`Driver::resume`], then
+//! [`Driver::run`]; [`Driver::stop_flag`] stops a run from outside (a signal handler)
+//! after its current step, with the histories flushed and a checkpoint.
 
-use crate::output::Writer;
-use crate::sense::FrontReading;
-use crate::sim::{RunError, Sim, SimState};
+use crate::output::{read_checkpoint, Histories, LedgerCheck, Writer};
+use crate::sim::{RunError, Sim, State, OUTPUT, SENSE};
 use crate::Case;
-use serde::{Deserialize, Serialize};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -19,69 +20,84 @@ pub struct Progress {
     pub particles: usize,
 }
 
-/// The driver's counters and the histories so far (part of a checkpoint).
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Histories {
-    pub energy_columns: Vec<String>,
-    pub energy_rows: Vec<Vec<f64>>,
-    pub sensor_rows: Vec<Vec<f64>>,
-    pub front_rows: Vec<Vec<f64>>,
-    pub node_rows: Vec<Vec<f64>>,
-    pub next_history: u64,
-    pub next_snapshot: u64,
-    pub snapshot_times_done: usize,
-    pub snapshots: Vec<(f64, Vec<String>)>,
-    pub t_last_history: f64,
-    pub sensor_impulse_last: Vec<f64>,
-    pub max_ledger_residual: f64,
-    pub last_front: Option<FrontReading>,
+/// How a call of [`Driver::run`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    /// At the end time, or the shells rung down: the summary is final.
+    Complete,
+    /// At `stop_at`, with a checkpoint to resume from.
+    Stopped,
+    /// By the stop flag, with the histories flushed and a checkpoint.
+    Interrupted,
 }
 
 pub struct Driver {
     pub sim: Sim,
     pub hist: Histories,
+    /// The results folder, if the run writes one.
     pub writer: Option<Writer>,
+    /// Write a checkpoint every so much simulated time, s.
     pub checkpoint_every: Option<f64>,
     next_checkpoint: f64,
     /// Stop (with a checkpoint) once simulated time reaches this; resume continues.
     pub stop_at: Option<f64>,
-    /// Set from outside (a signal handler) to stop after the current step, with the
-    /// histories flushed, a summary and a checkpoint.
-    pub interrupt: Option<Arc<AtomicBool>>,
-    /// Whether the last `run` ended on `interrupt`.
-    pub interrupted: bool,
+    stop: Arc<AtomicBool>,
 }
 
 impl Driver {
+    /// A run of `case` in memory, writing no files (tests, benchmarks).
     pub fn new(case: &Case) -> Result<Driver, RunError> {
         let sim = Sim::new(case)?;
-        let hist = Histories {
-            energy_columns: sim.energy_terms().into_iter().map(|t| t.name).collect(),
-            sensor_impulse_last: vec![0.0; sim.model.sensors.len()],
-            ..Default::default()
-        };
-        Ok(Driver {
+        Ok(Driver::of(sim, None))
+    }
+
+    fn of(sim: Sim, hist: Option<Histories>) -> Driver {
+        let hist = hist.unwrap_or_else(|| Histories::new(&sim));
+        Driver {
             sim,
             hist,
             writer: None,
             checkpoint_every: None,
             next_checkpoint: 0.0,
             stop_at: None,
-            interrupt: None,
-            interrupted: false,
-        })
+            stop: Arc::new(AtomicBool::new(false)),
+        }
     }
 
-    /// Rebuild a run from a checkpoint's resolved case and state.
-    pub fn from_checkpoint(
-        case: &Case,
-        sim: SimState,
-        hist: Histories,
-    ) -> Result<Driver, RunError> {
+    /// A run of `case` into the results folder `out` (refused if not empty, unless
+    /// `force`, which first removes the files brisance writes there).
+    pub fn open(case: &Case, out: &Path, force: bool) -> Result<Driver, RunError> {
         let mut d = Driver::new(case)?;
-        d.sim.restore(sim);
-        d.hist = hist;
+        d.writer = Some(Writer::create(out, &d.sim, &d.hist, force).map_err(RunError::Io)?);
         Ok(d)
+    }
+
+    /// The run whose checkpoint is in the results folder `dir`, to continue there. It
+    /// needs nothing but the checkpoint: the parts come from it, not from the mesh and
+    /// packing files the case names.
+    pub fn resume(dir: &Path) -> Result<Driver, RunError> {
+        let (case, state, hist) = read_checkpoint(dir).map_err(RunError::Io)?;
+        let sim = Sim::resume(&case, state)?;
+        let mut d = Driver::of(sim, Some(hist));
+        d.writer = Some(Writer::reopen(dir, &d.sim, &d.hist).map_err(RunError::Io)?);
+        Ok(d)
+    }
+
+    /// A run continued in memory from a state and histories taken from another run
+    /// (benchmarks that time the same steps again).
+    pub fn from_state(case: &Case, state: State, hist: Histories) -> Result<Driver, RunError> {
+        Ok(Driver::of(Sim::resume(case, state)?, Some(hist)))
+    }
+
+    /// The flag that stops the run after its current step when set (from a signal
+    /// handler or another thread).
+    pub fn stop_flag(&self) -> Arc<AtomicBool> {
+        self.stop.clone()
+    }
+
+    /// Stop on a flag made elsewhere (before the driver was).
+    pub fn set_stop_flag(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = flag;
     }
 
     pub fn end_time(&self) -> f64 {
@@ -89,14 +105,15 @@ impl Driver {
     }
 
     /// The time the next step must end at: the end time, and for gas-only runs the next
-    /// history or snapshot time too. With shell parts only the end time cuts a step: an
-    /// explicit shell integrator whose step is cut short every so often pumps energy into its
-    /// highest modes, so their histories and snapshots are taken at the end of the first step
-    /// that reaches each time (the row carries the step's own time).
+    /// history or snapshot time too. With parts that sub-cycle in a constant step (shells)
+    /// only the end time cuts a step: an explicit shell integrator whose step is cut short
+    /// every so often pumps energy into its highest modes, so their histories and snapshots
+    /// are taken at the end of the first step that reaches each time (the row carries the
+    /// step's own time).
     fn next_event(&self) -> f64 {
         let o = &self.sim.model.case.output;
         let end = self.end_time();
-        if !self.sim.shells.is_empty() {
+        if self.sim.parts().any(|p| p.part().aligns_schedule()) {
             return end;
         }
         let mut e = end;
@@ -122,55 +139,63 @@ impl Driver {
     pub fn start(&mut self) -> Result<(), RunError> {
         self.next_checkpoint = self
             .checkpoint_every
-            .map_or(f64::INFINITY, |c| ((self.sim.t / c).floor() + 1.0) * c);
-        if self.sim.step == 0 && self.hist.next_history == 0 {
+            .map_or(f64::INFINITY, |c| ((self.sim.t() / c).floor() + 1.0) * c);
+        if self.sim.step() == 0 && self.hist.next_history == 0 {
             self.events()?;
         }
         Ok(())
     }
 
-    /// Run to the end time, calling `progress` after every step.
-    pub fn run(&mut self, progress: &mut dyn FnMut(&Progress)) -> Result<(), RunError> {
+    /// Run to the end time, calling `progress` after every step; stop early at
+    /// `stop_at` or when the stop flag is set, with a checkpoint.
+    pub fn run(&mut self, progress: &mut dyn FnMut(&Progress)) -> Result<Ending, RunError> {
         self.start()?;
         while !self.finished() {
             self.step()?;
             progress(&Progress {
-                t: self.sim.t,
+                t: self.sim.t(),
                 end_time: self.end_time(),
-                step: self.sim.step,
-                particles: self.sim.gas.state.particles.len(),
+                step: self.sim.step(),
+                particles: self.sim.gas().state.particles.len(),
             });
-            if self.stop_at.is_some_and(|t| self.sim.t >= t) && !self.finished() {
-                return self.write_checkpoint();
+            if self.stop_at.is_some_and(|t| self.sim.t() >= t) && !self.finished() {
+                self.finish(false)?;
+                self.write_checkpoint()?;
+                return Ok(Ending::Stopped);
             }
-            if self
-                .interrupt
-                .as_ref()
-                .is_some_and(|f| f.load(Ordering::Relaxed))
-            {
-                self.interrupted = true;
-                if let Some(w) = self.writer.as_mut() {
-                    w.finish(&self.sim, &self.hist).map_err(RunError::Io)?;
-                }
-                return self.write_checkpoint();
+            if self.stop.load(Ordering::Relaxed) {
+                self.finish(false)?;
+                self.write_checkpoint()?;
+                return Ok(Ending::Interrupted);
             }
-            if self.sim.t >= self.next_checkpoint {
+            if self.sim.t() >= self.next_checkpoint {
                 self.write_checkpoint()?;
                 let c = self.checkpoint_every.unwrap();
-                self.next_checkpoint = ((self.sim.t / c).floor() + 1.0) * c;
+                self.next_checkpoint = ((self.sim.t() / c).floor() + 1.0) * c;
             }
         }
+        self.finish(true)?;
+        Ok(Ending::Complete)
+    }
+
+    /// Flush the histories and write the summary (`complete`: the run reached its end).
+    fn finish(&mut self, complete: bool) -> Result<(), RunError> {
         if let Some(w) = self.writer.as_mut() {
             let t0 = Instant::now();
-            w.finish(&self.sim, &self.hist).map_err(RunError::Io)?;
-            self.sim.timing.output += t0.elapsed().as_secs_f64();
+            w.finish(&self.sim, &self.hist, complete)
+                .map_err(RunError::Io)?;
+            self.sim
+                .state
+                .clock
+                .stages
+                .add(OUTPUT, t0.elapsed().as_secs_f64());
         }
         Ok(())
     }
 
     /// Whether the run is complete: at its end time, or the shells have rung down.
     pub fn finished(&self) -> bool {
-        self.sim.t >= self.end_time() || self.sim.done
+        self.sim.t() >= self.end_time() || self.sim.state.clock.done
     }
 
     /// One step of the simulation up to the next event, then the events it reached.
@@ -193,7 +218,7 @@ impl Driver {
     fn fail(&mut self, e: RunError) -> Result<(), RunError> {
         if let Some(w) = self.writer.as_mut() {
             let _ = w.checkpoint(&self.sim, &self.hist);
-            let _ = w.finish(&self.sim, &self.hist);
+            let _ = w.finish(&self.sim, &self.hist, false);
         }
         Err(e)
     }
@@ -203,10 +228,10 @@ impl Driver {
         let o = &self.sim.model.case.output;
         let (history_interval, snapshot_interval, vtk) =
             (o.history_interval, o.snapshot_interval, o.vtk);
-        let t = self.sim.t;
+        let t = self.sim.t();
         let end = self.end_time();
         let reached = |e: f64| t >= e - 1e-12 * e.abs();
-        let at_end = reached(end) || self.sim.done;
+        let at_end = reached(end) || self.sim.state.clock.done;
         let clock = Instant::now();
         let last_row = self.hist.energy_rows.last().map(|r| r[0]);
         let due = reached(self.hist.next_history as f64 * history_interval);
@@ -216,7 +241,11 @@ impl Driver {
             }
             self.history()?;
         }
-        self.sim.timing.sense += clock.elapsed().as_secs_f64();
+        self.sim
+            .state
+            .clock
+            .stages
+            .add(SENSE, clock.elapsed().as_secs_f64());
         let clock = Instant::now();
         if vtk {
             let mut snap = false;
@@ -242,81 +271,27 @@ impl Driver {
                 }
             }
         }
-        self.sim.timing.output += clock.elapsed().as_secs_f64();
+        self.sim
+            .state
+            .clock
+            .stages
+            .add(OUTPUT, clock.elapsed().as_secs_f64());
         Ok(())
     }
 
+    /// A row of every history, written at once; a ledger out of balance stops the run.
     fn history(&mut self) -> Result<(), RunError> {
-        let sim = &self.sim;
-        let t = sim.t;
-        let terms = sim.energy_terms();
-        let residual = sim.ledger_residual(&terms);
-        let total: f64 = terms
-            .iter()
-            .filter(|e| e.role == crate::sim::Role::Stored)
-            .map(|e| e.value)
-            .sum();
-        let mut row = vec![t];
-        row.extend(terms.iter().map(|e| e.value));
-        row.push(residual);
-        self.hist.energy_rows.push(row);
-        self.hist.max_ledger_residual = self.hist.max_ledger_residual.max(residual.abs());
-
-        let dt = t - self.hist.t_last_history;
-        let mut srow = vec![t];
-        for (k, s) in sim.model.sensors.iter().enumerate() {
-            let dj = sim.sensor_impulse[k] - self.hist.sensor_impulse_last[k];
-            let force = if dt > 0.0 { dj / dt } else { 0.0 };
-            srow.extend([force, force / s.area, sim.sensor_impulse[k]]);
-        }
-        self.hist.sensor_rows.push(srow);
-        self.hist
-            .sensor_impulse_last
-            .clone_from(&sim.sensor_impulse);
-        self.hist.t_last_history = t;
-
-        if let Some(f) = &sim.model.front {
-            let g = &sim.gas.state;
-            let r = f.measure(
-                &g.particles,
-                &g.pending[g.next_pending..],
-                &sim.model.species,
-                g.outflow_explosive_mass,
-            );
-            self.hist.front_rows.push(vec![
-                t,
-                r.radius,
-                r.peak_air_density,
-                r.he_99_radius,
-                r.peak_air_density_radius,
-                r.peak_air_pressure,
-            ]);
-            self.hist.last_front = Some(r);
-        }
-        if !sim.shells.is_empty() {
-            let mut nrow = vec![t];
-            for b in &sim.shells {
-                for (_, i) in &b.points {
-                    let u = crate::geometry::sub(b.part.x[*i], b.part.mesh.nodes[*i]);
-                    nrow.extend(u);
-                }
-                nrow.push(b.deflection());
-                nrow.extend(b.impulse);
-                if sim.dem.is_some() {
-                    nrow.extend(b.dem_impulse);
-                }
-            }
-            self.hist.node_rows.push(nrow);
-        }
+        let check = self.hist.record(&self.sim);
         if let Some(w) = self.writer.as_mut() {
             w.append_histories(&self.sim, &self.hist)
                 .map_err(RunError::Io)?;
         }
-        if !total.is_finite() || residual.abs() > self.sim.ledger_tolerance() {
-            let g = &self.sim.gas.state;
+        let LedgerCheck { residual, stored } = check;
+        if !stored.is_finite() || residual.abs() > self.sim.ledger_tolerance() {
+            let g = &self.sim.gas().state;
             let why = format!(
-                "energy ledger residual {residual:.3e} (relative) at t = {t:.6e} s, step {}: stored {total:.6e} J + outflow {:.6e} J against initial {:.6e} J + released {:.6e} J",
-                self.sim.step, g.outflow_energy, g.initial_energy, g.released_energy
+                "energy ledger residual {residual:.3e} (relative) at t = {:.6e} s, step {}: stored {stored:.6e} J + outflow {:.6e} J against initial {:.6e} J + released {:.6e} J",
+                self.sim.t(), self.sim.step(), g.outflow_energy, g.initial_energy, g.released_energy
             );
             return self.fail(RunError::Unstable(why));
         }

@@ -9,13 +9,16 @@ pub mod driver;
 pub mod gas;
 pub mod geometry;
 pub mod grid;
+pub mod model;
 pub mod output;
+pub mod part;
 pub mod repose;
 pub mod rng;
 pub mod sense;
 pub mod shell;
 pub mod sim;
 pub mod units;
+pub mod vtk;
 
 pub use case::{load_file, load_str, Case, CaseError, Overrides};
 pub use driver::Driver;

@@ -1,40 +1,11 @@
-//! Measurements: sensors (wall patches summing particle impacts) and the free-field
-//! shock-front tracker (docs/validation/free-air.md section 4).
+//! Measurements: the free-field shock-front tracker (docs/validation/free-air.md section 4),
+//! and the sensors, patches of the surfaces that sum the particles' impacts (defined with
+//! the surfaces, `couple::sensors`).
 
-use crate::case::FaceCondition;
+pub use crate::couple::sensors::{SensorDef, SensorTarget};
 use crate::gas::{Particles, Pending, Species};
 use crate::geometry::{dot, sub, Vec3};
 use serde::{Deserialize, Serialize};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum SensorTarget {
-    /// Domain face 0..6 (x_min, x_max, y_min, ...).
-    Face(usize),
-    /// Index into the model's walls.
-    Wall(usize),
-    /// Index into the model's shell parts.
-    Part(usize),
-}
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SensorDef {
-    pub name: String,
-    pub target: SensorTarget,
-    pub patch: Option<(Vec3, f64)>,
-    /// Patch area, m^2.
-    pub area: f64,
-}
-
-impl SensorDef {
-    #[inline]
-    pub fn catches(&self, target: SensorTarget, hit: Vec3) -> bool {
-        self.target == target
-            && self.patch.is_none_or(|(c, r)| {
-                let d = sub(hit, c);
-                dot(d, d) <= r * r
-            })
-    }
-}
 
 /// Shock-front tracker on the air around a centre.
 ///
@@ -86,14 +57,14 @@ impl FrontTracker {
         air_number_density: f64,
         lo: Vec3,
         hi: Vec3,
-        faces: &[FaceCondition; 6],
+        mirrors: [bool; 6],
     ) -> Self {
         // usable radius: distance to the nearest face that does not pass through the centre
         let mut rmax = f64::INFINITY;
         for k in 0..3 {
             for (side, b) in [(0, lo[k]), (1, hi[k])] {
                 let dist = (center[k] - b).abs();
-                let mirror = faces[2 * k + side].reflects() && dist < 1e-12;
+                let mirror = mirrors[2 * k + side] && dist < 1e-12;
                 if !mirror {
                     rmax = rmax.min(dist);
                 }

@@ -201,12 +201,12 @@ history_interval = "10 us"
 vtk = false
 "#;
     let d = run(text, &[]);
-    let b = &d.sim.shells[0];
+    let b = &d.sim.shell(0);
     let p = &b.part;
     let mass: f64 = p.mass.iter().sum();
     let momentum: f64 = p.v.iter().zip(&p.mass).map(|(v, m)| v[2] * m).sum();
     let pending: f64 = b.pending_impulse.iter().map(|j| j[2]).sum();
-    let t = d.sim.t;
+    let t = d.sim.t();
     let p0 = d.sim.model.derived.air_pressure;
     let area = 0.1 * 0.1;
     let force = (momentum + pending) / t;
@@ -267,11 +267,11 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
     off_set.push("shells.0.back_pressure=0");
     let off = run(&text, &off_set);
     let (w_on, w_off) = (mean_deflection(&on), mean_deflection(&off));
-    let n_end = on.sim.gas.state.particles.len() as f64;
+    let n_end = on.sim.gas().state.particles.len() as f64;
     let n0 = on.sim.model.derived.n_air as f64;
     println!(
         "still air: mean centre displacement over 2-10 ms {w_on:.3e} m with the balance ({:.3e} m largest), {w_off:.3e} m without; air particles {n0} -> {n_end}",
-        on.sim.shells[0].max_deflection
+        on.sim.shell(0).max_deflection
     );
     assert!(
         w_on.abs() < 0.01 * 17.0e-3,
@@ -335,12 +335,12 @@ vtk = false
 #[test]
 fn smoothed_load_keeps_the_force_and_the_impulse() {
     let d = lid_case(3.75e-3, 5e-6, &[]);
-    let b = &d.sim.shells[0];
+    let b = &d.sim.shell(0);
     let p = &b.part;
     let momentum: f64 = p.v.iter().zip(&p.mass).map(|(v, m)| v[2] * m).sum();
     let held: f64 = b.pending_impulse.iter().map(|j| j[2]).sum();
     let p0a = d.sim.model.derived.air_pressure * 0.1 * 0.1;
-    let force = (momentum + held) / d.sim.t;
+    let force = (momentum + held) / d.sim.t();
     println!(
         "smoothed: mean force {force:.2} N against p0 A = {p0a:.2} N; impulse {:.6e} N s against momentum {momentum:.6e} + held {held:.6e}; ledger residual {:.2e}",
         b.impulse[2], d.hist.max_ledger_residual
@@ -354,7 +354,7 @@ fn smoothed_load_keeps_the_force_and_the_impulse() {
         "impulse {} against momentum {momentum} + held {held}",
         b.impulse[2]
     );
-    let steady = b.impulse[2] / d.sim.t * 5e-6;
+    let steady = b.impulse[2] / d.sim.t() * 5e-6;
     assert!(
         (held / steady - 1.0).abs() < 0.1,
         "held {held} N s against r tau = {steady} N s"
@@ -385,7 +385,7 @@ fn spatial_smoothing_cuts_the_nodal_shot_noise_as_the_kernel_predicts() {
     let h = 1.25e-3;
     let rho = 2.0 * h;
     let scatter = |d: &Driver| {
-        let b = &d.sim.shells[0];
+        let b = &d.sim.shell(0);
         let nodes = &b.part.mesh.nodes;
         // interior nodes: more than rho + h from the lid's edges
         let q: Vec<f64> = (0..nodes.len())

@@ -85,7 +85,7 @@ vtk = false
     );
     let d = run(&text);
     remove_packing(&file);
-    let dem = d.sim.dem.as_ref().unwrap();
+    let dem = d.sim.soil().unwrap();
     let m = dem.part.mass[0];
     assert!(
         (m / big_m - 1.0).abs() < 1e-9,
@@ -116,13 +116,13 @@ vtk = false
         })
         .sum::<f64>()
         / 8.0;
-    let expected = 6.0 * diffusion * d.sim.t;
+    let expected = 6.0 * diffusion * d.sim.t();
     println!(
         "free spheres: mean translational energy {mean_ke:.4e} J against 3/2 kT = {:.4e} J ({:+.1}%); mean square displacement {msd:.3e} m^2 against 6 D T = {expected:.3e} m^2 (relaxation time {:.2e} s, step {:.2e} s)",
         1.5 * kt,
         100.0 * (mean_ke / (1.5 * kt) - 1.0),
         m / gamma,
-        d.sim.t / d.sim.step as f64
+        d.sim.t() / d.sim.step() as f64
     );
     assert!(
         (mean_ke / (1.5 * kt) - 1.0).abs() < 0.12,
@@ -182,9 +182,9 @@ vtk = false
     );
     let d = run(&text);
     remove_packing(&file);
-    let dem = d.sim.dem.as_ref().unwrap();
-    let b = &d.sim.shells[0];
-    let t = d.sim.t;
+    let dem = d.sim.soil().unwrap();
+    let b = &d.sim.shell(0);
+    let t = d.sim.t();
     let m = dem.part.mass[0];
     assert!((m / big_m - 1.0).abs() < 1e-9, "sphere mass {m}");
     let plate_p: f64 = b

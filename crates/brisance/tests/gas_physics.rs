@@ -104,8 +104,8 @@ fn air_at_rest_in_closed_box() {
     let case = load_str(AIR_BOX, "air_box.toml", &Overrides::default()).unwrap();
     let sim = run(&case);
     let p0 = 0.4 * 0.25e6;
-    let t_end = sim.sim.t;
-    let impulse: f64 = sim.sim.sensor_impulse.iter().sum();
+    let t_end = sim.sim.t();
+    let impulse: f64 = sim.sim.state.sensor_impulse.iter().sum();
     let area: f64 = sim.sim.model.sensors.iter().map(|s| s.area).sum();
     let p = impulse / (area * t_end);
     assert!(
@@ -113,16 +113,16 @@ fn air_at_rest_in_closed_box() {
         "wall pressure {p:.5e} Pa against {p0:.5e} Pa"
     );
 
-    let (et, es) = sim.sim.gas.energies(&sim.sim.model.species);
+    let (et, es) = sim.sim.gas().energies(&sim.sim.model.species);
     let xi = et[0] / (et[0] + es[0]);
     assert!((xi / 0.6 - 1.0).abs() < 0.01, "translational fraction {xi}");
 
     let m = sim.sim.model.species[0].mass;
-    let n = sim.sim.gas.state.particles.len() as f64;
+    let n = sim.sim.gas().state.particles.len() as f64;
     let sigma2 = 2.0 * et[0] / (3.0 * n * m);
     let mut comps: Vec<f64> = sim
         .sim
-        .gas
+        .gas()
         .state
         .particles
         .vel
@@ -150,12 +150,12 @@ fn air_at_rest_in_closed_box() {
     let kt = m * sigma2;
     let g_mean = 4.0 * (kt / (std::f64::consts::PI * m)).sqrt();
     let rate = 0.5 * (n / vol).powi(2) * std::f64::consts::PI * dia * dia * g_mean * vol;
-    let measured = sim.sim.gas.state.collisions as f64 / t_end;
+    let measured = sim.sim.gas().state.collisions as f64 / t_end;
     eprintln!(
         "closed box: p/p0 = {:.4}, xi = {xi:.5}, KS D = {d:.2e} (critical {critical:.2e}), collision rate / theory = {:.4}, steps {}",
         p / p0,
         measured / rate,
-        sim.sim.step
+        sim.sim.step()
     );
     assert!(
         (measured / rate - 1.0).abs() < 0.02,
@@ -172,17 +172,17 @@ fn collision_count_independent_of_step() {
         .replace("end_time = \"0.3 ms\"", "end_time = \"0.2 ms\"");
     let a = run(&load_str(&small, "a.toml", &overrides(&["run.cell_courant=0.5"])).unwrap());
     let b = run(&load_str(&small, "b.toml", &overrides(&["run.cell_courant=0.2"])).unwrap());
-    assert!(b.sim.step > 2 * a.sim.step);
+    assert!(b.sim.step() > 2 * a.sim.step());
     let (ca, cb) = (
-        a.sim.gas.state.collisions as f64,
-        b.sim.gas.state.collisions as f64,
+        a.sim.gas().state.collisions as f64,
+        b.sim.gas().state.collisions as f64,
     );
     let sigma = ca.sqrt() + cb.sqrt();
     assert!(
         (ca - cb).abs() < 4.0 * sigma,
         "collisions {ca} ({} steps) vs {cb} ({} steps)",
-        a.sim.step,
-        b.sim.step
+        a.sim.step(),
+        b.sim.step()
     );
 }
 
@@ -368,14 +368,14 @@ vtk = false
         let i5 = t.iter().position(|&x| x >= 5e-6 - 1e-12).unwrap();
         let at_5us = column(&sim, "sensors", "x_min_impulse_Ns")[i5]
             + column(&sim, "sensors", "y_max_impulse_Ns")[i5];
-        let imp: f64 = sim.sim.sensor_impulse.iter().sum::<f64>() - at_5us;
+        let imp: f64 = sim.sim.state.sensor_impulse.iter().sum::<f64>() - at_5us;
         let area: f64 = sim.sim.model.sensors.iter().map(|s| s.area).sum();
-        let p = imp / (area * (sim.sim.t - t[i5]));
+        let p = imp / (area * (sim.sim.t() - t[i5]));
         // bulk density: particles in the central eighth of the box
         let m = sim.sim.model.species[0].mass;
         let inner = sim
             .sim
-            .gas
+            .gas()
             .state
             .particles
             .pos
@@ -383,8 +383,8 @@ vtk = false
             .filter(|x| x.iter().all(|&c| c > 0.25 * l && c < 0.75 * l))
             .count();
         let rho = inner as f64 * m / (0.125 * l * l * l);
-        let (et, es) = sim.sim.gas.energies(&sim.sim.model.species);
-        let e_mass = (et[0] + es[0]) / (sim.sim.gas.state.particles.len() as f64 * m);
+        let (et, es) = sim.sim.gas().energies(&sim.sim.model.species);
+        let e_mass = (et[0] + es[0]) / (sim.sim.gas().state.particles.len() as f64 * m);
         let rho0_ref = 1630.0 * ratio;
         let na = 0.3 * rho * e_mass / (1.0 - 0.6 * ratio * rho / rho0_ref);
         eprintln!(
@@ -435,7 +435,7 @@ fn non_finite_state_stops_the_run_with_a_diagnosis() {
     let mut sim = Simulation::new(&case).unwrap();
     sim.start().unwrap();
     sim.step().unwrap();
-    sim.sim.gas.state.particles.vel[0] = [f64::NAN, 0.0, 0.0];
+    sim.sim.gas_mut().state.particles.vel[0] = [f64::NAN, 0.0, 0.0];
     let err = sim.step().unwrap_err().to_string();
     assert!(
         err.contains("unstable") && err.contains("non-finite") && err.contains("step 2"),
@@ -461,7 +461,13 @@ fn plane_wall_with_patch_sensor_reads_ambient_pressure() {
     .unwrap();
     let sim = run(&case);
     assert!(
-        sim.sim.gas.state.particles.pos.iter().all(|x| x[0] <= 0.07),
+        sim.sim
+            .gas()
+            .state
+            .particles
+            .pos
+            .iter()
+            .all(|x| x[0] <= 0.07),
         "air behind the plate"
     );
     let vol = sim.sim.model.derived.air_volume_m3;
@@ -476,7 +482,7 @@ fn plane_wall_with_patch_sensor_reads_ambient_pressure() {
         .iter()
         .position(|s| s.name == "plate")
         .unwrap();
-    let p = sim.sim.sensor_impulse[k] / (sim.sim.model.sensors[k].area * sim.sim.t);
+    let p = sim.sim.state.sensor_impulse[k] / (sim.sim.model.sensors[k].area * sim.sim.t());
     eprintln!("plate patch pressure {p:.5e} Pa");
     assert!(
         (p / 1e5 - 1.0).abs() < 0.03,
@@ -505,7 +511,7 @@ vtk = false
 "#;
     let case = load_str(text, "cylinder.toml", &Overrides::default()).unwrap();
     let sim = Simulation::new(&case).unwrap();
-    let pend = &sim.sim.gas.state.pending;
+    let pend = &sim.sim.gas().state.pending;
     assert_eq!(pend.len(), 5002, "odd count rounded up to an even one");
     let shape = &case.charges[0].geometry;
     let pts = [[0.0, 0.0, 0.0207], [0.0, 0.0, -0.0207]];
@@ -558,7 +564,7 @@ fn patch_cut_by_symmetry_planes_reads_the_pressure() {
         "area {} against {quarter}",
         s.area
     );
-    let p = sim.sim.sensor_impulse[k] / (s.area * sim.sim.t);
+    let p = sim.sim.state.sensor_impulse[k] / (s.area * sim.sim.t());
     eprintln!("corner patch pressure {p:.5e} Pa");
     assert!(
         (p / 1e5 - 1.0).abs() < 0.03,

@@ -457,7 +457,7 @@ fn clamped_plate_free_vibration() {
     let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len().max(1) as f64;
     let q = rel.len() / 4;
     let drift = mean(&rel[rel.len() - q..]) - mean(&rel[..q]);
-    let t = d.sim.t;
+    let t = d.sim.t();
     println!(
         "clamped plate, free vibration: t = {:.1} ms, load work {w:.4e} J, stored energy \
          within {dev:.2e} of it after the pulse (drift of the mean {drift:+.2e}), max ledger \

@@ -97,22 +97,6 @@ pub fn load_file(path: &Path, ov: &Overrides) -> Result<Case, CaseError> {
             *f = p.display().to_string();
         }
     }
-    // a mesh file is input too: its errors (with its own file and line) stop the run here
-    for (i, sh) in case.shells.iter().enumerate() {
-        if let Err(m) = crate::sim::shells::ShellBody::from_case(sh, Path::new("")) {
-            let key = if sh.mesh.is_some() {
-                format!("shells.{i}.mesh")
-            } else {
-                format!("shells.{i}.plate")
-            };
-            return Err(CaseError {
-                file: file.clone(),
-                line: locate(&text, &key),
-                key,
-                message: m,
-            });
-        }
-    }
     Ok(case)
 }
 

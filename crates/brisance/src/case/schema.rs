@@ -3,6 +3,7 @@
 
 pub use super::shell_schema::*;
 use super::Dem;
+pub use crate::couple::faces::FaceCondition;
 use crate::geometry::{GasSide, Shape, Vec3};
 use crate::units::*;
 use serde::{Deserialize, Serialize};
@@ -65,20 +66,6 @@ pub struct Run {
     pub shell_courant: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum FaceCondition {
-    /// Particles crossing the face are removed (their energy is logged as outflow).
-    Free,
-    /// Rigid specular wall.
-    Reflect,
-    /// Same physics as `reflect`: a mirror plane.
-    Symmetry,
-    /// Free outflow, and ambient air flowing in as through an open boundary to still air
-    /// (the Maxwellian inflow flux of the air's ambient state).
-    Ambient,
-}
-
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Faces {
@@ -106,13 +93,6 @@ impl Default for Faces {
             z_min: FaceCondition::Free,
             z_max: FaceCondition::Free,
         }
-    }
-}
-
-impl FaceCondition {
-    /// Whether the face reflects particles (a wall or a mirror plane).
-    pub fn reflects(self) -> bool {
-        matches!(self, FaceCondition::Reflect | FaceCondition::Symmetry)
     }
 }
 

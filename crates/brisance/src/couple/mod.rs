@@ -4,15 +4,17 @@
 //! cross it), not by a loop over all of them. Hits are swept along the whole path of a
 //! step, so no step length lets a particle pass through a surface however thin.
 
+pub mod faces;
 pub mod facets;
+pub mod sensors;
 pub mod smoothing;
 pub mod spheres;
 
-use crate::case::FaceCondition;
 use crate::geometry::{add, dot, first_hit, on_gas_side, scale, GasSide, Shape, Vec3};
 use crate::grid::Grid;
-use crate::sense::{SensorDef, SensorTarget};
+pub use faces::FaceCondition;
 pub use facets::{FacetHit, FacetPart};
+use sensors::{SensorDef, SensorTarget};
 use serde::{Deserialize, Serialize};
 pub use spheres::{SphereHit, SphereSet};
 

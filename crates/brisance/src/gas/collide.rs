@@ -6,7 +6,6 @@
 //! Why this design and what it was measured against: docs/gas-model.md.
 
 use super::Species;
-use crate::case::{CpmFrame, ExchangeModel};
 use crate::geometry::Vec3;
 use crate::rng::Rng;
 use rand::Rng as _;
@@ -21,16 +20,6 @@ pub enum Exchange {
     CpmParticle,
     /// CPM-B: the pair's relative + spin energy re-split to the equilibrium means.
     CpmPair,
-}
-
-impl Exchange {
-    pub fn from_case(model: ExchangeModel, frame: CpmFrame, z: f64) -> Exchange {
-        match (model, frame) {
-            (ExchangeModel::Pbm, _) => Exchange::LarsenBorgnakke { inverse_z: 1.0 / z },
-            (ExchangeModel::Cpm, CpmFrame::Particle) => Exchange::CpmParticle,
-            (ExchangeModel::Cpm, CpmFrame::Pair) => Exchange::CpmPair,
-        }
-    }
 }
 
 /// Everything a cell's collisions need that is the same for all cells in a step.

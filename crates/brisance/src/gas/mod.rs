@@ -6,6 +6,7 @@ pub mod part;
 pub mod seed;
 
 use crate::geometry::Vec3;
+use crate::grid::gather;
 use serde::{Deserialize, Serialize};
 
 /// Per-species constants (docs/physics.md section 2.2).
@@ -112,6 +113,18 @@ impl Particles {
         self.spin.push(spin);
         self.species.push(species);
         self.id.push(id);
+    }
+
+    /// Put the particles in the order a cell sort returned (`order[k]`: the particle that
+    /// goes to place `k`; those it left out are dropped), through `spare`, whose buffers
+    /// are reused.
+    pub fn permute(&mut self, order: &[u32], spare: &mut Particles) {
+        gather(&mut spare.pos, &self.pos, order);
+        gather(&mut spare.vel, &self.vel, order);
+        gather(&mut spare.spin, &self.spin, order);
+        gather(&mut spare.species, &self.species, order);
+        gather(&mut spare.id, &self.id, order);
+        std::mem::swap(self, spare);
     }
 }
 

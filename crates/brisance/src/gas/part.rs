@@ -68,22 +68,55 @@ pub struct Inflow {
     pub thermal_speed: f64,
 }
 
+/// The bounds on the gas step (`run.cell_courant`, `run.max_dt`, `run.collision_courant`).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct StepLimits {
+    /// Fraction of a cell the fastest particle may cross in one step.
+    pub cell_courant: f64,
+    /// Longest step, s (0: none).
+    pub max_dt: f64,
+    /// Collisions a co-volume particle may make in one step (0: no bound).
+    pub collision_courant: f64,
+}
+
 /// The gas part: its state and the scratch buffers its stages reuse every step.
-#[derive(Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct GasPart {
     pub state: GasState,
+    pub limits: StepLimits,
+    /// Whether the gas hits shell facets, and DEM spheres: their exchanges are terms of
+    /// its ledger.
+    pub touches_shells: bool,
+    pub touches_soil: bool,
+    /// The blast phase is over: the particles were dropped and the gas takes no more steps.
+    pub ended: bool,
+    #[serde(skip)]
     sort: CellSort,
+    /// The particles' buffers of the last sort, reused by the next.
+    #[serde(skip)]
+    spare: Particles,
+    #[serde(skip)]
     taus: Vec<f64>,
+    #[serde(skip)]
     eta: Vec<f64>,
+    #[serde(skip)]
     eta_tmp: Vec<f64>,
 }
 
 impl GasPart {
-    pub fn new(state: GasState) -> GasPart {
+    pub fn new(state: GasState, limits: StepLimits) -> GasPart {
         GasPart {
             state,
+            limits,
             ..Default::default()
         }
+    }
+
+    /// Whether the gas takes part in the step: not after the blast phase, and only while
+    /// it has particles, explosive waiting or an inflow.
+    pub fn is_active(&self, has_inflow: bool) -> bool {
+        let g = &self.state;
+        !self.ended && (!g.particles.is_empty() || g.next_pending < g.pending.len() || has_inflow)
     }
 
     /// The fastest speed the next step has to resolve: the particles', or the activation
@@ -107,7 +140,8 @@ impl GasPart {
 
     /// Largest step the gas allows: the fastest particle crosses `cell_courant` of a cell,
     /// and the co-volume particles make at most `collision_courant` collisions.
-    pub fn stable_dt(&self, grid: &Grid, run: &crate::case::Run) -> f64 {
+    pub fn stable_dt(&self, grid: &Grid) -> f64 {
+        let run = &self.limits;
         let mut dt = run.cell_courant * grid.min_edge() / self.state.v_max.max(1e-300);
         if run.max_dt > 0.0 {
             dt = dt.min(run.max_dt);
@@ -119,7 +153,9 @@ impl GasPart {
     }
 
     pub fn sort(&mut self, grid: &Grid) {
-        self.sort.sort(grid, &mut self.state.particles);
+        let p = &mut self.state.particles;
+        self.sort.sort(grid, &p.pos, &p.species, REMOVED);
+        p.permute(self.sort.order(), &mut self.spare);
     }
 
     /// Activate the antiparallel pairs whose later member the burn has reached by `t1`.

@@ -2,7 +2,6 @@
 //! particles are kept sorted in cell order (counting sort every step), so that a cell's
 //! particles are contiguous in memory; DEM spheres will use the same cells for contacts.
 
-use crate::gas::{Particles, REMOVED};
 use crate::geometry::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -110,7 +109,7 @@ const SORT_READS: usize = 4;
 /// particles were in cell order at the previous step and have moved less than a cell since,
 /// so a chunk meets one or two blocks; the block size is doubled until all blocks together
 /// read at most `SORT_READS` times the particle count (one block is the serial sort).
-#[derive(Default)]
+#[derive(Debug, Clone, Default)]
 pub struct CellSort {
     pub cell: Vec<u32>,
     /// `start[c]..start[c+1]` are the particles of cell `c` after the sort.
@@ -121,10 +120,11 @@ pub struct CellSort {
     range: Vec<(u32, u32)>,
     /// Kept particles of each block, then the first slot of each block.
     block: Vec<u32>,
-    spare: Particles,
 }
 
-fn gather<T: Copy + Default + Send + Sync>(dst: &mut Vec<T>, src: &[T], order: &[u32]) {
+/// `dst[k] = src[order[k]]`: one column of a structure of arrays put in the order a sort
+/// returned (in parallel: gathering the columns is most of a sort's memory traffic).
+pub fn gather<T: Copy + Default + Send + Sync>(dst: &mut Vec<T>, src: &[T], order: &[u32]) {
     use rayon::prelude::*;
     dst.resize(order.len(), T::default());
     dst.par_iter_mut()
@@ -287,22 +287,25 @@ fn counting_sort(
 }
 
 impl CellSort {
-    /// Sort `p` by cell (stable, so the order is deterministic) and drop removed particles.
-    pub fn sort(&mut self, grid: &Grid, p: &mut Particles) {
+    /// Order the items at `pos` by cell (stable, so the order is deterministic), leaving out
+    /// those whose `tag` is `removed`: afterwards `order()[k]` is the item that goes to
+    /// place `k`, and `start[c]..start[c+1]` are the places of cell `c`. Each kind of
+    /// particle permutes its own columns with [`gather`].
+    pub fn sort(&mut self, grid: &Grid, pos: &[Vec3], tag: &[u8], removed: u8) {
         use rayon::prelude::*;
         let nc = grid.cell_count();
         // cells, and each chunk's range of kept cells
-        self.cell.resize(p.len(), 0);
-        self.range.resize(p.len().div_ceil(SORT_CHUNK), (0, 0));
+        self.cell.resize(pos.len(), 0);
+        self.range.resize(pos.len().div_ceil(SORT_CHUNK), (0, 0));
         self.cell
             .par_chunks_mut(SORT_CHUNK)
-            .zip(p.pos.par_chunks(SORT_CHUNK))
-            .zip(p.species.par_chunks(SORT_CHUNK))
+            .zip(pos.par_chunks(SORT_CHUNK))
+            .zip(tag.par_chunks(SORT_CHUNK))
             .zip(self.range.par_iter_mut())
             .for_each(|(((cs, xs), ss), r)| {
                 let (mut lo, mut hi) = (u32::MAX, 0);
                 for ((c, x), &s) in cs.iter_mut().zip(xs).zip(ss) {
-                    *c = if s == REMOVED {
+                    *c = if s == removed {
                         nc as u32
                     } else {
                         let c = grid.cell_of(*x) as u32;
@@ -323,21 +326,18 @@ impl CellSort {
             &mut self.order,
             (&mut self.fill, &mut self.block),
         );
-        // parallel: gathering the fields, which is most of the memory traffic
-        let s = &mut self.spare;
-        let order = &self.order;
-        gather(&mut s.pos, &p.pos, order);
-        gather(&mut s.vel, &p.vel, order);
-        gather(&mut s.spin, &p.spin, order);
-        gather(&mut s.species, &p.species, order);
-        gather(&mut s.id, &p.id, order);
-        std::mem::swap(p, s);
+    }
+
+    /// The permutation of the last sort: the item that goes to each place.
+    pub fn order(&self) -> &[u32] {
+        &self.order
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gas::{Particles, REMOVED};
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -439,7 +439,7 @@ mod tests {
     }
 
     /// The sort before it was parallel: serial histogram, prefix and permutation.
-    fn sort_serial(sort: &mut CellSort, grid: &Grid, p: &mut Particles) {
+    fn sort_serial(sort: &mut CellSort, grid: &Grid, p: &mut Particles, spare: &mut Particles) {
         use rayon::prelude::*;
         let nc = grid.cell_count();
         sort.cell.resize(p.len(), 0);
@@ -461,14 +461,12 @@ mod tests {
             &mut sort.order,
             &mut sort.fill,
         );
-        let s = &mut sort.spare;
-        let order = &sort.order;
-        gather(&mut s.pos, &p.pos, order);
-        gather(&mut s.vel, &p.vel, order);
-        gather(&mut s.spin, &p.spin, order);
-        gather(&mut s.species, &p.species, order);
-        gather(&mut s.id, &p.id, order);
-        std::mem::swap(p, s);
+        p.permute(&sort.order, spare);
+    }
+
+    fn sort_particles(sort: &mut CellSort, grid: &Grid, p: &mut Particles, spare: &mut Particles) {
+        sort.sort(grid, &p.pos, &p.species, REMOVED);
+        p.permute(sort.order(), spare);
     }
 
     fn min_median(t: &mut [f64]) -> (f64, f64) {
@@ -501,21 +499,21 @@ mod tests {
         let mut drv = pool.install(|| Driver::new(&case)).unwrap();
         pool.install(|| {
             drv.start().unwrap();
-            while drv.sim.t < 0.1e-3 {
+            while drv.sim.t() < 0.1e-3 {
                 drv.step().unwrap();
             }
         });
         let grid = drv.sim.model.grid.clone();
         let nc = grid.cell_count();
-        let mut p0 = drv.sim.gas.state.particles.clone();
-        let dt = 0.5 * grid.min_edge() / drv.sim.gas.state.v_max;
+        let mut p0 = drv.sim.gas().state.particles.clone();
+        let dt = 0.5 * grid.min_edge() / drv.sim.gas().state.v_max;
         for (x, v) in p0.pos.iter_mut().zip(&p0.vel) {
             for k in 0..3 {
                 x[k] += v[k] * dt;
             }
         }
         let mut cs = CellSort::default();
-        cs.sort(&grid, &mut p0.clone());
+        sort_particles(&mut cs, &grid, &mut p0.clone(), &mut Particles::default());
         let (cell, range) = (cs.cell.clone(), cs.range.clone());
         println!("{} particles, {nc} cells, {} chunks", p0.len(), range.len());
         let reps = 25;
@@ -525,16 +523,17 @@ mod tests {
                 .build()
                 .unwrap();
             let (mut old, mut new) = (CellSort::default(), CellSort::default());
+            let (mut spare_old, mut spare_new) = (Particles::default(), Particles::default());
             let mut t = [vec![], vec![], vec![], vec![]];
             let mut p = [p0.clone(), p0.clone()];
             for _ in 0..reps {
                 p[0].clone_from(&p0);
                 let c = Instant::now();
-                pool.install(|| sort_serial(&mut old, &grid, &mut p[0]));
+                pool.install(|| sort_serial(&mut old, &grid, &mut p[0], &mut spare_old));
                 t[0].push(c.elapsed().as_secs_f64());
                 p[1].clone_from(&p0);
                 let c = Instant::now();
-                pool.install(|| new.sort(&grid, &mut p[1]));
+                pool.install(|| sort_particles(&mut new, &grid, &mut p[1], &mut spare_new));
                 t[1].push(c.elapsed().as_secs_f64());
                 let c = Instant::now();
                 serial(&cell, nc, &mut old.start, &mut old.order, &mut old.fill);

@@ -1,11 +1,13 @@
 //! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv,
 //! summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
 
-pub mod vtk;
+mod histories;
+
+pub use histories::{part_columns, Histories, LedgerCheck};
 
 use crate::case::Case;
-use crate::driver::Histories;
-use crate::sim::{Model, Sim, SimState};
+use crate::model::Model;
+use crate::sim::{Sim, State};
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
@@ -19,8 +21,17 @@ pub struct Checkpoint {
     pub version: u32,
     /// The resolved case, as TOML (floats round-trip exactly).
     pub case_toml: String,
-    pub sim: SimState,
+    pub state: State,
     pub histories: Histories,
+}
+
+/// A checkpoint as written: the run's state and histories borrowed, not copied.
+#[derive(Serialize)]
+struct CheckpointRef<'a> {
+    version: u32,
+    case_toml: String,
+    state: &'a State,
+    histories: &'a Histories,
 }
 
 pub struct Writer {
@@ -50,28 +61,17 @@ pub fn sensor_columns(model: &Model) -> Vec<String> {
     c
 }
 
-/// Columns of nodes.csv: per shell part, the displacement of each named point, the
-/// deflection of its reference point along the part's normal, the impulse the gas gave it
-/// and, with sand, the impulse the sand gave it.
+/// Columns of nodes.csv: the time, then every part's history columns (a shell's named
+/// points, deflection and impulses).
 pub fn node_columns(sim: &Sim) -> Vec<String> {
     let mut c = vec!["time_s".to_string()];
-    for b in &sim.shells {
-        for (p, _) in &b.points {
-            for k in ["x", "y", "z"] {
-                c.push(format!("{}_{p}_u{k}_m", b.name));
-            }
-        }
-        c.push(format!("{}_deflection_m", b.name));
-        for k in ["x", "y", "z"] {
-            c.push(format!("{}_impulse_{k}_Ns", b.name));
-        }
-        if sim.dem.is_some() {
-            for k in ["x", "y", "z"] {
-                c.push(format!("{}_dem_impulse_{k}_Ns", b.name));
-            }
-        }
-    }
+    c.extend(part_columns(sim, true).names.unwrap_or_default());
     c
+}
+
+/// Whether any part has history columns (then the run writes nodes.csv).
+fn has_node_columns(sim: &Sim) -> bool {
+    !part_columns(sim, false).values.is_empty()
 }
 
 pub fn front_columns() -> Vec<String> {
@@ -172,7 +172,7 @@ impl Writer {
         if model.front.is_some() {
             files.push(("front.csv", front_columns()));
         }
-        if !sim.shells.is_empty() {
+        if has_node_columns(sim) {
             files.push(("nodes.csv", node_columns(sim)));
         }
         for (name, cols) in files {
@@ -185,6 +185,7 @@ impl Writer {
     /// Append the history rows not yet written (and flush: a crash keeps them).
     pub fn append_histories(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
         let model = &sim.model;
+        let nodes = has_node_columns(sim);
         let sets: [(&str, &Vec<Vec<f64>>); 4] = [
             ("energy.csv", &hist.energy_rows),
             ("sensors.csv", &hist.sensor_rows),
@@ -192,7 +193,7 @@ impl Writer {
             ("nodes.csv", &hist.node_rows),
         ];
         for (k, (name, rows)) in sets.iter().enumerate() {
-            if (k == 2 && model.front.is_none()) || (k == 3 && sim.shells.is_empty()) {
+            if (k == 2 && model.front.is_none()) || (k == 3 && !nodes) {
                 continue;
             }
             if rows.len() > self.written[k] {
@@ -212,33 +213,28 @@ impl Writer {
         Ok(())
     }
 
-    /// The particles, every shell part and the spheres at this time, one file each; returns
-    /// their names.
+    /// Every part's snapshot at this time, one file each; returns their names.
     pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<Vec<String>, String> {
-        let mut names = vec![format!("snapshots/particles_{index:05}.vtp")];
-        let p = self.dir.join(&names[0]);
-        let f = File::create(&p).map_err(io(&p))?;
-        vtk::write_particles(BufWriter::new(f), &sim.model.species, &sim.gas.state, sim.t)
-            .map_err(io(&p))?;
-        for b in &sim.shells {
-            let name = format!("snapshots/{}_{index:05}.vtp", b.name);
-            let p = self.dir.join(&name);
-            let f = File::create(&p).map_err(io(&p))?;
-            vtk::write_shell(BufWriter::new(f), &b.part, sim.t).map_err(io(&p))?;
-            names.push(name);
-        }
-        if let Some(d) = &sim.dem {
-            let name = format!("snapshots/spheres_{index:05}.vtp");
-            let p = self.dir.join(&name);
-            let f = File::create(&p).map_err(io(&p))?;
-            vtk::write_spheres(BufWriter::new(f), &d.part, sim.t).map_err(io(&p))?;
+        let mut names = vec![];
+        for p in sim.parts() {
+            let p = p.part();
+            let Some(stem) = p.snapshot_name() else {
+                continue;
+            };
+            let name = format!("snapshots/{stem}_{index:05}.vtp");
+            let path = self.dir.join(&name);
+            let f = File::create(&path).map_err(io(&path))?;
+            let mut w = BufWriter::new(f);
+            p.write_snapshot(&sim.model, sim.t(), &mut w)
+                .and_then(|_| w.flush())
+                .map_err(io(&path))?;
             names.push(name);
         }
         Ok(names)
     }
 
-    /// The .pvd series: at each time, the particles (part 0), the shells (1, 2, ...) and
-    /// the spheres (last).
+    /// The .pvd series: at each time, the parts' snapshots in the order of the parts (the
+    /// particles are part 0).
     pub fn write_series(&self, snaps: &[(f64, Vec<String>)]) -> Result<(), String> {
         let p = self.dir.join("particles.pvd");
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
@@ -254,11 +250,11 @@ impl Writer {
     }
 
     pub fn checkpoint(&self, sim: &Sim, hist: &Histories) -> Result<(), String> {
-        let cp = Checkpoint {
+        let cp = CheckpointRef {
             version: CHECKPOINT_VERSION,
             case_toml: toml::to_string(&sim.model.case).map_err(|e| e.to_string())?,
-            sim: sim.state(),
-            histories: hist.clone(),
+            state: &sim.state,
+            histories: hist,
         };
         let tmp = self.dir.join("checkpoint.bin.tmp");
         let f = File::create(&tmp).map_err(io(&tmp))?;
@@ -267,15 +263,18 @@ impl Writer {
         fs::rename(&tmp, &p).map_err(io(&p))
     }
 
-    pub fn finish(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
+    /// Flush the histories and write the summary (`complete`: the run reached its end, not
+    /// a stop or an interruption).
+    pub fn finish(&mut self, sim: &Sim, hist: &Histories, complete: bool) -> Result<(), String> {
         self.append_histories(sim, hist)?;
         let p = self.dir.join("summary.json");
-        let s = serde_json::to_string_pretty(&summary(sim, hist)).map_err(|e| e.to_string())?;
+        let s = serde_json::to_string_pretty(&summary(sim, hist, complete))
+            .map_err(|e| e.to_string())?;
         fs::write(&p, s + "\n").map_err(io(&p))
     }
 }
 
-pub fn read_checkpoint(dir: &Path) -> Result<(Case, SimState, Histories), String> {
+pub fn read_checkpoint(dir: &Path) -> Result<(Case, State, Histories), String> {
     let p = dir.join(CHECKPOINT);
     let f = File::open(&p).map_err(io(&p))?;
     let cp: Checkpoint = bincode::deserialize_from(std::io::BufReader::new(f)).map_err(io(&p))?;
@@ -288,14 +287,14 @@ pub fn read_checkpoint(dir: &Path) -> Result<(Case, SimState, Histories), String
     }
     let case: Case =
         toml::from_str(&cp.case_toml).map_err(|e| format!("{}: stored case: {e}", p.display()))?;
-    Ok((case, cp.sim, cp.histories))
+    Ok((case, cp.state, cp.histories))
 }
 
-/// Headline numbers of a run.
-pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
+/// Headline numbers of a run: the run's own, then each part's.
+pub fn summary(sim: &Sim, hist: &Histories, complete: bool) -> serde_json::Value {
     let model = &sim.model;
-    let state = &sim.gas.state;
-    let wall = sim.timing.total();
+    let stages = &sim.state.clock.stages;
+    let wall = stages.total();
     let front = hist.last_front.map(|f| {
         serde_json::json!({
             "radius_m": f.radius,
@@ -305,37 +304,11 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
             "he_99_radius_m": if f.he_99_radius.is_finite() { serde_json::json!(f.he_99_radius) } else { serde_json::Value::Null },
         })
     });
-    let shells: Vec<serde_json::Value> = sim
-        .shells
-        .iter()
-        .map(|b| {
-            let e = b.part.energies();
-            serde_json::json!({
-                "name": b.name,
-                "center_max_deflection_m": b.max_deflection,
-                "center_residual_deflection_m": b.deflection(),
-                "plate_impulse_Ns": b.normal_impulse(),
-                "plate_impulse_gas_Ns": crate::geometry::dot(b.impulse, b.normal).abs(),
-                "plate_impulse_dem_Ns": crate::geometry::dot(b.dem_impulse, b.normal).abs(),
-                "impulse_Ns": b.impulse,
-                "held_impulse_gas_Ns": b.held_impulse,
-                "dem_impulse_Ns": b.dem_impulse,
-                "ring_down_period_s": b.measured_period,
-                "plastic_work_J": e.plastic_work,
-                "max_plastic_strain": b.part.element_plastic_strain().into_iter().fold(0.0, f64::max),
-                "nodes": b.part.x.len(),
-                "elements": b.part.mesh.quads.len(),
-            })
-        })
-        .collect();
-    let first = sim.shells.first();
-    let phases: serde_json::Map<String, serde_json::Value> = sim
-        .timing
-        .phases()
+    let phases: serde_json::Map<String, serde_json::Value> = stages
         .iter()
         .map(|(n, t)| (n.to_string(), serde_json::json!(t)))
         .collect();
-    serde_json::json!({
+    let serde_json::Value::Object(mut doc) = serde_json::json!({
         "brisance_version": env!("CARGO_PKG_VERSION"),
         "brisance_commit": crate::COMMIT,
         "title": model.case.title,
@@ -343,82 +316,53 @@ pub fn summary(sim: &Sim, hist: &Histories) -> serde_json::Value {
             crate::case::ExchangeModel::Pbm => "pbm".to_string(),
             crate::case::ExchangeModel::Cpm => format!("cpm-{:?}", model.case.gas.cpm_frame).to_lowercase(),
         },
-        "end_time_s": sim.t,
-        "steps": sim.step,
+        "complete": complete,
+        "end_time_s": sim.t(),
+        "steps": sim.step(),
         "wall_time_s": wall,
-        "particle_steps": state.particle_steps,
-        "particle_steps_per_s": per_second(state.particle_steps, wall),
-        "collisions": state.collisions,
-        "collision_virial_J": state.collision_virial,
-        "candidates": state.candidates,
-        "saturated_candidates": state.saturated,
-        "collisions_per_s": per_second(state.collisions, wall),
-        "particles_final": state.particles.len(),
-        "particles_removed": state.removed,
-        "explosive_particles": model.derived.n_explosive,
-        "air_particles": model.derived.n_air,
-        "particle_mass_kg": model.derived.particle_mass_kg,
-        "cell_size_m": model.derived.cell_size_m,
-        "particles_injected": state.injected,
-        "shells": shells,
         "energy_drift": hist.max_ledger_residual,
         "front": front,
-        "center_max_deflection_m": first.map(|b| b.max_deflection),
-        "center_residual_deflection_m": first.map(|b| b.deflection()),
-        "plate_impulse_Ns": first.map(|b| b.normal_impulse()),
-        "plate_impulse_gas_Ns": first.map(|b| crate::geometry::dot(b.impulse, b.normal).abs()),
-        "plate_impulse_dem_Ns": first.map(|b| crate::geometry::dot(b.dem_impulse, b.normal).abs()),
-        "dem": sim.dem.as_ref().map(|d| {
-            let (pairs, walls) = d.part.contact_count();
-            let mut dem = serde_json::json!({
-                "spheres": d.part.len(),
-                "sphere_density_kg_m3": d.sphere_density,
-                "substeps": sim.dem_substeps,
-                "sphere_steps": d.part.sphere_steps,
-                "sphere_steps_per_s": per_second(d.part.sphere_steps, sim.timing.dem),
-                "gas_impulse_Ns": d.gas_impulse,
-                "contacts": pairs,
-                "wall_contacts": walls,
-                "neighbour_builds": d.part.neighbour_builds(),
-                "gas_list_builds": sim.sphere_list_builds(),
-            });
-            // the sand the run started from: its file and the file's fingerprint
-            dem["packing"] = serde_json::json!(model.case.dem.as_ref().and_then(|c| c.packing.clone()));
-            dem["packing_fnv1a"] = serde_json::json!(format!("{:016x}", d.packing_fnv1a));
-            dem
-        }),
-        "blast_over": sim.blast_over,
-        "rung_down": sim.done,
-        "shell_substeps": sim.shell_substeps,
+        "blast_over": sim.state.clock.blast_over,
+        "rung_down": sim.state.clock.done,
         "timing_s": phases,
         "threads": rayon::current_num_threads(),
-    })
-}
-
-fn per_second(count: u64, wall: f64) -> f64 {
-    if wall > 0.0 {
-        count as f64 / wall
-    } else {
-        0.0
+    }) else {
+        unreachable!("a JSON object")
+    };
+    for p in sim.parts() {
+        let p = p.part();
+        p.summary(model, &mut doc, stages.get(p.stage()), wall);
     }
+    if let Some(dem) = doc.get_mut("dem") {
+        dem["gas_list_builds"] = serde_json::json!(sim.sphere_list_builds());
+    }
+    serde_json::Value::Object(doc)
 }
 
 /// The timing block printed at the end of a run.
 pub fn timing_report(sim: &Sim) -> String {
-    let state = &sim.gas.state;
-    let wall = sim.timing.total();
+    let state = &sim.gas().state;
+    let stages = &sim.state.clock.stages;
+    let wall = stages.total();
+    let per_second = |count: u64| {
+        if wall > 0.0 {
+            count as f64 / wall
+        } else {
+            0.0
+        }
+    };
     let mut s = String::from("timing\n");
     s += &format!("  wall time         {wall:>10.2} s\n");
-    s += &format!("  steps             {:>10}\n", sim.step);
+    s += &format!("  steps             {:>10}\n", sim.step());
     s += &format!(
         "  particle-steps/s  {:>10.3e}\n",
-        per_second(state.particle_steps, wall)
+        per_second(state.particle_steps)
     );
     s += &format!(
         "  collisions/s      {:>10.3e}\n",
-        per_second(state.collisions, wall)
+        per_second(state.collisions)
     );
-    for (n, t) in sim.timing.phases() {
+    for (n, t) in stages.iter() {
         s += &format!(
             "  {n:<18}{:>9.1} %\n",
             if wall > 0.0 { 100.0 * t / wall } else { 0.0 }

@@ -1,78 +1,105 @@
-//! The clock, the schedule and the energy ledger: parts (the gas now; shells and DEM
-//! spheres join the same way) own their state and stages, and one gas step calls them in
-//! the order of the pipeline: detonate, drift against every surface, inject, sort, collide.
-//! Output and checkpoints are the driver's (`crate::driver`), not this module's.
+//! The schedule: the clock, the stages of one step and the scratch they reuse. The parts
+//! (`crate::part`) own their state; one step advances the structures (the shells) over the
+//! step with the loads of the last one held, then the soil against the structures as they
+//! move, then the gas against every surface: detonate, drift, inject, sort, collide. The
+//! structures and the soil sub-cycle inside the gas step. Output and checkpoints are the
+//! driver's (`crate::driver`), not this module's.
 
-pub mod dem;
-mod ledger;
 pub mod packing;
 pub mod setup;
-pub mod shells;
 
 use crate::couple::{CellLists, FacetPart, SphereSet, Surfaces};
 use crate::gas::collide::CollisionRules;
-use crate::gas::part::{GasPart, GasState};
+use crate::gas::part::GasPart;
 use crate::geometry::{add, Vec3};
-use dem::DemBody;
-pub use ledger::{EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE, LEDGER_TOLERANCE};
+use crate::model::Model;
+use crate::part::ledger::{residual, EnergyTerm};
+use crate::part::shell::ShellBody;
+use crate::part::soil::{DemBody, SphereLists};
+use crate::part::AnyPart;
 use serde::{Deserialize, Serialize};
-pub use setup::Model;
-use shells::ShellBody;
 use std::time::Instant;
 
+/// Wall time spent in each stage of the schedule, s, in the order the stages were first
+/// named (the gas's stages, each kind of part's own, sensors and output).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Timing {
-    pub detonate: f64,
-    pub drift: f64,
-    pub sort: f64,
-    pub collide: f64,
-    pub shells: f64,
-    pub dem: f64,
-    pub sense: f64,
-    pub output: f64,
+pub struct Stages {
+    names: Vec<String>,
+    seconds: Vec<f64>,
 }
 
-impl Timing {
+impl Stages {
+    /// Name a stage, so that reports list it (with 0 s) before it first runs.
+    pub fn declare(&mut self, name: &str) {
+        if !self.names.iter().any(|n| n == name) {
+            self.names.push(name.to_string());
+            self.seconds.push(0.0);
+        }
+    }
+
+    pub fn add(&mut self, name: &str, seconds: f64) {
+        self.declare(name);
+        let k = self.names.iter().position(|n| n == name).unwrap();
+        self.seconds[k] += seconds;
+    }
+
+    /// Seconds spent in a stage so far (0 for one that has not run).
+    pub fn get(&self, name: &str) -> f64 {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map_or(0.0, |k| self.seconds[k])
+    }
+
     pub fn total(&self) -> f64 {
-        self.detonate
-            + self.drift
-            + self.sort
-            + self.collide
-            + self.shells
-            + self.dem
-            + self.sense
-            + self.output
+        self.seconds.iter().sum()
     }
-    pub fn phases(&self) -> [(&'static str, f64); 8] {
-        [
-            ("detonate", self.detonate),
-            ("drift+walls", self.drift),
-            ("cell sort", self.sort),
-            ("collisions", self.collide),
-            ("shells", self.shells),
-            ("dem", self.dem),
-            ("sensors+diagnostics", self.sense),
-            ("output", self.output),
-        ]
+
+    /// (name, seconds) of every stage, in order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, f64)> {
+        self.names
+            .iter()
+            .map(String::as_str)
+            .zip(self.seconds.iter().copied())
+    }
+
+    /// Every stage back to 0 s.
+    pub fn reset(&mut self) {
+        self.seconds.iter_mut().for_each(|s| *s = 0.0);
     }
 }
 
-/// Everything of the simulation that changes during a run (with the driver's counters,
-/// a checkpoint).
+/// The gas's stages, as the timing report names them.
+pub const DETONATE: &str = "detonate";
+pub const DRIFT: &str = "drift+walls";
+pub const SORT: &str = "cell sort";
+pub const COLLIDE: &str = "collisions";
+/// The driver's stages.
+pub const SENSE: &str = "sensors+diagnostics";
+pub const OUTPUT: &str = "output";
+
+/// Where the run is.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct SimState {
+pub struct Clock {
     pub t: f64,
     pub step: u64,
-    pub gas: GasState,
-    pub shells: Vec<ShellBody>,
+    /// The blast phase is over (particles dropped, shells ringing down).
+    pub blast_over: bool,
+    /// The shells have rung down: the run is complete before its end time.
+    pub done: bool,
+    pub stages: Stages,
+}
+
+/// Everything of the run that changes: the clock, the parts and the sensors' impulses.
+/// A checkpoint is this state, serialised as it is.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct State {
+    pub clock: Clock,
+    /// The gas first, then the soil, then the shells: the order of the ledger's columns
+    /// and of the snapshot's pieces.
+    pub parts: Vec<AnyPart>,
     /// Cumulative normal impulse per sensor, N s.
     pub sensor_impulse: Vec<f64>,
-    pub timing: Timing,
-    pub blast_over: bool,
-    pub done: bool,
-    pub shell_substeps: u64,
-    pub dem: Option<DemBody>,
-    pub dem_substeps: u64,
 }
 
 #[derive(Debug)]
@@ -106,112 +133,178 @@ struct FacetScratch {
 #[derive(Default)]
 struct SphereScratch {
     set: SphereSet,
-    lists: dem::SphereLists,
+    lists: SphereLists,
 }
 
-/// The model and its parts on one clock.
+/// The parts of a state by kind, for the stages that couple them.
+struct ByKind<'a> {
+    gas: &'a mut GasPart,
+    soil: Option<&'a mut DemBody>,
+    shells: Vec<&'a mut ShellBody>,
+}
+
+fn by_kind(parts: &mut [AnyPart]) -> ByKind<'_> {
+    let mut gas = None;
+    let mut soil = None;
+    let mut shells = vec![];
+    for p in parts {
+        match p {
+            AnyPart::Gas(g) => gas = Some(g),
+            AnyPart::Soil(d) => soil = Some(d),
+            AnyPart::Shell(b) => shells.push(b),
+        }
+    }
+    ByKind {
+        gas: gas.expect("a model has a gas part"),
+        soil,
+        shells,
+    }
+}
+
+/// The model, its parts on one clock, and the schedule's scratch.
 pub struct Sim {
     pub model: Model,
-    pub t: f64,
-    pub step: u64,
-    pub gas: GasPart,
-    pub shells: Vec<ShellBody>,
-    pub sensor_impulse: Vec<f64>,
-    pub timing: Timing,
-    /// The blast phase is over (particles dropped, shells ringing down).
-    pub blast_over: bool,
-    /// The shells have rung down: the run is complete before its end time.
-    pub done: bool,
-    /// Shell sub-steps taken so far.
-    pub shell_substeps: u64,
-    /// The soil, if the case has one.
-    pub dem: Option<DemBody>,
-    /// DEM sub-steps taken so far.
-    pub dem_substeps: u64,
+    pub state: State,
     facets: FacetScratch,
     spheres: SphereScratch,
 }
 
 impl Sim {
     pub fn new(case: &crate::Case) -> Result<Sim, RunError> {
-        let (model, init) = setup::build(case).map_err(RunError::Setup)?;
-        let gas = GasState {
-            particles: init.particles,
-            pending: init.pending,
-            initial_energy: init.air_energy,
-            next_id: init.next_id,
-            ..Default::default()
-        };
+        let (model, parts) = setup::build(case).map_err(RunError::Setup)?;
+        let mut clock = Clock::default();
+        for s in [DETONATE, DRIFT, SORT, COLLIDE] {
+            clock.stages.declare(s);
+        }
+        for p in &parts {
+            if !matches!(p, AnyPart::Gas(_)) {
+                clock.stages.declare(p.part().stage());
+            }
+        }
+        clock.stages.declare(SENSE);
+        clock.stages.declare(OUTPUT);
         let mut sim = Sim {
-            sensor_impulse: vec![0.0; model.sensors.len()],
-            gas: GasPart::new(gas),
-            shells: init.shells,
-            dem: init.dem,
-            dem_substeps: 0,
-            blast_over: false,
-            done: false,
-            shell_substeps: 0,
+            state: State {
+                clock,
+                parts,
+                sensor_impulse: vec![0.0; model.sensors.len()],
+            },
             model,
-            t: 0.0,
-            step: 0,
-            timing: Timing::default(),
             facets: FacetScratch::default(),
             spheres: SphereScratch::default(),
         };
-        sim.gas.initial_v_max(&sim.model.species);
-        sim.gas.sort(&sim.model.grid);
+        let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
+        let gas = sim.gas_mut();
+        gas.initial_v_max(&species);
+        gas.sort(&grid);
         Ok(sim)
     }
 
-    pub fn state(&self) -> SimState {
-        SimState {
-            t: self.t,
-            step: self.step,
-            gas: self.gas.state.clone(),
-            shells: self.shells.clone(),
-            sensor_impulse: self.sensor_impulse.clone(),
-            timing: self.timing.clone(),
-            blast_over: self.blast_over,
-            done: self.done,
-            shell_substeps: self.shell_substeps,
-            dem: self.dem.clone(),
-            dem_substeps: self.dem_substeps,
+    /// The run of `case` continued from a saved state. The model is built around the
+    /// state's own shells and soil, so no mesh or packing file is read again. No sort here:
+    /// the straight run sorts only after the next drift, and the order of particles within
+    /// a cell decides which pairs collide.
+    pub fn resume(case: &crate::Case, state: State) -> Result<Sim, RunError> {
+        let mut shells = vec![];
+        let mut soil = None;
+        for p in &state.parts {
+            match p {
+                AnyPart::Shell(b) => shells.push(b.clone()),
+                AnyPart::Soil(d) => soil = Some(d.clone()),
+                AnyPart::Gas(_) => {}
+            }
         }
+        let (model, _) = setup::assemble(case, shells, soil).map_err(RunError::Setup)?;
+        Ok(Sim {
+            model,
+            state,
+            facets: FacetScratch::default(),
+            spheres: SphereScratch::default(),
+        })
     }
 
-    /// Continue from a saved state. No sort here: the straight run sorts only after the
-    /// next drift, and the order of particles within a cell decides which pairs collide.
-    pub fn restore(&mut self, s: SimState) {
-        self.t = s.t;
-        self.step = s.step;
-        self.gas.state = s.gas;
-        self.shells = s.shells;
-        self.sensor_impulse = s.sensor_impulse;
-        self.timing = s.timing;
-        self.blast_over = s.blast_over;
-        self.done = s.done;
-        self.shell_substeps = s.shell_substeps;
-        self.dem = s.dem;
-        self.dem_substeps = s.dem_substeps;
+    fn gas_mut_split(&mut self) -> &mut GasPart {
+        self.state
+            .parts
+            .iter_mut()
+            .find_map(|p| match p {
+                AnyPart::Gas(g) => Some(g),
+                _ => None,
+            })
+            .expect("a model has a gas part")
     }
 
-    /// Whether the gas takes part in the step: not after the blast phase, and only while
-    /// it has particles, explosive waiting or an inflow.
+    pub fn t(&self) -> f64 {
+        self.state.clock.t
+    }
+
+    pub fn step(&self) -> u64 {
+        self.state.clock.step
+    }
+
+    pub fn parts(&self) -> impl Iterator<Item = &AnyPart> {
+        self.state.parts.iter()
+    }
+
+    pub fn gas(&self) -> &GasPart {
+        self.parts()
+            .find_map(|p| match p {
+                AnyPart::Gas(g) => Some(g),
+                _ => None,
+            })
+            .expect("a model has a gas part")
+    }
+
+    pub fn gas_mut(&mut self) -> &mut GasPart {
+        self.gas_mut_split()
+    }
+
+    pub fn shells(&self) -> impl Iterator<Item = &ShellBody> {
+        self.parts().filter_map(|p| match p {
+            AnyPart::Shell(b) => Some(b),
+            _ => None,
+        })
+    }
+
+    /// The `i`-th shell part, in the case's order.
+    pub fn shell(&self, i: usize) -> &ShellBody {
+        self.shells().nth(i).expect("no such shell part")
+    }
+
+    pub fn soil(&self) -> Option<&DemBody> {
+        self.parts().find_map(|p| match p {
+            AnyPart::Soil(d) => Some(d),
+            _ => None,
+        })
+    }
+
+    /// The named energy terms of every part, in column order.
+    pub fn energy_terms(&self) -> Vec<EnergyTerm> {
+        let mut v = vec![];
+        for p in self.parts() {
+            p.part().energy_terms(&self.model, &mut v);
+        }
+        v
+    }
+
+    /// The ledger residual of the terms (see [`residual`]), against the parts' initial
+    /// energy.
+    pub fn ledger_residual(&self, terms: &[EnergyTerm]) -> f64 {
+        let initial = self.parts().fold(0.0, |a, p| a + p.part().initial_energy());
+        residual(terms, initial)
+    }
+
+    /// The loosest tolerance of the parts: energy balances only as well as the least
+    /// exact integration.
+    pub fn ledger_tolerance(&self) -> f64 {
+        self.parts()
+            .map(|p| p.part().ledger_tolerance())
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether the gas takes part in the step (see [`GasPart::is_active`]).
     pub fn gas_active(&self) -> bool {
-        let g = &self.gas.state;
-        !self.blast_over
-            && (!g.particles.is_empty()
-                || g.next_pending < g.pending.len()
-                || !self.model.inflows.is_empty())
-    }
-
-    /// The shells' sub-step limit: their Courant step times `run.shell_courant`.
-    fn shell_dt(&self) -> f64 {
-        let c = self.model.case.run.shell_courant;
-        self.shells
-            .iter()
-            .map(|b| c * b.stable_dt())
-            .fold(f64::INFINITY, f64::min)
+        self.gas().is_active(!self.model.inflows.is_empty())
     }
 
     pub fn end_time(&self) -> f64 {
@@ -223,28 +316,38 @@ impl Sim {
         self.spheres.lists.builds
     }
 
-    /// The DEM's stable step (infinite without spheres).
-    fn dem_dt(&self) -> f64 {
-        match &self.dem {
-            Some(d) if !d.frozen => d.part.stable_dt(),
-            _ => f64::INFINITY,
-        }
+    /// The longest sub-step of the parts that align the schedule (infinite: none).
+    fn aligned_substep(&self) -> f64 {
+        self.parts()
+            .map(AnyPart::part)
+            .filter(|p| p.aligns_schedule())
+            .map(|p| p.max_substep(&self.model))
+            .fold(f64::INFINITY, f64::min)
     }
 
-    /// The step of the schedule: the gas step while the gas is active (the shells and the
-    /// DEM sub-cycle inside it), the shells' or the DEM's own step after.
+    /// The step of the schedule: while a part leads (the active gas), its step, cut to a
+    /// whole number of the aligning parts' sub-steps (so that they sub-cycle with one
+    /// constant step instead of one that changes every step); otherwise the shortest
+    /// sub-step of all parts.
     pub fn stable_dt(&self) -> f64 {
-        if !self.gas_active() {
-            return self.shell_dt().min(self.dem_dt());
+        let m = &self.model;
+        let lead = self
+            .parts()
+            .map(AnyPart::part)
+            .filter(|p| p.leads(m))
+            .map(|p| p.max_substep(m))
+            .fold(f64::INFINITY, f64::min);
+        if lead == f64::INFINITY {
+            return self
+                .parts()
+                .map(|p| p.part().max_substep(m))
+                .fold(f64::INFINITY, f64::min);
         }
-        let g = self.gas.stable_dt(&self.model.grid, &self.model.case.run);
-        let h = self.shell_dt();
-        // a gas step longer than the shells' is a whole number of their steps, so that the
-        // shells sub-cycle with one constant step instead of one that changes every gas step
-        if g > h {
-            (g / h).floor() * h
+        let h = self.aligned_substep();
+        if lead > h {
+            (lead / h).floor() * h
         } else {
-            g
+            lead
         }
     }
 
@@ -252,25 +355,22 @@ impl Sim {
     /// ends at the first step that reaches it).
     pub fn blast_end(&self) -> Option<f64> {
         let t = self.model.case.run.particle_end_time;
-        (t > 0.0 && !self.blast_over).then_some(t)
+        (t > 0.0 && !self.state.clock.blast_over).then_some(t)
     }
 
+    /// Every part ends its blast phase in list order; the loads that parts drop with the
+    /// gas count as the gas's dropped energy.
     fn end_blast(&mut self) {
-        self.gas.clear(&self.model.species);
-        let start = 0.2 * self.model.case.run.particle_end_time;
-        for b in &mut self.shells {
-            // the loads still held in a part's impulse reservoir are dropped with the gas
-            if b.impulse_decay_time > 0.0 {
-                self.gas.state.dropped_energy += b.reservoir_energy();
-            }
-            b.start_ring_down(start);
+        let t_end = self.model.case.run.particle_end_time;
+        let mut dropped = vec![];
+        for p in &mut self.state.parts {
+            dropped.push(p.part_mut().end_blast(&self.model, t_end));
         }
-        // the sand's load ends with the gas's: the spheres are held where they are and no
-        // longer touch the plate, which rings down alone
-        if let Some(d) = self.dem.as_mut() {
-            d.frozen = true;
+        let gas = self.gas_mut_split();
+        for e in dropped {
+            gas.state.dropped_energy += e;
         }
-        self.blast_over = true;
+        self.state.clock.blast_over = true;
     }
 
     /// One step of the schedule, ending at `event` if the stable step would pass it. With
@@ -278,31 +378,50 @@ impl Sim {
     /// of the last one being cut short: see [`even_step`].
     pub fn advance(&mut self, event: f64) -> Result<(), RunError> {
         if let Some(te) = self.blast_end() {
-            if self.t >= te * (1.0 - 1e-12) {
+            if self.t() >= te * (1.0 - 1e-12) {
                 self.end_blast();
             }
         }
-        let t0 = self.t;
+        let t0 = self.t();
         let dt = self.stable_dt();
+        // (the gas takes part or not for the whole step: the other parts do not change that)
+        let gas = self.gas_active();
         let t1 = if t0 + dt >= event - 1e-12 * event.abs() {
             event
-        } else if self.gas_active() {
+        } else if gas {
             t0 + dt
         } else {
             t0 + even_step(event - t0, dt)
         };
         let dt = t1 - t0;
+        let shell_x0 = self.advance_structures(t0, dt, gas);
+        self.advance_soil(t1, dt, gas, &shell_x0)?;
+        if gas {
+            self.gas_step(t0, t1)?;
+        }
+        let c = &mut self.state.clock;
+        let f = self.model.case.run.ring_down_fraction;
+        if c.blast_over && self.state.parts.iter().all(|p| p.part().rung_down(f)) {
+            c.done = true;
+        }
+        c.t = t1;
+        c.step += 1;
+        Ok(())
+    }
 
-        // shells first: their facets then move from where they were to where they are
+    /// The structures first: their facets then move from where they were to where they
+    /// are. Returns their nodes at the start of the step, which the soil and the gas see
+    /// them move from.
+    fn advance_structures(&mut self, t0: f64, dt: f64, gas: bool) -> Vec<Vec<Vec3>> {
         let clock = Instant::now();
-        let max_sub = self.shell_dt();
-        // (the gas takes part or not for the whole step: the shells do not change that)
-        let gas = self.gas_active();
+        let max_sub = self.aligned_substep();
+        let parts = by_kind(&mut self.state.parts);
+        let moves_against = gas || parts.soil.is_some();
         self.facets.parts.clear();
         let mut shell_x0 = vec![];
-        for b in &mut self.shells {
-            let x0 = (gas || self.dem.is_some()).then(|| b.part.x.clone());
-            self.shell_substeps += b.advance(t0, dt, max_sub);
+        for b in parts.shells {
+            let x0 = moves_against.then(|| b.part.x.clone());
+            b.advance(t0, dt, max_sub);
             if let Some(x0) = x0 {
                 if gas {
                     self.facets.parts.push(b.facets(x0.clone(), dt));
@@ -310,75 +429,88 @@ impl Sim {
                 shell_x0.push(x0);
             }
         }
-        self.timing.shells += clock.elapsed().as_secs_f64();
-        // then the soil, against the shells' facets moving over the step
-        let mut sphere_x0 = vec![];
-        if let Some(d) = self.dem.as_mut().filter(|d| !d.frozen) {
-            let clock = Instant::now();
-            if gas {
-                sphere_x0 = d.positions_by_id();
-            }
-            self.dem_substeps += d
-                .advance(dt, &mut self.shells, &shell_x0)
-                .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
-            if gas {
-                d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
-                self.spheres
-                    .lists
-                    .update(&self.model.grid, &self.spheres.set, &d.part.id, dt);
-            }
-            self.timing.dem += clock.elapsed().as_secs_f64();
-        }
+        self.state
+            .clock
+            .stages
+            .add("shells", clock.elapsed().as_secs_f64());
+        shell_x0
+    }
+
+    /// Then the soil, against the shells' facets moving over the step; the gas will see the
+    /// spheres move over the same step.
+    fn advance_soil(
+        &mut self,
+        t1: f64,
+        dt: f64,
+        gas: bool,
+        shell_x0: &[Vec<Vec3>],
+    ) -> Result<(), RunError> {
+        let mut parts = by_kind(&mut self.state.parts);
+        let Some(d) = parts.soil.filter(|d| !d.frozen) else {
+            return Ok(());
+        };
+        let clock = Instant::now();
+        let sphere_x0 = if gas { d.positions_by_id() } else { vec![] };
+        d.advance(dt, &mut parts.shells, shell_x0)
+            .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
         if gas {
-            self.gas_step(t0, t1)?;
+            d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
+            self.spheres
+                .lists
+                .update(&self.model.grid, &self.spheres.set, &d.part.id, dt);
         }
-        if self.blast_over
-            && self.shells.iter().all(|b| {
-                b.kinetic_energy() <= self.model.case.run.ring_down_fraction * b.peak_kinetic
-            })
-        {
-            self.done = true;
-        }
-        self.t = t1;
-        self.step += 1;
+        self.state
+            .clock
+            .stages
+            .add("dem", clock.elapsed().as_secs_f64());
         Ok(())
+    }
+
+    /// The facets of this step listed by the cells their swept boxes touch.
+    fn list_facets(&mut self) {
+        let f = &mut self.facets;
+        if f.parts.is_empty() {
+            return;
+        }
+        f.ids.clear();
+        for (p, part) in f.parts.iter().enumerate() {
+            f.ids
+                .extend((0..part.tris.len() as u32).map(|k| (p as u32, k)));
+        }
+        let parts = &f.parts;
+        f.boxes.clear();
+        f.boxes.extend(f.ids.iter().map(|&(p, k)| {
+            let part = &parts[p as usize];
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for &i in &part.tris[k as usize] {
+                for x in [part.x0[i as usize], part.x1[i as usize]] {
+                    for a in 0..3 {
+                        lo[a] = lo[a].min(x[a]);
+                        hi[a] = hi[a].max(x[a]);
+                    }
+                }
+            }
+            (lo, hi)
+        }));
+        f.lists
+            .build(&self.model.grid, f.boxes.iter().copied(), &|_, _, _| true);
     }
 
     /// The gas stages of one step, from `t0` to `t1`.
     fn gas_step(&mut self, t0: f64, t1: f64) -> Result<(), RunError> {
         let dt = t1 - t0;
+        self.list_facets();
         let seed = self.model.case.run.seed;
+        let step = self.step();
         let model = &self.model;
-        if !self.facets.parts.is_empty() {
-            let f = &mut self.facets;
-            f.ids.clear();
-            for (p, part) in f.parts.iter().enumerate() {
-                f.ids
-                    .extend((0..part.tris.len() as u32).map(|k| (p as u32, k)));
-            }
-            let parts = &f.parts;
-            f.boxes.clear();
-            f.boxes.extend(f.ids.iter().map(|&(p, k)| {
-                let part = &parts[p as usize];
-                let mut lo = [f64::INFINITY; 3];
-                let mut hi = [f64::NEG_INFINITY; 3];
-                for &i in &part.tris[k as usize] {
-                    for x in [part.x0[i as usize], part.x1[i as usize]] {
-                        for a in 0..3 {
-                            lo[a] = lo[a].min(x[a]);
-                            hi[a] = hi[a].max(x[a]);
-                        }
-                    }
-                }
-                (lo, hi)
-            }));
-            f.lists
-                .build(&model.grid, f.boxes.iter().copied(), &|_, _, _| true);
-        }
+        let stages = &mut self.state.clock.stages;
+        let parts = by_kind(&mut self.state.parts);
+        let gas = parts.gas;
 
         let clock = Instant::now();
-        let first_new = self.gas.detonate(&model.species, seed, t1);
-        self.timing.detonate += clock.elapsed().as_secs_f64();
+        let first_new = gas.detonate(&model.species, seed, t1);
+        stages.add(DETONATE, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
         let surfaces = Surfaces {
@@ -397,23 +529,24 @@ impl Sim {
             dt,
             sensors: &model.sensors,
         };
-        let mut tally = self.gas.drift(&model.species, &surfaces, dt, first_new);
+        let mut tally = gas.drift(&model.species, &surfaces, dt, first_new);
         if !tally.sphere_hits.is_empty() {
             let de = crate::couple::spheres::replay_hits(
                 &mut tally.sphere_hits,
                 &self.spheres.set,
-                &mut self.gas.state.particles.vel,
+                &mut gas.state.particles.vel,
             );
-            self.gas.state.work_on_spheres += de;
+            gas.state.work_on_spheres += de;
         }
-        for (acc, d) in self.sensor_impulse.iter_mut().zip(&tally.sensor) {
+        for (acc, d) in self.state.sensor_impulse.iter_mut().zip(&tally.sensor) {
             *acc += d;
         }
-        if let Some(d) = self.dem.as_mut() {
+        if let Some(d) = parts.soil {
             d.take_gas_impulses(&tally.sphere_hits);
         }
+        let mut shells = parts.shells;
         for &(p, i, j) in &tally.node_impulses {
-            let b = &mut self.shells[p as usize];
+            let b = &mut shells[p as usize];
             let q = &mut b.pending_impulse[i as usize];
             *q = [q[0] + j[0], q[1] + j[1], q[2] + j[2]];
             b.impulse = [
@@ -423,28 +556,28 @@ impl Sim {
             ];
         }
         for &(p, j) in &tally.held_impulses {
-            let b = &mut self.shells[p as usize];
+            let b = &mut shells[p as usize];
             b.impulse = add(b.impulse, j);
             b.held_impulse = add(b.held_impulse, j);
         }
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);
-            self.gas.inject(
+            gas.inject(
                 &model.species,
                 &model.inflows,
                 model.domain_lo,
                 model.domain_hi,
                 seed,
-                self.step,
+                step,
                 dt,
                 &admissible,
             );
         }
-        self.timing.drift += clock.elapsed().as_secs_f64();
+        stages.add(DRIFT, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
-        self.gas.sort(&model.grid);
-        self.timing.sort += clock.elapsed().as_secs_f64();
+        gas.sort(&model.grid);
+        stages.add(SORT, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
         let rules = CollisionRules::new(
@@ -457,14 +590,13 @@ impl Sim {
         let admissible = |from: Vec3, to: Vec3| {
             surfaces.admissible(to) && !surfaces.crosses_facet(from, to, &mut vec![])
         };
-        self.gas
-            .collide(&rules, &model.grid, seed, self.step, &admissible);
-        self.timing.collide += clock.elapsed().as_secs_f64();
+        gas.collide(&rules, &model.grid, seed, step, &admissible);
+        stages.add(COLLIDE, clock.elapsed().as_secs_f64());
 
-        if !self.gas.update_v_max(&model.species) {
+        if !gas.update_v_max(&model.species) {
             return Err(RunError::Unstable(format!(
                 "non-finite particle velocity at t = {t1:.6e} s (step {})",
-                self.step + 1
+                step + 1
             )));
         }
         Ok(())

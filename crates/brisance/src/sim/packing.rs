@@ -8,10 +8,10 @@
 //! with the low `packing_friction` (to reach a dense packing), the final settling with the
 //! case's own laws.
 
-use super::dem::DemBody;
 use crate::case::{Case, Dem};
 use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, cross, normalized, scale, Shape, Vec3};
+use crate::part::soil::DemBody;
 use crate::rng::{stream, Stream};
 use rand::Rng;
 use std::f64::consts::PI;
@@ -198,7 +198,7 @@ pub fn pack(
 ) -> Result<(DemBody, PackingReport), String> {
     let d: &Dem = case.dem.as_ref().ok_or("the case has no [dem] table")?;
     let soil = &d.soil;
-    let volume = super::dem::soil_volume(case, d);
+    let volume = crate::part::soil::soil_volume(case, d);
     let (r, s) = (d.radius, d.radius_spread);
     let mean_r3 = r.powi(3) * (1.0 + s * s); // mean of R^3 for R uniform in r (1 +- s)
     let count = (FILL_PACKING_FRACTION * volume / (4.0 / 3.0 * PI * mean_r3)).round() as usize;

@@ -1,68 +1,64 @@
 //! From a validated case to the model: species, particles, walls, sensors, grid.
 
-use crate::case::{fraction_in_domain, Auto, Case, Count, FaceCondition, FACE_NAMES};
+use crate::case::{
+    fraction_in_domain, Auto, Case, Count, CpmFrame, ExchangeModel, FaceCondition, FACE_NAMES,
+};
 use crate::couple::{wall_touches, CellLists, RigidWall};
 use crate::gas::collide::Exchange;
-use crate::gas::part::Inflow;
+use crate::gas::part::{GasPart, GasState, Inflow, StepLimits};
 use crate::gas::seed::{seed_air, seed_charge};
 use crate::gas::{Particles, Pending, Species};
 use crate::geometry::{on_gas_side, Shape, Vec3};
 use crate::grid::Grid;
+use crate::model::{Derived, Model};
+use crate::part::shell::ShellBody;
+use crate::part::soil::{DemBody, SphereLookup};
+use crate::part::AnyPart;
 use crate::sense::{FrontTracker, SensorDef, SensorTarget};
-use serde::{Deserialize, Serialize};
 
-/// Everything fixed for the run; rebuilt from the resolved case on resume.
-#[derive(Debug, Clone)]
-pub struct Model {
-    pub case: Case,
-    pub species: Vec<Species>,
-    pub exchange: Exchange,
-    pub domain_lo: Vec3,
-    pub domain_hi: Vec3,
-    pub faces: [FaceCondition; 6],
-    pub walls: Vec<RigidWall>,
-    /// The walls listed by the cells their surfaces cross.
-    pub wall_lists: CellLists,
-    /// The `ambient` faces with the state of the air they let in.
-    pub inflows: Vec<Inflow>,
-    pub sensors: Vec<SensorDef>,
-    pub grid: Grid,
-    pub front: Option<FrontTracker>,
-    /// Derived numbers shown in case.resolved.toml and summary.json.
-    pub derived: Derived,
+/// The exchange rule a case's `gas.model`, `gas.cpm_frame` and `gas.relaxation_number`
+/// name.
+fn exchange(model: ExchangeModel, frame: CpmFrame, z: f64) -> Exchange {
+    match (model, frame) {
+        (ExchangeModel::Pbm, _) => Exchange::LarsenBorgnakke { inverse_z: 1.0 / z },
+        (ExchangeModel::Cpm, CpmFrame::Particle) => Exchange::CpmParticle,
+        (ExchangeModel::Cpm, CpmFrame::Pair) => Exchange::CpmPair,
+    }
 }
 
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct Derived {
-    pub particle_mass_kg: f64,
-    pub n_explosive: u64,
-    pub n_air: u64,
-    pub air_volume_m3: f64,
-    pub air_energy: f64,
-    pub air_pressure: f64,
-    pub air_spacing_m: f64,
-    pub explosive_energy: f64,
-    pub cell_size_m: f64,
-    pub cells: [usize; 3],
-    pub species: Vec<(String, f64, f64)>,
-    /// Further derived numbers of the parts (the DEM's), one line each.
-    pub notes: Vec<String>,
-    /// What the user should know before the run, one line each.
-    pub warnings: Vec<String>,
+/// The model of a case and its parts at the start: the gas, the soil if the case has one,
+/// then the shells.
+pub fn build(case: &Case) -> Result<(Model, Vec<AnyPart>), String> {
+    let (shells, dem) = structures(case)?;
+    assemble(case, shells, dem)
 }
 
-/// The initial state that setup produces.
-pub struct Initial {
-    pub particles: Particles,
-    pub pending: Vec<Pending>,
-    pub air_energy: f64,
-    /// The first particle id not used by the seeding.
-    pub next_id: u32,
-    pub shells: Vec<super::shells::ShellBody>,
-    pub dem: Option<super::dem::DemBody>,
+/// The shells and the soil of a case, from their meshes and packing files.
+pub fn structures(case: &Case) -> Result<(Vec<ShellBody>, Option<DemBody>), String> {
+    let shells = case
+        .shells
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            // (a mesh file's own errors name its file and line)
+            let key = if s.mesh.is_some() { "mesh" } else { "plate" };
+            ShellBody::from_case(s, std::path::Path::new(""))
+                .map_err(|e| format!("shells.{i}.{key}: shell `{}`: {e}", s.name))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let dem = match &case.dem {
+        Some(_) => Some(DemBody::from_case(case, &shells)?),
+        None => None,
+    };
+    Ok((shells, dem))
 }
 
-pub fn build(case: &Case) -> Result<(Model, Initial), String> {
+/// The model of a case around its shells and soil, and its parts with the gas seeded.
+pub fn assemble(
+    case: &Case,
+    shells: Vec<ShellBody>,
+    dem: Option<DemBody>,
+) -> Result<(Model, Vec<AnyPart>), String> {
     let d = &case.domain;
     let faces = [
         d.faces.x_min,
@@ -81,20 +77,8 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             gas_side: w.gas_side,
         })
         .collect();
-    let shells = case
-        .shells
-        .iter()
-        .map(|s| {
-            super::shells::ShellBody::from_case(s, std::path::Path::new(""))
-                .map_err(|e| format!("shell `{}`: {e}", s.name))
-        })
-        .collect::<Result<Vec<_>, String>>()?;
-    // the soil, from its packing: the air is seeded outside its spheres
-    let dem = match &case.dem {
-        Some(_) => Some(super::dem::DemBody::from_case(case, &shells)?),
-        None => None,
-    };
-    let spheres = dem.as_ref().map(|d| super::dem::SphereLookup::new(&d.part));
+    // the air is seeded outside the soil's spheres
+    let spheres = dem.as_ref().map(|d| SphereLookup::new(&d.part));
     let seed = case.run.seed;
     let mut species: Vec<Species> = vec![];
     let mut pending: Vec<Pending> = vec![];
@@ -357,14 +341,38 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
             derived.n_air as f64 / derived.air_volume_m3,
             d.min,
             d.max,
-            &faces,
+            faces.map(|f| f.reflects()),
         )
     });
-    let exchange = Exchange::from_case(
+    let exchange = exchange(
         case.gas.model,
         case.gas.cpm_frame,
         case.gas.relaxation_number,
     );
+    let run = &case.run;
+    let mut gas = GasPart::new(
+        GasState {
+            particles,
+            pending,
+            initial_energy: air_energy,
+            next_id,
+            ..Default::default()
+        },
+        StepLimits {
+            cell_courant: run.cell_courant,
+            max_dt: run.max_dt,
+            collision_courant: run.collision_courant,
+        },
+    );
+    gas.touches_shells = !shells.is_empty();
+    gas.touches_soil = dem.is_some();
+    let mut parts = vec![AnyPart::Gas(gas)];
+    let sand = dem.is_some();
+    parts.extend(dem.map(AnyPart::Soil));
+    parts.extend(shells.into_iter().map(|mut b| {
+        b.sand_contact = sand;
+        AnyPart::Shell(b)
+    }));
     let model = Model {
         case: case.clone(),
         species,
@@ -380,17 +388,7 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         front,
         derived,
     };
-    Ok((
-        model,
-        Initial {
-            particles,
-            pending,
-            air_energy,
-            next_id,
-            shells,
-            dem,
-        },
-    ))
+    Ok((model, parts))
 }
 
 /// Merge the per-charge activation queues (each sorted by time, pairs kept together)

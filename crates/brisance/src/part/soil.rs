@@ -1,4 +1,4 @@
-//! The soil part in the schedule: each gas step, after the shells have advanced, the DEM
+//! The soil part: each gas step, after the shells have advanced, the DEM
 //! advances over the step in sub-steps of its own stable size, loaded by the gas impulses of
 //! the previous gas step (a kick at the start, decision D26) and touching the shells' facets as
 //! they move from where they were to where they now are; the reactions of the spheres on a
@@ -15,7 +15,12 @@ use std::collections::HashMap;
 use std::f64::consts::PI;
 use std::path::Path;
 
-use super::shells::ShellBody;
+use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
+use super::shell::ShellBody;
+use super::Part;
+use crate::model::Model;
+use serde_json::{json, Map, Value};
+use std::io::{self, Write};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DemBody {
@@ -35,6 +40,10 @@ pub struct DemBody {
     /// FNV-1a (64 bits) of the packing file's bytes, which the summary reports so that a
     /// result names the sand it started from (0: no packing file, as while packing).
     pub packing_fnv1a: u64,
+    /// The packing file the spheres were read from, as the case names it.
+    pub packing: Option<String>,
+    /// Sub-steps taken so far.
+    pub substeps: u64,
 }
 
 /// FNV-1a, 64 bits, of `bytes`: a fingerprint of a file, not a checksum against tampering.
@@ -223,6 +232,8 @@ impl DemBody {
             frozen: false,
             gas_contact_margin: d.gas_contact_margin,
             packing_fnv1a: 0,
+            packing: None,
+            substeps: 0,
         })
     }
 
@@ -267,6 +278,7 @@ impl DemBody {
         let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
         let mut body = DemBody::empty(case, shells, density)?;
         body.packing_fnv1a = fingerprint;
+        body.packing = Some(file.clone());
         for (x, r) in spheres {
             body.part.add_sphere(x, [0.0; 3], r);
         }
@@ -300,7 +312,7 @@ impl DemBody {
     pub fn advance(
         &mut self,
         dt: f64,
-        shells: &mut [ShellBody],
+        shells: &mut [&mut ShellBody],
         shell_x0: &[Vec<Vec3>],
     ) -> Result<u64, String> {
         for (s, b) in shells.iter().enumerate() {
@@ -314,6 +326,7 @@ impl DemBody {
         }
         let max_sub = self.part.stable_dt();
         let n = self.part.advance(dt, max_sub);
+        self.substeps += n;
         check_finite(&self.part)?;
         for (s, b) in shells.iter_mut().enumerate() {
             let w = self.plate_walls[s] as usize;
@@ -356,6 +369,107 @@ impl DemBody {
             self.part.add_impulse(h.sphere as usize, h.impulse);
             self.gas_impulse = add(self.gas_impulse, h.impulse);
         }
+    }
+}
+
+impl Part for DemBody {
+    fn name(&self) -> &str {
+        "soil"
+    }
+
+    fn stage(&self) -> &'static str {
+        "dem"
+    }
+
+    /// The DEM's stable step, infinite once the spheres are held still.
+    fn max_substep(&self, _model: &Model) -> f64 {
+        if self.frozen {
+            f64::INFINITY
+        } else {
+            self.part.stable_dt()
+        }
+    }
+
+    fn substeps(&self) -> u64 {
+        self.substeps
+    }
+
+    fn energy_terms(&self, _model: &Model, v: &mut Vec<EnergyTerm>) {
+        let e = self.part.energies();
+        // the same exchange with the gas as the spheres book it, with the gas's impulses of
+        // the last step still to be given as kicks: the difference from the gas's
+        // `to_spheres_J` is the coupling error
+        v.push(term("dem_external_work_J", e.external_work, Role::Detail));
+        v.push(term("dem_pending_kick_J", e.pending_kick, Role::Stored));
+        v.push(term("dem_translational_J", e.translational, Role::Stored));
+        v.push(term("dem_rotational_J", e.rotational, Role::Stored));
+        v.push(term("dem_spring_J", e.spring, Role::Stored));
+        v.push(term(
+            "dem_gravity_potential_J",
+            e.gravity_potential,
+            Role::Stored,
+        ));
+        v.push(term("dem_damping_J", e.damping, Role::Sink));
+        v.push(term("dem_friction_J", e.friction, Role::Sink));
+        v.push(term("dem_rolling_J", e.rolling, Role::Sink));
+        v.push(term("dem_cohesion_J", e.cohesion, Role::Sink));
+        // what the velocity-Verlet kicks give beyond the forces' trapezoidal work, and
+        // what a change of tangential stiffness adds to the springs: not work of a force
+        v.push(term("dem_verlet_J", e.verlet, Role::Source));
+        v.push(term(
+            "dem_stiffness_change_J",
+            e.stiffness_change,
+            Role::Source,
+        ));
+        v.push(term("dem_on_surfaces_J", e.surface_work, Role::Detail));
+    }
+
+    fn initial_energy(&self) -> f64 {
+        self.initial_energy
+    }
+
+    fn ledger_tolerance(&self) -> f64 {
+        COUPLED_LEDGER_TOLERANCE
+    }
+
+    /// The `dem` object, with the sand the run started from: its file and the file's
+    /// fingerprint.
+    fn summary(&self, _model: &Model, doc: &mut Map<String, Value>, stage: f64, _wall: f64) {
+        let (pairs, walls) = self.part.contact_count();
+        let rate = if stage > 0.0 {
+            self.part.sphere_steps as f64 / stage
+        } else {
+            0.0
+        };
+        let dem = json!({
+            "spheres": self.part.len(),
+            "sphere_density_kg_m3": self.sphere_density,
+            "substeps": self.substeps,
+            "sphere_steps": self.part.sphere_steps,
+            "sphere_steps_per_s": rate,
+            "gas_impulse_Ns": self.gas_impulse,
+            "contacts": pairs,
+            "wall_contacts": walls,
+            "neighbour_builds": self.part.neighbour_builds(),
+            "packing": self.packing,
+            "packing_fnv1a": format!("{:016x}", self.packing_fnv1a),
+        });
+        doc.insert("dem".into(), dem);
+    }
+
+    fn snapshot_name(&self) -> Option<&str> {
+        Some("spheres")
+    }
+
+    fn write_snapshot(&self, _model: &Model, t: f64, w: &mut dyn Write) -> io::Result<()> {
+        crate::vtk::write_spheres(w, &self.part, t)
+    }
+
+    /// The sand's load ends with the gas's: the spheres are held where they are and no
+    /// longer touch the plate, which rings down alone.
+    fn end_blast(&mut self, _model: &Model, _t_end: f64) -> f64 {
+        self.frozen = true;
+        0.0
     }
 }
 

@@ -1,4 +1,4 @@
-//! Shell parts in the schedule: each gas step, a part first advances over the step in
+//! Shell parts: each gas step, a part first advances over the step in
 //! sub-steps of its own stable size, loaded by the gas impulses of the previous gas step
 //! (held as a constant force over the step) and by its prescribed pressures; the gas then
 //! drifts against the facets moving from where the part was to where it now is, and the
@@ -6,12 +6,17 @@
 //! particles and their pending loads and rings the part down with mass-proportional
 //! damping, critical for its fundamental mode.
 
+use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
+use super::{Columns, Part};
 use crate::case::{Fixity, Shell};
 use crate::couple::smoothing::LoadKernel;
 use crate::couple::FacetPart;
 use crate::geometry::{add, dot, scale, sub, Vec3};
+use crate::model::Model;
 use crate::shell::{self, Material, ShellPart};
 use serde::{Deserialize, Serialize};
+use serde_json::{json, Map, Value};
+use std::io::{self, Write};
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
@@ -57,6 +62,10 @@ pub struct ShellBody {
     /// Period measured at the end of the blast phase, s (0 before).
     pub measured_period: f64,
     pub tris: Vec<[u32; 3]>,
+    /// Sub-steps taken so far.
+    pub substeps: u64,
+    /// Whether DEM spheres touch the part: their impulse is then a column of its history.
+    pub sand_contact: bool,
     /// Scratch of `advance`: prescribed, gas and total nodal forces.
     #[serde(skip)]
     scratch: [Vec<Vec3>; 3],
@@ -218,6 +227,8 @@ impl ShellBody {
             samples: vec![],
             measured_period: 0.0,
             tris,
+            substeps: 0,
+            sand_contact: false,
             part,
             scratch: Default::default(),
             kernel: OnceLock::new(),
@@ -297,6 +308,7 @@ impl ShellBody {
         }
         let ke = self.part.energies().kinetic;
         self.peak_kinetic = self.peak_kinetic.max(ke);
+        self.substeps += n_sub;
         n_sub
     }
 
@@ -391,6 +403,157 @@ impl ShellBody {
 
     pub fn kinetic_energy(&self) -> f64 {
         self.part.energies().kinetic
+    }
+}
+
+impl Part for ShellBody {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn stage(&self) -> &'static str {
+        "shells"
+    }
+
+    /// The Courant step times `run.shell_courant`.
+    fn max_substep(&self, model: &Model) -> f64 {
+        model.case.run.shell_courant * self.stable_dt()
+    }
+
+    fn aligns_schedule(&self) -> bool {
+        true
+    }
+
+    fn substeps(&self) -> u64 {
+        self.substeps
+    }
+
+    fn energy_terms(&self, _model: &Model, v: &mut Vec<EnergyTerm>) {
+        let e = self.part.energies();
+        let n = &self.name;
+        v.push(term(format!("{n}_kinetic_J"), e.kinetic, Role::Stored));
+        v.push(term(format!("{n}_internal_J"), e.internal, Role::Stored));
+        v.push(term(
+            format!("{n}_plastic_work_J"),
+            e.plastic_work,
+            Role::Detail,
+        ));
+        v.push(term(format!("{n}_hourglass_J"), e.hourglass, Role::Stored));
+        v.push(term(format!("{n}_damping_J"), e.damping, Role::Sink));
+        if self.impulse_decay_time > 0.0 {
+            v.push(term(
+                format!("{n}_load_reservoir_J"),
+                self.reservoir_energy(),
+                Role::Stored,
+            ));
+        }
+        v.push(term(
+            format!("{n}_load_work_J"),
+            self.prescribed_work,
+            Role::Source,
+        ));
+    }
+
+    fn initial_energy(&self) -> f64 {
+        self.initial_energy
+    }
+
+    fn ledger_tolerance(&self) -> f64 {
+        COUPLED_LEDGER_TOLERANCE
+    }
+
+    /// The displacement of each named point, the deflection of the reference point along
+    /// the part's normal, the impulse the gas gave the part and, with sand, the sand's.
+    fn history(&self, c: &mut Columns) {
+        let n = &self.name;
+        const AXES: [&str; 3] = ["x", "y", "z"];
+        for (p, i) in &self.points {
+            let u = sub(self.part.x[*i], self.part.mesh.nodes[*i]);
+            for k in 0..3 {
+                c.push(|| format!("{n}_{p}_u{}_m", AXES[k]), u[k]);
+            }
+        }
+        c.push(|| format!("{n}_deflection_m"), self.deflection());
+        for k in 0..3 {
+            c.push(|| format!("{n}_impulse_{}_Ns", AXES[k]), self.impulse[k]);
+        }
+        if self.sand_contact {
+            for k in 0..3 {
+                c.push(
+                    || format!("{n}_dem_impulse_{}_Ns", AXES[k]),
+                    self.dem_impulse[k],
+                );
+            }
+        }
+    }
+
+    /// An entry of `shells`, and the headline numbers of the first shell at the top level.
+    fn summary(&self, _model: &Model, doc: &mut Map<String, Value>, _stage: f64, _wall: f64) {
+        let e = self.part.energies();
+        let gas = dot(self.impulse, self.normal).abs();
+        let dem = dot(self.dem_impulse, self.normal).abs();
+        let entry = json!({
+            "name": self.name,
+            "center_max_deflection_m": self.max_deflection,
+            "center_residual_deflection_m": self.deflection(),
+            "plate_impulse_Ns": self.normal_impulse(),
+            "plate_impulse_gas_Ns": gas,
+            "plate_impulse_dem_Ns": dem,
+            "impulse_Ns": self.impulse,
+            "held_impulse_gas_Ns": self.held_impulse,
+            "dem_impulse_Ns": self.dem_impulse,
+            "ring_down_period_s": self.measured_period,
+            "plastic_work_J": e.plastic_work,
+            "max_plastic_strain": self.part.element_plastic_strain().into_iter().fold(0.0, f64::max),
+            "nodes": self.part.x.len(),
+            "elements": self.part.mesh.quads.len(),
+        });
+        let list = doc.entry("shells").or_insert_with(|| json!([]));
+        let first = list.as_array().is_some_and(|l| l.is_empty());
+        if let Some(l) = list.as_array_mut() {
+            l.push(entry);
+        }
+        if first {
+            for k in [
+                "center_max_deflection_m",
+                "center_residual_deflection_m",
+                "plate_impulse_Ns",
+                "plate_impulse_gas_Ns",
+                "plate_impulse_dem_Ns",
+            ] {
+                let v = doc["shells"][0][k].clone();
+                doc.insert(k.into(), v);
+            }
+        }
+        let n = doc
+            .get("shell_substeps")
+            .and_then(Value::as_u64)
+            .unwrap_or(0);
+        doc.insert("shell_substeps".into(), json!(n + self.substeps));
+    }
+
+    fn snapshot_name(&self) -> Option<&str> {
+        Some(&self.name)
+    }
+
+    fn write_snapshot(&self, _model: &Model, t: f64, w: &mut dyn Write) -> io::Result<()> {
+        crate::vtk::write_shell(w, &self.part, t)
+    }
+
+    /// Drops the loads still held in the impulse reservoir, and rings down from a window
+    /// that starts at a fifth of the blast phase.
+    fn end_blast(&mut self, _model: &Model, t_end: f64) -> f64 {
+        let dropped = if self.impulse_decay_time > 0.0 {
+            self.reservoir_energy()
+        } else {
+            0.0
+        };
+        self.start_ring_down(0.2 * t_end);
+        dropped
+    }
+
+    fn rung_down(&self, fraction: f64) -> bool {
+        self.kinetic_energy() <= fraction * self.peak_kinetic
     }
 }
 
