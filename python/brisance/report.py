@@ -168,7 +168,8 @@ def _packing_of(case: Path) -> Path:
 
 
 def _trends(r: dict) -> list:
-    """The trends of validation.md D-1 and D-4 as (statement, holds) over the cases run."""
+    """The trends of docs/validation/buried-charge.md section 6 (D-1 and D-4) as
+    (statement, holds) over the cases run."""
     out = []
 
     def have(*k):
@@ -285,7 +286,8 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
             f"{err(r, 'impulse_Ns')} | {r['ledger']:.1e} | {r['wall_s']:.0f}, {r['threads']} |")
     lines += [
         "",
-        "Bands (validation.md D-3): δmax ±10%, impulse ±20%; δres ±20% reported. δmax is the"
+        "Bands (docs/validation/buried-charge.md section 6, D-3): δmax ±10%, impulse ±20%;"
+        " δres ±20% reported. δmax is the"
         " largest centre deflection up to the end of the particle phase (10 ms); δres the"
         " centre after the ring-down with the loads removed; the impulse the plate's up to"
         " 10 ms, the corners it is held by included (decision D31; the holder's own load is not"
@@ -296,7 +298,7 @@ def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequen
         " engine): " + ", ".join(f"{BURIED_LABELS[r['case']]} `{r['packing_fnv1a']}`"
                                   for r in rows) + ".",
         "",
-        "Trends (validation.md D-1, D-4):",
+        "Trends (docs/validation/buried-charge.md section 6, D-1, D-4):",
         "",
     ]
     for text, holds in _trends(by_case):

@@ -1,8 +1,8 @@
-//! Soil presets: dry and saturated sand for the buried-charge case (docs/validation.md
-//! section 5.2). The seed paper (Teng 2016) documents only that its results were
-//! insensitive to the contact stiffness and to friction or damping above 0.3, and that wet
-//! sand had a reduced friction and a larger density; every number below is therefore a
-//! reconstructed baseline, each with its reason in `source`.
+//! Soil presets: dry and saturated sand for the buried-charge case
+//! (docs/validation/buried-charge.md section 2). The seed paper (Teng 2016) documents only
+//! that its results were insensitive to the contact stiffness and to friction or damping
+//! above 0.3, and that wet sand had a reduced friction and a larger density; every number
+//! below is therefore a reconstructed baseline, each with its reason in `source`.
 
 use super::contact::{
     Cohesion, ContactModel, Damping, LinearStiffness, Normal, Rolling, Tangential,
@@ -15,8 +15,9 @@ use super::SphereMaterial;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SoilPreset {
     pub name: &'static str,
-    /// Grain E and nu; the density is the sphere density of validation.md 5.2 (the soil mass
-    /// over the sphere volume of the 600 mm box at a packing fraction of 0.60).
+    /// Grain E and nu; the density is the sphere density of docs/validation/buried-charge.md
+    /// section 2 (the soil mass over the sphere volume of the 600 mm box at a packing
+    /// fraction of 0.60).
     pub material: SphereMaterial,
     pub contact: ContactModel,
     pub box_wall: ContactModel,
@@ -59,7 +60,7 @@ const SOURCE_COMMON: &str = "NORMK 0.01 and SHEARK 2/7: the LS-DYNA defaults \
      [reconstructed], dry 0.3 from its angle of repose); grain E 70 GPa, nu 0.2: typical quartz-sand values \
      [reconstructed], so K = 38.9 GPa; no capillary force (CAP = 0) [reconstructed]; \
      DEM-plate: friction 0.3, SFP 1, no rolling resistance [reconstructed]; \
-     validation.md section 5.2";
+     docs/validation/buried-charge.md section 2";
 
 /// Dry sand: grain density 2700 kg/m^3, bulk 1620 kg/m^3 (porosity 0.40), friction 0.5.
 pub fn sand_dry() -> SoilPreset {
@@ -100,7 +101,7 @@ pub fn sand_wet() -> SoilPreset {
                  (spheres and box walls; sensitivity 0.05-0.2) [reconstructed]; bulk 2020 \
                  kg/m^3, pores filled with water [reconstructed, typical]; sphere density \
                  3370 kg/m^3 = 1093 kg of wet soil over the spheres of the 600 mm box \
-                 (validation.md 5.2). See also the common note.",
+                 (docs/validation/buried-charge.md section 2). See also the common note.",
     }
 }
 
@@ -118,7 +119,8 @@ mod tests {
     use super::*;
     use crate::dem::contact::{Body, Pair};
 
-    /// The stiffness validation.md 5.2 quotes: k_n about 1.1e6 N/m for two 5.5 mm spheres.
+    /// The stiffness docs/validation/buried-charge.md section 2 quotes: k_n about 1.1e6 N/m
+    /// for two 5.5 mm spheres.
     #[test]
     fn sand_stiffness_as_quoted() {
         let p = sand_dry();
