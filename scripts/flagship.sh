@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Build brisance and run the flagship example: 15 kg TNT in free air (the seed paper's
-# Figure 2), octant at the validation base resolution (125,000 explosive + 348,000 air
-# particles). About 1 minute on two cores after a 1-2 minute build.
+# Figure 2), octant at the validation base resolution: 125,000 explosive + 679,408 air
+# particles (804,408 in all; the air is equal-mass at 1.275 kg/m^3, as
+# `brisance validate examples/free_air_tnt_15kg.toml` prints). About 45 s on two cores
+# (41-43 s measured, examples/reference/README.md) after a 1-2 minute build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p brisance-cli
