@@ -14,6 +14,13 @@ runs the four buried-charge cases of examples/buried_m46 (0.75 kg m/46 under 0, 
 150 mm of wet sand and 50 mm of dry sand, 250 mm below an 8 mm Weldox 700E plate; Teng 2016
 Table 6; docs/validation/buried-charge.md), packing the sand first where its packing file
 is missing, and writes the same kind of report with the trends of the paper.
+
+The decks are the repository's `examples/` (`airblast_al6xn_150mm.toml`, `buried_m46/`):
+`--examples DIR` names that folder; without it the report takes the checkout's own when the
+package runs from one (`maturin develop`, `PYTHONPATH=python`), else `./examples` in the
+working directory. A package installed with pip has no decks (decision D43): pass
+`--examples` with the `examples/` folder of a brisance checkout or source archive. The
+buried cases write their packings beside the decks, so that folder must be writable.
 """
 
 from __future__ import annotations
@@ -29,7 +36,30 @@ from typing import Any, Dict, Mapping, Optional, Sequence
 from . import read_results, run
 from .plots import plot_plate
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "airblast_al6xn_150mm.toml"
+# the validation decks, relative to the examples folder
+AIRBLAST_DECK = "airblast_al6xn_150mm.toml"
+BURIED_DIR = "buried_m46"
+# the examples folder of the checkout this file is in (python/brisance/report.py), if it is
+CHECKOUT_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+class DecksNotFound(FileNotFoundError):
+    """The validation decks are not where the report looked."""
+
+
+def examples_dir(given: Optional[Path] = None, deck: str = AIRBLAST_DECK) -> Path:
+    """The examples folder that holds `deck`: `given` (the --examples option), else the
+    checkout's examples/ when this package runs from a checkout, else ./examples in the
+    working directory. Raises DecksNotFound, saying where it looked, when none has it."""
+    tried = [Path(given)] if given is not None else [CHECKOUT_EXAMPLES, Path.cwd() / "examples"]
+    for d in tried:
+        if (d / deck).exists():
+            return d.resolve()
+    where = ", ".join(str(d) for d in tried)
+    raise DecksNotFound(
+        f"the validation deck {deck} is not in {where}. The decks are not installed with the"
+        " package: pass --examples DIR (examples= from Python) with the examples/ folder of"
+        " a brisance checkout or source archive")
 
 # Teng 2016, Table 4: permanent centre deflection, mm (test, PBM at 25k/50k/100k/200k)
 TABLE4 = {
@@ -59,7 +89,13 @@ def _engines(summaries: Sequence[Mapping[str, Any]], names: Sequence[str]) -> st
 
 
 def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Optional[int],
-             sets: Sequence[str], reuse: bool = False) -> Path:
+             sets: Sequence[str], reuse: bool = False,
+             examples: Optional[Path] = None) -> Path:
+    deck = None
+    if not (reuse and all((out / f"standoff_{r}mm" / "summary.json").exists()
+                          for r in standoffs)):
+        # found before the first run, so that a missing deck stops the report at once
+        deck = examples_dir(examples, AIRBLAST_DECK) / AIRBLAST_DECK
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     results = []
@@ -71,7 +107,7 @@ def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Op
             wall = res.summary["wall_time_s"]
         else:
             res = run(
-                str(EXAMPLE),
+                str(deck),
                 out=str(d),
                 resolution=resolution,
                 set=[f"charges.0.geometry.center=[0, 0, {-r_mm / 1000}]", "output.vtk=false",
@@ -143,8 +179,6 @@ def airblast(resolution: float, out: Path, standoffs: Sequence[int], threads: Op
     return md
 
 
-BURIED = Path(__file__).resolve().parents[2] / "examples" / "buried_m46"
-
 # Teng 2016, Table 6: (delta_max test, num; delta_res test, num; impulse test, num), mm, N s
 TABLE6 = {
     "dob0_wet": (92.2, 98.4, 84.6, 96.5, 1990, 2202),
@@ -192,19 +226,27 @@ def _trends(r: dict) -> list:
 
 
 def buried(out: Path, cases: Sequence[str], threads: Optional[int], sets: Sequence[str],
-           resolution: Optional[float] = None, reuse: bool = False) -> Path:
+           resolution: Optional[float] = None, reuse: bool = False,
+           examples: Optional[Path] = None) -> Path:
     from . import _engine
 
+    decks = None
+    if not (reuse and all((out / c / "summary.json").exists() for c in cases)):
+        # found before the first run, so that a missing deck stops the report at once
+        decks = examples_dir(examples, f"{BURIED_DIR}/{cases[0]}.toml") / BURIED_DIR
+        missing = [c for c in cases if not (decks / f"{c}.toml").exists()]
+        if missing:
+            raise DecksNotFound(f"no {', '.join(missing)} deck in {decks}")
     out.mkdir(parents=True, exist_ok=True)
     rows, results, by_case = [], [], {}
     for name in cases:
-        case = BURIED / f"{name}.toml"
         d = out / name
         t0 = time.time()
         if reuse and (d / "summary.json").exists():
             res = read_results(d)
             wall = res.summary["wall_time_s"]
         else:
+            case = decks / f"{name}.toml"
             packing = _packing_of(case)
             if not packing.exists():
                 print(f"{name}: packing {packing.name} missing, packing it (brisance pack)",
@@ -325,11 +367,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     help="buried: the cases to run")
     ap.add_argument("--reuse", action="store_true",
                     help="report the runs already in OUT (with a summary.json)")
+    ap.add_argument("--examples", type=Path, metavar="DIR",
+                    help="the examples/ folder of a brisance checkout, which holds the decks"
+                         f" ({AIRBLAST_DECK}, {BURIED_DIR}/); default: this checkout's when"
+                         " the package runs from one, else ./examples. The buried cases"
+                         " write their packings there")
     a = ap.parse_args(argv)
-    if a.which == "airblast":
-        md = airblast(a.resolution or 1.0, a.out, a.standoffs, a.threads, a.set, a.reuse)
-    else:
-        md = buried(a.out, a.cases, a.threads, a.set, a.resolution, a.reuse)
+    try:
+        if a.which == "airblast":
+            md = airblast(a.resolution or 1.0, a.out, a.standoffs, a.threads, a.set, a.reuse,
+                          a.examples)
+        else:
+            md = buried(a.out, a.cases, a.threads, a.set, a.resolution, a.reuse, a.examples)
+    except DecksNotFound as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     print(md)
     return 0
 
