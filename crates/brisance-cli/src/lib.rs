@@ -16,6 +16,7 @@ mod setup_error;
 use setup_error::refuse_setup;
 
 mod bench;
+mod info;
 
 #[derive(Parser)]
 #[command(
@@ -605,28 +606,6 @@ fn repose_pile(
     Ok(0)
 }
 
-/// `brisance info`.
-fn print_info() -> Result<i32> {
-    println!("brisance {}", env!("CARGO_PKG_VERSION"));
-    println!("threads available: {}", rayon::current_num_threads());
-    println!("\nexplosive presets (charges.explosive):");
-    for p in brisance::case::presets::EXPLOSIVES {
-        println!(
-            "  {:<4} density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}, detonation_velocity {} m/s, co_volume {}",
-            p.name, p.density, p.energy_density, p.gamma, p.detonation_velocity, p.co_volume
-        );
-        println!("       source: {}", p.source);
-    }
-    let a = &brisance::case::presets::AIR;
-    println!("\nair preset (air.preset = \"air\"):");
-    println!(
-        "  density {} kg/m^3, energy_density {:.3e} J/m^3, gamma {}",
-        a.density, a.energy_density, a.gamma
-    );
-    println!("  source: {}", a.source);
-    Ok(0)
-}
-
 /// Run the command line on `args` (the first is the program name); returns the exit
 /// status of a run (see [`main_status`]).
 pub fn main_from<I, T>(args: I) -> Result<i32>
@@ -697,7 +676,10 @@ where
             out,
             measure,
         ),
-        Command::Info => print_info(),
+        Command::Info => {
+            info::print_info();
+            Ok(0)
+        }
         Command::Bench { which } => bench::run(which).context("benchmark").map(|_| 0),
     }
 }
