@@ -164,6 +164,93 @@ fn keyword_reader() {
     assert!(e.starts_with("deck.k:18:"), "{e}");
 }
 
+/// Test 4b: ids are unique. A second *SECTION_SHELL with the id of the first (which would
+/// give the elements its thickness, ten times the first's), a second element and a second
+/// node with an id already used are refused, with the file, the line of the second one, the
+/// id and the line of the first.
+#[test]
+fn keyword_reader_refuses_duplicate_ids() {
+    let cases = [
+        (
+            DECK.replace(
+                "*NODE\n",
+                "*SECTION_SHELL\n         3         2    0.8333         5\n     0.055\n*NODE\n",
+            ),
+            "deck.k:15: section 3 is defined twice (first on line 11)",
+        ),
+        (
+            DECK.replace("2,7,11,14,15,12", "1,7,11,14,15,12"),
+            "deck.k:26: element 1 is defined twice (first on line 25)",
+        ),
+        (
+            DECK.replace("      99            50.0", "      12            50.0"),
+            "deck.k:22: node 12 is defined twice (first on line 18)",
+        ),
+        (
+            DECK.replace(
+                "*SECTION_SHELL\n",
+                "*PART\nsecond\n         7         3         1\n*SECTION_SHELL\n",
+            ),
+            "deck.k:11: part 7 is defined twice (first on line 8)",
+        ),
+    ];
+    for (deck, want) in cases {
+        let e = parse_keyword(&deck, "deck.k").unwrap_err();
+        println!("{e}");
+        assert_eq!(e, want);
+    }
+}
+
+/// Test 4c: the file is read as bytes. Latin-1 text (not UTF-8) in a comment, the title, a
+/// part heading and the title card of a skipped keyword leaves the deck as it was; a
+/// non-UTF-8 byte in a card the reader reads is refused with the file, line and column. A
+/// folder and a missing file are told apart.
+#[test]
+fn keyword_reader_bytes_and_paths() {
+    let latin1 = DECK
+        .replace("$ a comment", "$ Bl\u{e9}ch, sch\u{f6}n")
+        .replace("plate part", "Platte \u{fc}ber dem Rahmen")
+        .replace("fixed and comma forms", "fix und Komma, \u{a7} 3")
+        .replace("*MAT_ELASTIC\n", "*MAT_ELASTIC_TITLE\nSt\u{e4}hle\n");
+    // Each of these characters is one byte in Latin-1 (U+0080..U+00FF).
+    let bytes: Vec<u8> = latin1.chars().map(|ch| ch as u32 as u8).collect();
+    assert!(std::str::from_utf8(&bytes).is_err());
+    let want = keyword::parse_keyword_deck(DECK, "deck.k").unwrap();
+    assert_eq!(
+        keyword::parse_keyword_bytes(&bytes, "deck.k").unwrap(),
+        want
+    );
+
+    let dir = std::env::temp_dir().join(format!("brisance-keyword-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("latin1.k");
+    std::fs::write(&path, &bytes).unwrap();
+    assert_eq!(keyword::read_keyword_deck(&path).unwrap(), want);
+    assert_eq!(read_keyword(&path).unwrap(), want.mesh);
+
+    let mut bad = bytes.clone();
+    let at = bad.windows(4).position(|w| w == b"1.0 ").unwrap() + 3;
+    bad[at] = 0xB0; // a degree sign in Latin-1, in node 11's card (line 17)
+    let e = keyword::parse_keyword_bytes(&bad, "deck.k").unwrap_err();
+    println!("{e}");
+    assert!(
+        e.starts_with("deck.k:17: byte 0xB0 at column 25 is not UTF-8"),
+        "{e}"
+    );
+
+    let e = read_keyword(&dir).unwrap_err();
+    println!("{e}");
+    assert_eq!(
+        e,
+        format!("{}: is a folder, not a keyword file", dir.display())
+    );
+    let missing = dir.join("missing.k");
+    let e = read_keyword(&missing).unwrap_err();
+    println!("{e}");
+    assert_eq!(e, format!("{}: not found", missing.display()));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Test 5: a free plate under external forces for some steps: the momentum change equals
 /// sum F dt to 1e-12 relative (internal forces of each element sum to zero up to rounding).
 #[test]

@@ -3,6 +3,11 @@
 //! standard columns of each keyword: 8/16 for nodes, 8 for elements, 10 for parts and
 //! sections) or comma-separated; `$` starts a comment line; other keywords are skipped;
 //! *END stops the reader. Only nodes used by shell elements are kept, in deck order.
+//!
+//! The file is read as bytes and a line is decoded as UTF-8 only where the reader reads it
+//! (keyword lines and the cards of the four keywords), so comments, titles, part headings
+//! and the cards of skipped keywords may hold any bytes (decks written in Latin-1 carry
+//! them there). Node, element, part and section ids must each be unique.
 
 use super::element::check_quality;
 use super::mesh::ShellMesh;
@@ -24,13 +29,75 @@ pub struct KeywordDeck {
 
 /// Reads a keyword file (see the module notes).
 pub fn read_keyword(path: &Path) -> Result<ShellMesh, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse_keyword(&text, &path.display().to_string())
+    read_keyword_deck(path).map(|d| d.mesh)
+}
+
+/// Reads a keyword file into a mesh with the deck's ids. A folder, a missing file and an
+/// unreadable one are told apart in the message.
+pub fn read_keyword_deck(path: &Path) -> Result<KeywordDeck, String> {
+    let file = path.display().to_string();
+    if path.is_dir() {
+        return Err(format!("{file}: is a folder, not a keyword file"));
+    }
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => format!("{file}: not found"),
+        _ => format!("{file}: cannot be read: {e}"),
+    })?;
+    parse_keyword_bytes(&bytes, &file)
 }
 
 /// Parses keyword text; `file` names it in error messages.
 pub fn parse_keyword(text: &str, file: &str) -> Result<ShellMesh, String> {
     parse_keyword_deck(text, file).map(|d| d.mesh)
+}
+
+/// Parses keyword text into a mesh with the deck's ids.
+pub fn parse_keyword_deck(text: &str, file: &str) -> Result<KeywordDeck, String> {
+    parse_keyword_bytes(text.as_bytes(), file)
+}
+
+/// Parses the bytes of a keyword file into a mesh with the deck's ids (see the module notes
+/// for which lines must be UTF-8).
+pub fn parse_keyword_bytes(bytes: &[u8], file: &str) -> Result<KeywordDeck, String> {
+    let mut r = Reader::default();
+    let mut c = Ctx { file, line: 0 };
+    for (ln, line) in deck_lines(bytes) {
+        c.line = ln;
+        if line.starts_with(b"$") {
+            continue;
+        }
+        if line.starts_with(b"*") {
+            match keyword_block(&c.text(line)?[1..], &c)? {
+                Some(block) => r.enter(block),
+                None => break,
+            }
+            continue;
+        }
+        r.card(line, &c)?;
+    }
+    r.assemble(file)
+}
+
+/// The lines of a file with their 1-based numbers, split like `str::lines` (at `\n`, no
+/// empty line after a final one) and with trailing `\r` removed.
+fn deck_lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
+    let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+    let empty = body.is_empty();
+    body.split(|&b| b == b'\n')
+        .filter(move |_| !empty)
+        .enumerate()
+        .map(|(i, l)| {
+            let mut l = l;
+            while let Some(s) = l.strip_suffix(b"\r") {
+                l = s;
+            }
+            (i + 1, l)
+        })
+}
+
+/// A line that decodes to whitespace only.
+fn is_blank(line: &[u8]) -> bool {
+    std::str::from_utf8(line).is_ok_and(|s| s.trim().is_empty())
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -42,6 +109,43 @@ enum Block {
     Shell { thickness_card: bool },
     Part,
     Section { title: bool },
+}
+
+/// The block a keyword line (without its `*`) opens; None for *END.
+fn keyword_block(kw: &str, c: &Ctx) -> Result<Option<Block>, String> {
+    let name = kw
+        .split(|ch: char| ch.is_whitespace() || ch == ',')
+        .next()
+        .unwrap_or("")
+        .to_ascii_uppercase();
+    let rest = kw[name.len()..].trim().to_ascii_uppercase();
+    if name.ends_with('+') || rest.starts_with('+') || rest.contains("LONG=Y") {
+        return Err(c.err("long-format cards (20 columns) are not supported"));
+    }
+    Ok(Some(match name.as_str() {
+        "END" => return Ok(None),
+        "KEYWORD" => Block::None,
+        "TITLE" => Block::Title,
+        "NODE" => Block::Node,
+        "ELEMENT_SHELL" => Block::Shell {
+            thickness_card: false,
+        },
+        "ELEMENT_SHELL_THICKNESS" => Block::Shell {
+            thickness_card: true,
+        },
+        "PART" => Block::Part,
+        "SECTION_SHELL" | "SECTION_SHELL_TITLE" => Block::Section {
+            title: name.ends_with("_TITLE"),
+        },
+        "INCLUDE" => return Err(c.err("*INCLUDE is not supported: merge the files")),
+        n if n.starts_with("ELEMENT_SHELL") || n.starts_with("PART_") => {
+            return Err(c.err(format!("*{n} is not supported")));
+        }
+        n if n.starts_with("NODE") && n != "NODE" => {
+            return Err(c.err(format!("*{n} is not supported (use *NODE)")));
+        }
+        _ => Block::Skip,
+    }))
 }
 
 struct Elem {
@@ -80,6 +184,18 @@ impl Ctx<'_> {
     fn err(&self, msg: impl std::fmt::Display) -> String {
         format!("{}:{}: {msg}", self.file, self.line)
     }
+    /// The line as text: the cards the reader reads must be UTF-8 (ASCII in practice).
+    fn text<'l>(&self, line: &'l [u8]) -> Result<&'l str, String> {
+        std::str::from_utf8(line).map_err(|e| {
+            let at = e.valid_up_to();
+            let column = String::from_utf8_lossy(&line[..at]).chars().count() + 1;
+            self.err(format!(
+                "byte 0x{:02X} at column {column} is not UTF-8 text; only comment (`$`) \
+                 lines, titles and the cards of skipped keywords may hold other bytes",
+                line[at]
+            ))
+        })
+    }
     fn int(&self, f: &[String], i: usize, what: &str) -> Result<i64, String> {
         match f.get(i).map(|s| s.as_str()).unwrap_or("") {
             "" => Ok(0),
@@ -101,242 +217,287 @@ impl Ctx<'_> {
     }
 }
 
-/// Parses keyword text into a mesh with the deck's ids.
-pub fn parse_keyword_deck(text: &str, file: &str) -> Result<KeywordDeck, String> {
-    let mut nodes: Vec<(i64, Vec3)> = Vec::new();
-    let mut node_index: HashMap<i64, (usize, usize)> = HashMap::new();
-    let mut elems: Vec<Elem> = Vec::new();
-    // pid -> (section id, line); section id -> (mean thickness, line)
-    let mut parts: HashMap<i64, (String, usize)> = HashMap::new();
-    let mut sections: HashMap<String, f64> = HashMap::new();
-    let mut block = Block::None;
-    let mut part_heading = true;
-    let mut sec_card = 0usize;
-    let mut sec_id = String::new();
-    let mut sec_skip = 0usize;
-    let mut c = Ctx { file, line: 0 };
-    for (ln, raw) in text.lines().enumerate() {
-        c.line = ln + 1;
-        let line = raw.trim_end_matches('\r');
-        if line.starts_with('$') {
-            continue;
+/// What the cards read so far hold, and where in its keyword the reader is.
+struct Reader {
+    nodes: Vec<(i64, Vec3)>,
+    /// node id -> (index in `nodes`, line)
+    node_index: HashMap<i64, (usize, usize)>,
+    elems: Vec<Elem>,
+    /// element id -> line
+    elem_lines: HashMap<i64, usize>,
+    /// part id -> (section id, line)
+    parts: HashMap<i64, (String, usize)>,
+    /// section id -> (mean thickness, line of its id card)
+    sections: HashMap<String, (f64, usize)>,
+    block: Block,
+    /// The next *PART card is its heading.
+    part_heading: bool,
+    /// Next card of a *SECTION_SHELL: 0 the title (of _TITLE), 1 the id card, 2 thicknesses.
+    sec_card: usize,
+    sec_id: String,
+    sec_line: usize,
+    /// Angle cards (icomp = 1) still to skip.
+    sec_skip: usize,
+}
+
+impl Default for Reader {
+    fn default() -> Self {
+        Reader {
+            nodes: Vec::new(),
+            node_index: HashMap::new(),
+            elems: Vec::new(),
+            elem_lines: HashMap::new(),
+            parts: HashMap::new(),
+            sections: HashMap::new(),
+            block: Block::None,
+            part_heading: true,
+            sec_card: 0,
+            sec_id: String::new(),
+            sec_line: 0,
+            sec_skip: 0,
         }
-        if let Some(kw) = line.strip_prefix('*') {
-            let name = kw
-                .split(|ch: char| ch.is_whitespace() || ch == ',')
-                .next()
-                .unwrap_or("")
-                .to_ascii_uppercase();
-            let rest = kw[name.len()..].trim().to_ascii_uppercase();
-            if name.ends_with('+') || rest.starts_with('+') || rest.contains("LONG=Y") {
-                return Err(c.err("long-format cards (20 columns) are not supported"));
-            }
-            block = match name.as_str() {
-                "END" => break,
-                "KEYWORD" => Block::None,
-                "TITLE" => Block::Title,
-                "NODE" => Block::Node,
-                "ELEMENT_SHELL" => Block::Shell {
-                    thickness_card: false,
-                },
-                "ELEMENT_SHELL_THICKNESS" => Block::Shell {
-                    thickness_card: true,
-                },
-                "PART" => {
-                    part_heading = true;
-                    Block::Part
-                }
-                "SECTION_SHELL" | "SECTION_SHELL_TITLE" => {
-                    sec_card = 0;
-                    Block::Section {
-                        title: name.ends_with("_TITLE"),
-                    }
-                }
-                "INCLUDE" => return Err(c.err("*INCLUDE is not supported: merge the files")),
-                n if n.starts_with("ELEMENT_SHELL") || n.starts_with("PART_") => {
-                    return Err(c.err(format!("*{n} is not supported")));
-                }
-                n if n.starts_with("NODE") && n != "NODE" => {
-                    return Err(c.err(format!("*{n} is not supported (use *NODE)")));
-                }
-                _ => Block::Skip,
-            };
-            continue;
-        }
-        if line.trim().is_empty() && !matches!(block, Block::Part | Block::Title) {
-            continue;
-        }
+    }
+}
+
+impl Reader {
+    fn enter(&mut self, block: Block) {
         match block {
-            Block::None | Block::Skip => {}
-            Block::Title => block = Block::None,
-            Block::Node => {
-                let f = fields(line, &[8, 16, 16, 16, 8, 8]);
-                let id = c.int(&f, 0, "node id")?;
-                let p = [
-                    c.real(&f, 1, "x")?,
-                    c.real(&f, 2, "y")?,
-                    c.real(&f, 3, "z")?,
-                ];
-                if let Some((_, l)) = node_index.get(&id) {
-                    return Err(c.err(format!("node {id} is defined twice (first on line {l})")));
-                }
-                node_index.insert(id, (nodes.len(), c.line));
-                nodes.push((id, p));
+            Block::Part => self.part_heading = true,
+            Block::Section { .. } => self.sec_card = 0,
+            _ => {}
+        }
+        self.block = block;
+    }
+
+    /// One card of the current keyword. Blank lines are skipped except where a card may be
+    /// blank (a title, a part heading, a part card of defaults).
+    fn card(&mut self, line: &[u8], c: &Ctx) -> Result<(), String> {
+        match self.block {
+            Block::None | Block::Skip => Ok(()),
+            Block::Title => {
+                self.block = Block::None;
+                Ok(())
             }
-            Block::Shell { thickness_card } => {
-                if thickness_card && elems.last().is_some_and(|e| e.thickness.is_none()) {
-                    let f = fields(line, &[16, 16, 16, 16, 16]);
-                    let mut t = [0.0; 4];
-                    for (i, ti) in t.iter_mut().enumerate() {
-                        *ti = c.real(&f, i, "element thickness")?;
-                    }
-                    let e = elems.last_mut().unwrap();
-                    e.thickness = Some(mean_thickness(t).ok_or_else(|| {
-                        c.err(format!("element {}: thickness must be positive", e.id))
-                    })?);
-                    continue;
-                }
-                let f = fields(line, &[8; 10]);
-                let id = c.int(&f, 0, "element id")?;
-                let pid = c.int(&f, 1, "part id")?;
-                let mut n = [0i64; 4];
-                for (i, ni) in n.iter_mut().enumerate() {
-                    *ni = c.int(&f, 2 + i, "node id")?;
-                }
-                if n[2] == n[3] && n[0] != n[2] && n[1] != n[2] {
+            Block::Part => self.part_card(line, c),
+            _ if is_blank(line) => Ok(()),
+            Block::Node => self.node_card(c.text(line)?, c),
+            Block::Shell { thickness_card } => self.shell_card(c.text(line)?, thickness_card, c),
+            Block::Section { title } => self.section_card(line, title, c),
+        }
+    }
+
+    fn node_card(&mut self, line: &str, c: &Ctx) -> Result<(), String> {
+        let f = fields(line, &[8, 16, 16, 16, 8, 8]);
+        let id = c.int(&f, 0, "node id")?;
+        let p = [
+            c.real(&f, 1, "x")?,
+            c.real(&f, 2, "y")?,
+            c.real(&f, 3, "z")?,
+        ];
+        if let Some((_, l)) = self.node_index.get(&id) {
+            return Err(c.err(format!("node {id} is defined twice (first on line {l})")));
+        }
+        self.node_index.insert(id, (self.nodes.len(), c.line));
+        self.nodes.push((id, p));
+        Ok(())
+    }
+
+    /// An element card, or the thickness card that follows one in *ELEMENT_SHELL_THICKNESS.
+    fn shell_card(&mut self, line: &str, thickness_card: bool, c: &Ctx) -> Result<(), String> {
+        if thickness_card && self.elems.last().is_some_and(|e| e.thickness.is_none()) {
+            let f = fields(line, &[16, 16, 16, 16, 16]);
+            let mut t = [0.0; 4];
+            for (i, ti) in t.iter_mut().enumerate() {
+                *ti = c.real(&f, i, "element thickness")?;
+            }
+            let e = self.elems.last_mut().unwrap();
+            e.thickness =
+                Some(mean_thickness(t).ok_or_else(|| {
+                    c.err(format!("element {}: thickness must be positive", e.id))
+                })?);
+            return Ok(());
+        }
+        let f = fields(line, &[8; 10]);
+        let id = c.int(&f, 0, "element id")?;
+        let pid = c.int(&f, 1, "part id")?;
+        let mut n = [0i64; 4];
+        for (i, ni) in n.iter_mut().enumerate() {
+            *ni = c.int(&f, 2 + i, "node id")?;
+        }
+        if let Some(l) = self.elem_lines.get(&id) {
+            return Err(c.err(format!("element {id} is defined twice (first on line {l})")));
+        }
+        if n[2] == n[3] && n[0] != n[2] && n[1] != n[2] {
+            return Err(c.err(format!(
+                "element {id}: a triangle (n3 == n4) is not supported, only 4-node shells"
+            )));
+        }
+        for i in 0..4 {
+            for j in i + 1..4 {
+                if n[i] == n[j] {
                     return Err(c.err(format!(
-                        "element {id}: a triangle (n3 == n4) is not supported, only 4-node shells"
+                        "element {id}: degenerate, node {} appears twice",
+                        n[i]
                     )));
                 }
-                for i in 0..4 {
-                    for j in i + 1..4 {
-                        if n[i] == n[j] {
-                            return Err(c.err(format!(
-                                "element {id}: degenerate, node {} appears twice",
-                                n[i]
-                            )));
-                        }
-                    }
-                }
-                elems.push(Elem {
-                    line: c.line,
-                    id,
-                    pid,
-                    n,
-                    thickness: if thickness_card { None } else { Some(-1.0) },
-                });
             }
-            Block::Part => {
-                if part_heading {
-                    part_heading = false;
-                    continue;
-                }
-                let f = fields(line, &[10; 8]);
-                let pid = c.int(&f, 0, "part id")?;
-                let secid = f.get(1).cloned().unwrap_or_default();
-                if let Some((_, l)) = parts.get(&pid) {
-                    return Err(c.err(format!("part {pid} is defined twice (first on line {l})")));
-                }
-                parts.insert(pid, (secid, c.line));
-                part_heading = true;
+        }
+        self.elem_lines.insert(id, c.line);
+        self.elems.push(Elem {
+            line: c.line,
+            id,
+            pid,
+            n,
+            thickness: if thickness_card { None } else { Some(-1.0) },
+        });
+        Ok(())
+    }
+
+    /// A *PART card: the heading (any text), then pid, secid, mid.
+    fn part_card(&mut self, line: &[u8], c: &Ctx) -> Result<(), String> {
+        if self.part_heading {
+            self.part_heading = false;
+            return Ok(());
+        }
+        let f = fields(c.text(line)?, &[10; 8]);
+        let pid = c.int(&f, 0, "part id")?;
+        let secid = f.get(1).cloned().unwrap_or_default();
+        if let Some((_, l)) = self.parts.get(&pid) {
+            return Err(c.err(format!("part {pid} is defined twice (first on line {l})")));
+        }
+        self.parts.insert(pid, (secid, c.line));
+        self.part_heading = true;
+        Ok(())
+    }
+
+    /// A *SECTION_SHELL card: the title of _TITLE (any text), the id card (secid, elform,
+    /// shrf, nip, ..., icomp), the angle cards of icomp = 1 (skipped), the thickness card.
+    fn section_card(&mut self, line: &[u8], title: bool, c: &Ctx) -> Result<(), String> {
+        if title && self.sec_card == 0 {
+            self.sec_card = 1;
+            return Ok(());
+        }
+        if self.sec_skip > 0 {
+            self.sec_skip -= 1;
+            return Ok(());
+        }
+        let f = fields(c.text(line)?, &[10; 8]);
+        if self.sec_card <= 1 {
+            self.sec_id = f.first().cloned().unwrap_or_default();
+            self.sec_line = c.line;
+            if let Some((_, l)) = self.sections.get(&self.sec_id) {
+                return Err(c.err(format!(
+                    "section {} is defined twice (first on line {l})",
+                    self.sec_id
+                )));
             }
-            Block::Section { title } => {
-                if title && sec_card == 0 {
-                    sec_card = 1;
-                    continue;
-                }
-                if sec_skip > 0 {
-                    sec_skip -= 1;
-                    continue;
-                }
-                let f = fields(line, &[10; 8]);
-                if sec_card <= 1 {
-                    sec_id = f.first().cloned().unwrap_or_default();
-                    let nip = c.int(&f, 3, "NIP")?;
-                    let icomp = c.int(&f, 6, "ICOMP")?;
-                    if icomp == 1 {
-                        sec_skip = (nip.max(1) as usize).div_ceil(8);
+            let nip = c.int(&f, 3, "NIP")?;
+            let icomp = c.int(&f, 6, "ICOMP")?;
+            if icomp == 1 {
+                self.sec_skip = (nip.max(1) as usize).div_ceil(8);
+            }
+            self.sec_card = 2;
+        } else {
+            let mut t = [0.0; 4];
+            for (i, ti) in t.iter_mut().enumerate() {
+                *ti = c.real(&f, i, "section thickness")?;
+            }
+            let tm = mean_thickness(t).ok_or_else(|| {
+                c.err(format!(
+                    "section {}: thickness T1 must be positive",
+                    self.sec_id
+                ))
+            })?;
+            self.sections
+                .insert(self.sec_id.clone(), (tm, self.sec_line));
+            self.sec_card = if title { 0 } else { 1 };
+        }
+        Ok(())
+    }
+
+    /// The mesh of the elements read: their nodes in deck order, each element's thickness
+    /// (its own card, else its part's section), and the shape checks of `ShellPart::new`.
+    fn assemble(self, file: &str) -> Result<KeywordDeck, String> {
+        if self.elems.is_empty() {
+            return Err(format!("{file}: no *ELEMENT_SHELL elements"));
+        }
+        let (new_index, mut mesh, node_ids) = self.used_nodes(file)?;
+        let mut element_ids = Vec::new();
+        let mut element_parts = Vec::new();
+        for e in &self.elems {
+            let here = |m: String| format!("{file}:{}: element {}: {m}", e.line, e.id);
+            let q = e.n.map(|id| new_index[self.node_index[&id].0]);
+            let t = self.thickness(e, file)?;
+            let xs = q.map(|n| mesh.nodes[n as usize]);
+            check_quality(&xs).map_err(|m| here(format!("degenerate element: {m}")))?;
+            mesh.quads.push(q);
+            mesh.thickness.push(t);
+            element_ids.push(e.id);
+            element_parts.push(e.pid);
+        }
+        Ok(KeywordDeck {
+            mesh,
+            node_ids,
+            element_ids,
+            element_parts,
+        })
+    }
+
+    /// The nodes the elements use, in deck order: the mesh index of each deck node
+    /// (u32::MAX when unused), a mesh with those nodes and no elements yet, and their ids.
+    fn used_nodes(&self, file: &str) -> Result<(Vec<u32>, ShellMesh, Vec<i64>), String> {
+        let mut used = vec![false; self.nodes.len()];
+        for e in &self.elems {
+            for &id in &e.n {
+                match self.node_index.get(&id) {
+                    Some(&(i, _)) => used[i] = true,
+                    None => {
+                        return Err(format!(
+                            "{file}:{}: element {}: unknown node id {id}",
+                            e.line, e.id
+                        ))
                     }
-                    sec_card = 2;
-                } else {
-                    let mut t = [0.0; 4];
-                    for (i, ti) in t.iter_mut().enumerate() {
-                        *ti = c.real(&f, i, "section thickness")?;
-                    }
-                    let tm = mean_thickness(t).ok_or_else(|| {
-                        c.err(format!("section {sec_id}: thickness T1 must be positive"))
-                    })?;
-                    sections.insert(sec_id.clone(), tm);
-                    sec_card = if title { 0 } else { 1 };
                 }
             }
         }
-    }
-    if elems.is_empty() {
-        return Err(format!("{file}: no *ELEMENT_SHELL elements"));
-    }
-    // Assemble: nodes used by elements, in deck order.
-    let mut used = vec![false; nodes.len()];
-    for e in &elems {
-        for &id in &e.n {
-            match node_index.get(&id) {
-                Some(&(i, _)) => used[i] = true,
-                None => {
-                    return Err(format!(
-                        "{file}:{}: element {}: unknown node id {id}",
-                        e.line, e.id
-                    ))
-                }
+        let mut new_index = vec![u32::MAX; self.nodes.len()];
+        let mut mesh = ShellMesh {
+            nodes: Vec::new(),
+            quads: Vec::new(),
+            thickness: Vec::new(),
+        };
+        let mut node_ids = Vec::new();
+        for (i, (id, p)) in self.nodes.iter().enumerate() {
+            if used[i] {
+                new_index[i] = mesh.nodes.len() as u32;
+                mesh.nodes.push(*p);
+                node_ids.push(*id);
             }
         }
+        Ok((new_index, mesh, node_ids))
     }
-    let mut new_index = vec![u32::MAX; nodes.len()];
-    let mut mesh = ShellMesh {
-        nodes: Vec::new(),
-        quads: Vec::new(),
-        thickness: Vec::new(),
-    };
-    let mut node_ids = Vec::new();
-    for (i, (id, p)) in nodes.iter().enumerate() {
-        if used[i] {
-            new_index[i] = mesh.nodes.len() as u32;
-            mesh.nodes.push(*p);
-            node_ids.push(*id);
-        }
-    }
-    let mut element_ids = Vec::new();
-    let mut element_parts = Vec::new();
-    for e in &elems {
+
+    /// An element's thickness: from its own card, else from its part's section.
+    fn thickness(&self, e: &Elem, file: &str) -> Result<f64, String> {
         let here = |m: String| format!("{file}:{}: element {}: {m}", e.line, e.id);
-        let q = e.n.map(|id| new_index[node_index[&id].0]);
-        let t = match e.thickness {
-            Some(t) if t > 0.0 => t,
-            None => return Err(here("thickness card missing".into())),
+        match e.thickness {
+            Some(t) if t > 0.0 => Ok(t),
+            None => Err(here("thickness card missing".into())),
             _ => {
-                let (sec, pl) = parts
+                let (sec, pl) = self
+                    .parts
                     .get(&e.pid)
                     .ok_or_else(|| here(format!("part {} is not defined by any *PART", e.pid)))?;
-                *sections.get(sec).ok_or_else(|| {
+                let (t, _) = self.sections.get(sec).ok_or_else(|| {
                     format!(
                         "{file}:{pl}: part {}: section {sec} is not defined by any *SECTION_SHELL",
                         e.pid
                     )
-                })?
+                })?;
+                Ok(*t)
             }
-        };
-        let xs = q.map(|n| mesh.nodes[n as usize]);
-        check_quality(&xs).map_err(|m| here(format!("degenerate element: {m}")))?;
-        mesh.quads.push(q);
-        mesh.thickness.push(t);
-        element_ids.push(e.id);
-        element_parts.push(e.pid);
+        }
     }
-    Ok(KeywordDeck {
-        mesh,
-        node_ids,
-        element_ids,
-        element_parts,
-    })
 }
 
 /// Mean of T1..T4 where T2..T4 default to T1 when zero; None unless T1 > 0.
