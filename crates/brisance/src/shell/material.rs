@@ -255,151 +255,355 @@ impl Material {
     }
 
     /// Updates one integration point for the in-plane strain increment
-    /// `de` = [de_xx, de_yy, dgamma_xy] (engineering shear) over a step `dt`.
+    /// `de` = [de_xx, de_yy, dgamma_xy] (engineering shear) over a step `dt`: the elastic
+    /// trial stress, the yield check at the start-of-step flow stress, and where it yields
+    /// either the melted point (no strength) or the return mapping and its bookkeeping
+    /// (plastic strain, rate, temperature, thickness strain, plastic work).
     pub fn update(&self, p: &mut PointState, de: [f64; 3], dt: f64) -> UpdateResult {
-        let e = self.youngs_modulus();
-        let nu = self.poisson_ratio();
-        let g = e / (2.0 * (1.0 + nu));
-        let ep = e / (1.0 - nu * nu);
+        let el = PlaneStress::of(self);
         let s0 = p.stress;
-        let tr = [
-            s0[0] + ep * (de[0] + nu * de[1]),
-            s0[1] + ep * (nu * de[0] + de[1]),
-            s0[2] + g * de[2],
-        ];
-        let elastic = |p: &mut PointState, s: [f64; 3]| {
-            p.stress = s;
-            UpdateResult {
-                deps_zz: -nu / e * (s[0] + s[1] - s0[0] - s0[1]),
-                plastic_work: 0.0,
-            }
-        };
-        let Material::ModifiedJohnsonCook {
-            density,
-            yield_stress: ca,
-            hardening_modulus: cb,
-            hardening_exponent: cn,
-            rate_coefficient: cc,
-            reference_strain_rate: r0,
-            thermal_exponent: cm,
-            room_temperature: t_room,
-            melting_temperature: t_melt,
-            taylor_quinney,
-            heat_capacity,
-            adiabatic,
-            ..
-        } = *self
-        else {
+        let tr = el.trial(s0, de);
+        let Some(jc) = self.johnson_cook() else {
             if dt > 0.0 {
                 p.plastic_strain_rate = 0.0;
             }
-            return elastic(p, tr);
+            return el.elastic(p, s0, tr);
         };
         if dt.is_nan() || dt <= 0.0 {
-            return elastic(p, tr);
+            return el.elastic(p, s0, tr);
         }
         let rate_prev = p.plastic_strain_rate;
         p.plastic_strain_rate = 0.0;
-        // Eigen-coordinates shared by the plane-stress elastic matrix and P.
+        let eig = Eigen::of(tr);
+        let seq_tr = eig.seq_trial();
+        let flow = Flow::new(&jc, p, dt);
+        if seq_tr <= flow.sy0 {
+            return el.elastic(p, s0, tr);
+        }
+        if flow.sy0 <= 0.0 {
+            return el.melted(p, s0, tr, de, dt);
+        }
+        let ret = Return {
+            eig: &eig,
+            k1: el.e / (3.0 * (1.0 - el.nu)),
+            k2: 2.0 * el.g,
+        };
+        // First guess: the previous step's plastic rate, else an elastic-predictor estimate.
+        let guess = if rate_prev > 0.0 {
+            rate_prev * dt
+        } else {
+            (seq_tr - flow.sy0) / (3.0 * el.g)
+        };
+        let (x, dg, sy) = ret.solve(&flow, guess);
+        p.plastic_strain_rate = x / dt;
+        el.plastic(&jc, p, s0, ret.stress(dg), x, dg, sy)
+    }
+
+    /// The modified Johnson-Cook constants, None for an elastic material.
+    fn johnson_cook(&self) -> Option<JohnsonCook> {
+        match *self {
+            Material::Elastic { .. } => None,
+            Material::ModifiedJohnsonCook {
+                density,
+                yield_stress,
+                hardening_modulus,
+                hardening_exponent,
+                rate_coefficient,
+                reference_strain_rate,
+                thermal_exponent,
+                room_temperature,
+                melting_temperature,
+                taylor_quinney,
+                heat_capacity,
+                adiabatic,
+                ..
+            } => Some(JohnsonCook {
+                density,
+                ca: yield_stress,
+                cb: hardening_modulus,
+                cn: hardening_exponent,
+                cc: rate_coefficient,
+                r0: reference_strain_rate,
+                cm: thermal_exponent,
+                t_room: room_temperature,
+                t_melt: melting_temperature,
+                taylor_quinney,
+                heat_capacity,
+                adiabatic,
+            }),
+        }
+    }
+}
+
+/// The constants of [`Material::ModifiedJohnsonCook`] under the names of the law.
+struct JohnsonCook {
+    density: f64,
+    ca: f64,
+    cb: f64,
+    cn: f64,
+    cc: f64,
+    r0: f64,
+    cm: f64,
+    t_room: f64,
+    t_melt: f64,
+    taylor_quinney: f64,
+    heat_capacity: f64,
+    adiabatic: bool,
+}
+
+/// Plane-stress elasticity: E, nu, G and the plane-stress modulus E / (1 - nu^2).
+struct PlaneStress {
+    e: f64,
+    nu: f64,
+    g: f64,
+    ep: f64,
+}
+
+impl PlaneStress {
+    fn of(m: &Material) -> Self {
+        let e = m.youngs_modulus();
+        let nu = m.poisson_ratio();
+        PlaneStress {
+            e,
+            nu,
+            g: e / (2.0 * (1.0 + nu)),
+            ep: e / (1.0 - nu * nu),
+        }
+    }
+
+    /// The elastic trial stress from the start stress `s0`.
+    fn trial(&self, s0: [f64; 3], de: [f64; 3]) -> [f64; 3] {
+        let (nu, ep, g) = (self.nu, self.ep, self.g);
+        [
+            s0[0] + ep * (de[0] + nu * de[1]),
+            s0[1] + ep * (nu * de[0] + de[1]),
+            s0[2] + g * de[2],
+        ]
+    }
+
+    /// An elastic step to the stress `s`.
+    fn elastic(&self, p: &mut PointState, s0: [f64; 3], s: [f64; 3]) -> UpdateResult {
+        let (e, nu) = (self.e, self.nu);
+        p.stress = s;
+        UpdateResult {
+            deps_zz: -nu / e * (s[0] + s[1] - s0[0] - s0[1]),
+            plastic_work: 0.0,
+        }
+    }
+
+    /// Melted: no strength. The in-plane stress vanishes; the plastic strain takes up the
+    /// trial elastic strain, and the thickness follows volume conservation.
+    fn melted(
+        &self,
+        p: &mut PointState,
+        s0: [f64; 3],
+        tr: [f64; 3],
+        de: [f64; 3],
+        dt: f64,
+    ) -> UpdateResult {
+        let (e, nu, g) = (self.e, self.nu, self.g);
+        let ee = [
+            (tr[0] - nu * tr[1]) / e,
+            (tr[1] - nu * tr[0]) / e,
+            tr[2] / g,
+        ];
+        let ezz = -(ee[0] + ee[1]);
+        let dep =
+            (2.0 / 3.0 * (ee[0] * ee[0] + ee[1] * ee[1] + ezz * ezz + 0.5 * ee[2] * ee[2])).sqrt();
+        // The work of the start stress over the step's plastic strain (midpoint rule with
+        // zero end stress), consistent with the element's stress work.
+        let w = 0.5 * (s0[0] * ee[0] + s0[1] * ee[1] + s0[2] * ee[2]);
+        p.stress = [0.0; 3];
+        p.plastic_strain += dep;
+        p.plastic_strain_rate = dep / dt;
+        UpdateResult {
+            deps_zz: -(de[0] + de[1]),
+            plastic_work: w,
+        }
+    }
+
+    /// The end of a plastic step: the returned stress `s` after the plastic strain increment
+    /// `x` at consistency parameter `dg` and flow stress `sy`; heating, thickness strain and
+    /// plastic work.
+    #[allow(clippy::too_many_arguments)]
+    fn plastic(
+        &self,
+        jc: &JohnsonCook,
+        p: &mut PointState,
+        s0: [f64; 3],
+        s: [f64; 3],
+        x: f64,
+        dg: f64,
+        sy: f64,
+    ) -> UpdateResult {
+        let (e, nu) = (self.e, self.nu);
+        // Plastic flow dg * P s: its in-plane trace is dg (s_xx + s_yy) / 3.
+        let dzz_p = -dg * (s[0] + s[1]) / 3.0;
+        let dzz_e = -nu / e * (s[0] + s[1] - s0[0] - s0[1]);
+        p.stress = s;
+        p.plastic_strain += x;
+        if jc.adiabatic {
+            p.temperature += jc.taylor_quinney * sy * x / (jc.density * jc.heat_capacity);
+        }
+        // Plastic work by the midpoint rule, like the element's stress work, so that stress
+        // work minus plastic work is exactly the stored elastic energy. The plastic strain
+        // increment is dg P s (engineering shear).
+        let dp = [
+            dg * (2.0 * s[0] - s[1]) / 3.0,
+            dg * (2.0 * s[1] - s[0]) / 3.0,
+            2.0 * dg * s[2],
+        ];
+        let w = 0.5 * ((s0[0] + s[0]) * dp[0] + (s0[1] + s[1]) * dp[1] + (s0[2] + s[2]) * dp[2]);
+        UpdateResult {
+            deps_zz: dzz_e + dzz_p,
+            plastic_work: w,
+        }
+    }
+}
+
+/// The trial stress in the eigen-coordinates shared by the plane-stress elastic matrix and
+/// P, with the two parts of its squared equivalent stress.
+struct Eigen {
+    a1: f64,
+    a2: f64,
+    a3: f64,
+    q1: f64,
+    q2: f64,
+}
+
+impl Eigen {
+    fn of(tr: [f64; 3]) -> Self {
         let r2 = std::f64::consts::FRAC_1_SQRT_2;
         let a1 = (tr[0] + tr[1]) * r2;
         let a2 = (tr[0] - tr[1]) * r2;
         let a3 = tr[2];
-        let q1 = a1 * a1 / 3.0;
-        let q2 = a2 * a2 + 2.0 * a3 * a3;
-        let seq_tr = (1.5 * (q1 + q2)).sqrt();
-        // Flow stress and slope in the plastic strain increment x, at the start temperature
-        // (the law of `flow_stress`, with the temperature factor taken out of the loop and
-        // no power evaluated at zero plastic strain or room temperature).
-        let ts = ((p.temperature - t_room) / (t_melt - t_room)).clamp(0.0, 1.0);
+        Eigen {
+            a1,
+            a2,
+            a3,
+            q1: a1 * a1 / 3.0,
+            q2: a2 * a2 + 2.0 * a3 * a3,
+        }
+    }
+
+    /// Von Mises equivalent of the trial stress.
+    fn seq_trial(&self) -> f64 {
+        (1.5 * (self.q1 + self.q2)).sqrt()
+    }
+}
+
+/// Flow stress and slope in the plastic strain increment x, at the start temperature (the
+/// law of `flow_stress`, with the temperature factor taken out of the loop and no power
+/// evaluated at zero plastic strain or room temperature).
+struct Flow {
+    ca: f64,
+    cb: f64,
+    cn: f64,
+    cc: f64,
+    /// 1 / (epsdot0 dt)
+    ia: f64,
+    ep0: f64,
+    therm: f64,
+    /// Flow stress at the start of the step.
+    sy0: f64,
+}
+
+impl Flow {
+    fn new(jc: &JohnsonCook, p: &PointState, dt: f64) -> Self {
+        let ts = ((p.temperature - jc.t_room) / (jc.t_melt - jc.t_room)).clamp(0.0, 1.0);
         let therm = if ts >= 1.0 {
             0.0
         } else if ts > 0.0 {
-            1.0 - ts.powf(cm)
+            1.0 - ts.powf(jc.cm)
         } else {
             1.0
         };
         let ep0 = p.plastic_strain;
         let sy0 = if ep0 > 0.0 {
-            (ca + cb * ep0.powf(cn)) * therm
+            (jc.ca + jc.cb * ep0.powf(jc.cn)) * therm
         } else {
-            ca * therm
+            jc.ca * therm
         };
-        let ia = 1.0 / (r0 * dt);
-        let flow = |x: f64| -> (f64, f64) {
-            let e = ep0 + x;
-            let en = (cn * e.ln()).exp();
-            let hard = ca + cb * en;
-            let dhard = cb * cn * en / e;
-            let rf = (cc * (x * ia).ln_1p()).exp();
-            let drf = cc * rf * ia / (1.0 + x * ia);
-            (hard * rf * therm, (dhard * rf + hard * drf) * therm)
-        };
-        if seq_tr <= sy0 {
-            return elastic(p, tr);
+        Flow {
+            ca: jc.ca,
+            cb: jc.cb,
+            cn: jc.cn,
+            cc: jc.cc,
+            ia: 1.0 / (jc.r0 * dt),
+            ep0,
+            therm,
+            sy0,
         }
-        let k1 = e / (3.0 * (1.0 - nu));
-        let k2 = 2.0 * g;
-        if sy0 <= 0.0 {
-            // Melted: no strength. The in-plane stress vanishes; the plastic strain takes up
-            // the trial elastic strain, and the thickness follows volume conservation.
-            let ee = [
-                (tr[0] - nu * tr[1]) / e,
-                (tr[1] - nu * tr[0]) / e,
-                tr[2] / g,
-            ];
-            let ezz = -(ee[0] + ee[1]);
-            let dep = (2.0 / 3.0
-                * (ee[0] * ee[0] + ee[1] * ee[1] + ezz * ezz + 0.5 * ee[2] * ee[2]))
-                .sqrt();
-            // The work of the start stress over the step's plastic strain (midpoint rule with
-            // zero end stress), consistent with the element's stress work.
-            let w = 0.5 * (s0[0] * ee[0] + s0[1] * ee[1] + s0[2] * ee[2]);
-            p.stress = [0.0; 3];
-            p.plastic_strain += dep;
-            p.plastic_strain_rate = dep / dt;
-            return UpdateResult {
-                deps_zz: -(de[0] + de[1]),
-                plastic_work: w,
-            };
-        }
-        // sigma_eq after return as a function of the consistency parameter dg, and its slope.
-        let seq_of = |dg: f64| -> (f64, f64) {
-            let f1 = 1.0 / (1.0 + k1 * dg);
-            let f2 = 1.0 / (1.0 + k2 * dg);
-            let phi2 = q1 * f1 * f1 + q2 * f2 * f2;
-            let s = (1.5 * phi2).sqrt();
-            let dphi2 = -2.0 * q1 * k1 * f1 * f1 * f1 - 2.0 * q2 * k2 * f2 * f2 * f2;
-            let ds = if s > 0.0 { 0.75 * dphi2 / s } else { 0.0 };
-            (s, ds)
-        };
-        // Residual in the equivalent plastic strain increment x, in logarithms:
-        // g = ln seq(dg(x)) - ln sy(x), dg = 3 x / (2 sy(x)). g decreases with x from
-        // g(0+) > 0. Newton runs on u = ln x: the rate term (1 + x / (epsdot0 dt))^C is
-        // then nearly linear and every term has a bounded slope, which x itself lacks.
-        let resid = |x: f64| -> (f64, f64, f64, f64) {
-            let (sy, dsy) = flow(x);
-            let dg = 1.5 * x / sy;
-            let (s, ds) = seq_of(dg);
-            let ddg = 1.5 / sy - 1.5 * x * dsy / (sy * sy);
-            let gx = ds * ddg / s - dsy / sy;
-            ((s / sy).ln(), x * gx, dg, sy)
-        };
+    }
+
+    fn at(&self, x: f64) -> (f64, f64) {
+        let (ca, cb, cn, cc, ia, therm) = (self.ca, self.cb, self.cn, self.cc, self.ia, self.therm);
+        let e = self.ep0 + x;
+        let en = (cn * e.ln()).exp();
+        let hard = ca + cb * en;
+        let dhard = cb * cn * en / e;
+        let rf = (cc * (x * ia).ln_1p()).exp();
+        let drf = cc * rf * ia / (1.0 + x * ia);
+        (hard * rf * therm, (dhard * rf + hard * drf) * therm)
+    }
+}
+
+/// The return from the trial stress as a function of the consistency parameter dg, with the
+/// eigenvalues k1 = E / (3 (1 - nu)) and k2 = 2 G of the plane-stress elastic matrix times P.
+struct Return<'a> {
+    eig: &'a Eigen,
+    k1: f64,
+    k2: f64,
+}
+
+impl Return<'_> {
+    /// sigma_eq after return, and its slope in dg.
+    fn seq_of(&self, dg: f64) -> (f64, f64) {
+        let (q1, q2, k1, k2) = (self.eig.q1, self.eig.q2, self.k1, self.k2);
+        let f1 = 1.0 / (1.0 + k1 * dg);
+        let f2 = 1.0 / (1.0 + k2 * dg);
+        let phi2 = q1 * f1 * f1 + q2 * f2 * f2;
+        let s = (1.5 * phi2).sqrt();
+        let dphi2 = -2.0 * q1 * k1 * f1 * f1 * f1 - 2.0 * q2 * k2 * f2 * f2 * f2;
+        let ds = if s > 0.0 { 0.75 * dphi2 / s } else { 0.0 };
+        (s, ds)
+    }
+
+    /// The returned stress at dg.
+    fn stress(&self, dg: f64) -> [f64; 3] {
+        let r2 = std::f64::consts::FRAC_1_SQRT_2;
+        let f1 = 1.0 / (1.0 + self.k1 * dg);
+        let f2 = 1.0 / (1.0 + self.k2 * dg);
+        let b1 = self.eig.a1 * f1;
+        let b2 = self.eig.a2 * f2;
+        [(b1 + b2) * r2, (b1 - b2) * r2, self.eig.a3 * f2]
+    }
+
+    /// Residual in the equivalent plastic strain increment x, in logarithms:
+    /// g = ln seq(dg(x)) - ln sy(x), dg = 3 x / (2 sy(x)). g decreases with x from
+    /// g(0+) > 0. Newton runs on u = ln x: the rate term (1 + x / (epsdot0 dt))^C is
+    /// then nearly linear and every term has a bounded slope, which x itself lacks.
+    /// Returns (g, dg/du, dg, sy).
+    fn resid(&self, flow: &Flow, x: f64) -> (f64, f64, f64, f64) {
+        let (sy, dsy) = flow.at(x);
+        let dg = 1.5 * x / sy;
+        let (s, ds) = self.seq_of(dg);
+        let ddg = 1.5 / sy - 1.5 * x * dsy / (sy * sy);
+        let gx = ds * ddg / s - dsy / sy;
+        ((s / sy).ln(), x * gx, dg, sy)
+    }
+
+    /// The plastic strain increment x from the first guess, with dg and sy at it.
+    /// Safeguarded Newton: steps capped at 2 in u (a factor 7 in x; below x ~ epsdot0 dt the
+    /// rate term flattens out and an uncapped step would shoot across), bisection when a
+    /// step leaves the bracket. Stops when seq and sy agree to 1e-12 relative.
+    fn solve(&self, flow: &Flow, guess: f64) -> (f64, f64, f64) {
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-        // First guess: the previous step's plastic rate, else an elastic-predictor estimate.
-        let guess = if rate_prev > 0.0 {
-            rate_prev * dt
-        } else {
-            (seq_tr - sy0) / (3.0 * g)
-        };
-        // Safeguarded Newton: steps capped at 2 in u (a factor 7 in x; below x ~ epsdot0 dt the
-        // rate term flattens out and an uncapped step would shoot across), bisection when a
-        // step leaves the bracket. Stops when seq and sy agree to 1e-12 relative.
         let mut u = guess.ln();
         let (mut dg, mut sy);
         let mut it = 0;
         loop {
-            let (r, ru, dgi, syi) = resid(u.exp());
+            let (r, ru, dgi, syi) = self.resid(flow, u.exp());
             (dg, sy) = (dgi, syi);
             it += 1;
             if r > 0.0 {
@@ -431,34 +635,7 @@ impl Material {
             }
             u = un;
         }
-        let x = u.exp();
-        p.plastic_strain_rate = x / dt;
-        let f1 = 1.0 / (1.0 + k1 * dg);
-        let f2 = 1.0 / (1.0 + k2 * dg);
-        let b1 = a1 * f1;
-        let b2 = a2 * f2;
-        let s = [(b1 + b2) * r2, (b1 - b2) * r2, a3 * f2];
-        // Plastic flow dg * P s: its in-plane trace is dg (s_xx + s_yy) / 3.
-        let dzz_p = -dg * (s[0] + s[1]) / 3.0;
-        let dzz_e = -nu / e * (s[0] + s[1] - s0[0] - s0[1]);
-        p.stress = s;
-        p.plastic_strain += x;
-        if adiabatic {
-            p.temperature += taylor_quinney * sy * x / (density * heat_capacity);
-        }
-        // Plastic work by the midpoint rule, like the element's stress work, so that stress
-        // work minus plastic work is exactly the stored elastic energy. The plastic strain
-        // increment is dg P s (engineering shear).
-        let dp = [
-            dg * (2.0 * s[0] - s[1]) / 3.0,
-            dg * (2.0 * s[1] - s[0]) / 3.0,
-            2.0 * dg * s[2],
-        ];
-        let w = 0.5 * ((s0[0] + s[0]) * dp[0] + (s0[1] + s[1]) * dp[1] + (s0[2] + s[2]) * dp[2]);
-        UpdateResult {
-            deps_zz: dzz_e + dzz_p,
-            plastic_work: w,
-        }
+        (u.exp(), dg, sy)
     }
 }
 
