@@ -506,8 +506,9 @@ fn variable_step_size() {
 
 /// Test 9: a clamped elastic plate (quarter model, 406 mm window, 3.4 mm steel, 25x25)
 /// loaded by a 0.5 MPa pulse for 0.1 ms and then left free, undamped, in the run schedule
-/// (Driver: the plate's own stable step, histories every 0.1 ms) for 20 ms, about 3.5
-/// periods of the lowest mode (5.7 ms): after the pulse the stored energy (kinetic +
+/// (Driver: the plate's own stable step, histories every 0.1 ms) for 20 ms, about 4 periods
+/// of its motion (5.1 ms: at w/h up to 0.9 the membrane stiffens the plate; the lowest
+/// linear mode, 5.69 ms, is test 9b's): after the pulse the stored energy (kinetic +
 /// internal + hourglass) must stay within 1 % of the work of the load (measured 2e-3 at
 /// most, an oscillation about zero: the kinetic energy is at the half step), its mean over
 /// the last 5 ms within 1e-3 of the mean over the first 5 ms after the pulse (no growth;
@@ -555,6 +556,113 @@ fn clamped_plate_free_vibration() {
     r.unwrap();
     assert!(t >= 20e-3 * (1.0 - 1e-9), "{t}");
     assert!(dev < 0.01 && drift.abs() < 1e-3, "{dev} {drift}");
+
+    // For the record (not asserted): at this amplitude (w/h up to 0.9) the membrane
+    // stiffens the plate and its motion is faster than the lowest linear mode (test 9b).
+    let period = fitted_period(&centre_deflection(&d), 5.7e-3);
+    println!(
+        "clamped plate, 0.5 MPa: period {:.3} ms ({:+.1}% against the lowest linear mode)",
+        period * 1e3,
+        100.0 * (period / kirchhoff_period() - 1.0)
+    );
+}
+
+/// Test 9b: the lowest mode of test 9's plate. The same run with a pulse a hundredth as
+/// strong (w/h 0.01: linear) on a 12x12 mesh: the period of the centre's deflection (the
+/// sinusoid fitted to its history after the pulse) within 1 % of the Kirchhoff value for a
+/// clamped square plate, omega a^2 sqrt(rho h / D) = 35.99 (Leissa 1969, NASA SP-160,
+/// section 4.3), 5.686 ms. The 1 %: the inflated rotary inertia slows a bending wave of 20
+/// elements per wavelength by 0.6 % (docs/shell-model.md section 5; the mode's wavelength,
+/// about the window, has 24 elements here), transverse shear lowers the frequency by less
+/// than 0.1 % at a/h = 119, and the fit is good to about 0.1 %. Measured with 8x8, 12x12,
+/// 16x16 and 25x25: +0.42 %, +0.15 %, +0.04 %, -0.01 %; with 0.05 MPa (w/h 0.1) the
+/// membrane already shortens the period by 0.14 %. A fit, not the zero crossings: the
+/// uniform load also excites the symmetric modes (1,3)+(3,1) at 3.7 times the frequency,
+/// which move single crossings by up to 7 % of a period.
+#[test]
+fn clamped_plate_lowest_mode() {
+    let text = CLAMPED_PLATE
+        .replace("\"0.5 MPa\"", "\"0.005 MPa\"")
+        .replace("elements = [25, 25]", "elements = [12, 12]");
+    assert!(text.contains("0.005 MPa") && text.contains("[12, 12]"));
+    let case = load_str(&text, "clamped_plate.toml", &Overrides::default()).unwrap();
+    let mut d = Driver::new(&case).unwrap();
+    d.run(&mut |_| {}).unwrap();
+    let w = centre_deflection(&d);
+    let peak = w.iter().fold(0.0, |a: f64, p| a.max(p.1.abs()));
+    let period = fitted_period(&w, 5.7e-3);
+    let t_ref = kirchhoff_period();
+    println!(
+        "clamped plate, lowest mode: period {:.4} ms, Kirchhoff {:.4} ms ({:+.2}%), w/h {:.3}",
+        period * 1e3,
+        t_ref * 1e3,
+        100.0 * (period / t_ref - 1.0),
+        peak / 3.4e-3
+    );
+    assert!(peak < 0.02 * 3.4e-3, "{peak}");
+    assert!((period / t_ref - 1.0).abs() < 0.01, "{period} {t_ref}");
+}
+
+/// Period of the lowest mode of the 406 mm clamped square plate of test 9 (3.4 mm,
+/// E = 195 GPa, nu = 0.3, rho = 8060): 2 pi a^2 / (35.99 sqrt(D / (rho h))).
+fn kirchhoff_period() -> f64 {
+    let (e, nu, rho, h, a): (f64, f64, f64, f64, f64) = (195e9, 0.3, 8060.0, 3.4e-3, 0.406);
+    let stiffness = e * h.powi(3) / (12.0 * (1.0 - nu * nu));
+    2.0 * std::f64::consts::PI * a * a / (35.99 * (stiffness / (rho * h)).sqrt())
+}
+
+/// (t, deflection) of the plate's centre point after the pulse (from 0.2 ms).
+fn centre_deflection(d: &Driver) -> Vec<(f64, f64)> {
+    let cols = brisance::output::node_columns(&d.sim);
+    let c = cols.iter().position(|c| c == "plate_deflection_m").unwrap();
+    d.hist
+        .node_rows
+        .iter()
+        .filter(|row| row[0] >= 2e-4)
+        .map(|row| (row[0], row[c]))
+        .collect()
+}
+
+/// The period of the sinusoid (amplitude, phase and offset free) that fits the history
+/// `w` = (t, w) best in least squares, searched within 30 % of `guess`, to 1e-4 relative.
+fn fitted_period(w: &[(f64, f64)], guess: f64) -> f64 {
+    let residual = |omega: f64| {
+        // Normal equations of w ~ c0 cos + c1 sin + c2, solved by Cramer's rule.
+        let mut m = [[0.0; 3]; 3];
+        let mut r = [0.0; 3];
+        let mut ww = 0.0;
+        for &(t, y) in w {
+            let b = [(omega * t).cos(), (omega * t).sin(), 1.0];
+            for i in 0..3 {
+                for j in 0..3 {
+                    m[i][j] += b[i] * b[j];
+                }
+                r[i] += b[i] * y;
+            }
+            ww += y * y;
+        }
+        let det = |m: &[[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(&m);
+        let mut fitted = 0.0;
+        for k in 0..3 {
+            let mut mk = m;
+            for i in 0..3 {
+                mk[i][k] = r[i];
+            }
+            fitted += det(&mk) / d * r[k];
+        }
+        ww - fitted
+    };
+    let omega0 = 2.0 * std::f64::consts::PI / guess;
+    let best = (0..=6000)
+        .map(|k| omega0 * (0.7 + 1e-4 * k as f64))
+        .map(|om| (residual(om), om))
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    2.0 * std::f64::consts::PI / best.1
 }
 
 const CLAMPED_PLATE: &str = r#"
@@ -569,6 +677,7 @@ thickness = "3.4 mm"
 material = { model = "elastic", density = 8060, youngs_modulus = "195 GPa", poisson_ratio = 0.3 }
 plate = { normal = "z", position = 0, min = [0, 0], max = ["211.12 mm", "211.12 mm"], window_min = [0, 0], window_max = ["203 mm", "203 mm"], elements = [25, 25] }
 pressure = { value = "0.5 MPa", curve = [[0, 1], [1e-4, 1], [1.01e-4, 0]] }
+points = [{ name = "centre", position = [0, 0, 0] }]
 [[shells.constraints]]
 region = { shape = "box", min = [-0.001, -0.001, -0.001], max = [0.0, 0.3, 0.001] }
 fix = "symmetry_x"
