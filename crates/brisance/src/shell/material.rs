@@ -294,9 +294,9 @@ impl Material {
         } else {
             (seq_tr - flow.sy0) / (3.0 * el.g)
         };
-        let (x, dg, sy) = ret.solve(&flow, guess);
-        p.plastic_strain_rate = x / dt;
-        el.plastic(&jc, p, s0, ret.stress(dg), x, dg, sy)
+        let inc = ret.solve(&flow, guess);
+        p.plastic_strain_rate = inc.x / dt;
+        el.plastic(&jc, p, s0, ret.stress(inc.dg), &inc)
     }
 
     /// The modified Johnson-Cook constants, None for an elastic material.
@@ -422,21 +422,18 @@ impl PlaneStress {
         }
     }
 
-    /// The end of a plastic step: the returned stress `s` after the plastic strain increment
-    /// `x` at consistency parameter `dg` and flow stress `sy`; heating, thickness strain and
-    /// plastic work.
-    #[allow(clippy::too_many_arguments)]
+    /// The end of a plastic step: the returned stress `s` after the increment `inc`;
+    /// heating, thickness strain and plastic work.
     fn plastic(
         &self,
         jc: &JohnsonCook,
         p: &mut PointState,
         s0: [f64; 3],
         s: [f64; 3],
-        x: f64,
-        dg: f64,
-        sy: f64,
+        inc: &Increment,
     ) -> UpdateResult {
         let (e, nu) = (self.e, self.nu);
+        let (x, dg, sy) = (inc.x, inc.dg, inc.sy);
         // Plastic flow dg * P s: its in-plane trace is dg (s_xx + s_yy) / 3.
         let dzz_p = -dg * (s[0] + s[1]) / 3.0;
         let dzz_e = -nu / e * (s[0] + s[1] - s0[0] - s0[1]);
@@ -593,11 +590,11 @@ impl Return<'_> {
         ((s / sy).ln(), x * gx, dg, sy)
     }
 
-    /// The plastic strain increment x from the first guess, with dg and sy at it.
+    /// The plastic strain increment from the first guess.
     /// Safeguarded Newton: steps capped at 2 in u (a factor 7 in x; below x ~ epsdot0 dt the
     /// rate term flattens out and an uncapped step would shoot across), bisection when a
     /// step leaves the bracket. Stops when seq and sy agree to 1e-12 relative.
-    fn solve(&self, flow: &Flow, guess: f64) -> (f64, f64, f64) {
+    fn solve(&self, flow: &Flow, guess: f64) -> Increment {
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         let mut u = guess.ln();
         let (mut dg, mut sy);
@@ -635,8 +632,16 @@ impl Return<'_> {
             }
             u = un;
         }
-        (u.exp(), dg, sy)
+        Increment { x: u.exp(), dg, sy }
     }
+}
+
+/// The result of the return mapping: the equivalent plastic strain increment x, with the
+/// consistency parameter dg and the flow stress sy at it.
+struct Increment {
+    x: f64,
+    dg: f64,
+    sy: f64,
 }
 
 /// Von Mises equivalent of a plane stress [sxx, syy, sxy].
