@@ -269,8 +269,8 @@ impl Reader {
         self.block = block;
     }
 
-    /// One card of the current keyword. Blank lines are skipped except where a card may be
-    /// blank (a title, a part heading, a part card of defaults).
+    /// One card of the current keyword. Blank lines are skipped, except in *TITLE and *PART,
+    /// where every line is a card (a title or a part heading may be blank).
     fn card(&mut self, line: &[u8], c: &Ctx) -> Result<(), String> {
         match self.block {
             Block::None | Block::Skip => Ok(()),
