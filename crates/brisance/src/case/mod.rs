@@ -70,11 +70,16 @@ pub fn load_file(path: &Path, ov: &Overrides) -> Result<Case, CaseError> {
         if let Some(m) = sh.mesh.as_mut() {
             let p = base.join(&*m);
             if !p.is_file() {
+                let what = if p.is_dir() {
+                    "is a folder, not a keyword file"
+                } else {
+                    "not found"
+                };
                 return Err(CaseError {
                     file: file.clone(),
                     line: locate(&text, &format!("shells.{i}.mesh")),
                     key: format!("shells.{i}.mesh"),
-                    message: format!("mesh file {} not found", p.display()),
+                    message: format!("mesh file {} {what}", p.display()),
                 });
             }
             *m = p.display().to_string();
