@@ -1,6 +1,7 @@
 //! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv,
 //! summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
 
+pub mod checkpoint;
 pub mod vtk;
 
 use crate::case::Case;
@@ -253,16 +254,25 @@ impl Writer {
         fs::write(&p, s).map_err(io(&p))
     }
 
+    /// checkpoint.bin: the state in the checksummed frame of `checkpoint`, written to a
+    /// temporary file and renamed, so that a crash leaves the previous checkpoint.
     pub fn checkpoint(&self, sim: &Sim, hist: &Histories) -> Result<(), String> {
+        let case_toml = toml::to_string(&sim.model.case).map_err(|e| e.to_string())?;
+        let fingerprint = checkpoint::fingerprint(&case_toml);
         let cp = Checkpoint {
             version: CHECKPOINT_VERSION,
-            case_toml: toml::to_string(&sim.model.case).map_err(|e| e.to_string())?,
+            case_toml,
             sim: sim.state(),
             histories: hist.clone(),
         };
+        let payload = bincode::serialize(&cp).map_err(|e| e.to_string())?;
+        let header = checkpoint::header(CHECKPOINT_VERSION, fingerprint, &payload);
         let tmp = self.dir.join("checkpoint.bin.tmp");
-        let f = File::create(&tmp).map_err(io(&tmp))?;
-        bincode::serialize_into(BufWriter::new(f), &cp).map_err(io(&tmp))?;
+        let mut f = BufWriter::new(File::create(&tmp).map_err(io(&tmp))?);
+        f.write_all(&header).map_err(io(&tmp))?;
+        f.write_all(&payload).map_err(io(&tmp))?;
+        f.flush().map_err(io(&tmp))?;
+        drop(f);
         let p = self.dir.join(CHECKPOINT);
         fs::rename(&tmp, &p).map_err(io(&p))
     }
@@ -275,10 +285,23 @@ impl Writer {
     }
 }
 
+/// The checkpoint of a results folder, refused with a message naming the file if it is
+/// damaged, of another version, or of another case than the folder's case.resolved.toml.
 pub fn read_checkpoint(dir: &Path) -> Result<(Case, SimState, Histories), String> {
     let p = dir.join(CHECKPOINT);
-    let f = File::open(&p).map_err(io(&p))?;
-    let cp: Checkpoint = bincode::deserialize_from(std::io::BufReader::new(f)).map_err(io(&p))?;
+    let bytes = fs::read(&p).map_err(io(&p))?;
+    let resolved = dir.join("case.resolved.toml");
+    let folder_case = checkpoint::resolved_case_fingerprint(&resolved)?;
+    let frame = checkpoint::open(&bytes, CHECKPOINT_VERSION, folder_case)
+        .map_err(|e| checkpoint::refusal(&p, &resolved, &e))?;
+    let cp: Checkpoint =
+        checkpoint::decode(frame.payload).map_err(|e| format!("{}: {e}", p.display()))?;
+    if checkpoint::fingerprint(&cp.case_toml) != frame.fingerprint {
+        return Err(format!(
+            "{}: damaged: the stored case does not match the case fingerprint of the header",
+            p.display()
+        ));
+    }
     if cp.version != CHECKPOINT_VERSION {
         return Err(format!(
             "{}: checkpoint version {} is not supported (expected {CHECKPOINT_VERSION})",
