@@ -60,3 +60,41 @@ fn damaged_and_foreign_checkpoints_are_refused() {
     run_ok(&["resume", a.to_str().unwrap(), "--quiet"]);
     assert!(a.join("summary.json").exists());
 }
+
+/// The air-blast case: 64 zeroed bytes of a plate checkpoint (which changed the
+/// plate impulse without a word) are refused, wherever they fall.
+#[test]
+fn zeroed_plate_checkpoint_is_refused() {
+    let case = root().join("examples/airblast_al6xn_150mm.toml");
+    let dir = tmp("ckpt-plate");
+    let small = [
+        "--quiet",
+        "--resolution",
+        "0.1",
+        "--set",
+        "shells.0.plate.elements=[10, 10]",
+        "--set",
+        "run.end_time=0.3e-3",
+        "--set",
+        "run.particle_end_time=0",
+        "--set",
+        "output.vtk=false",
+        "--stop-at",
+        "0.11e-3",
+    ];
+    run_case(&case, &dir, &[&small]);
+    let good = read(&dir.join("checkpoint.bin"));
+    let n = good.len();
+    for at in [64, n / 4, n / 2, 3 * n / 4, n - 64] {
+        let mut bad = good.clone();
+        bad[at..at + 64].fill(0);
+        if bad == good {
+            continue;
+        }
+        std::fs::write(dir.join("checkpoint.bin"), &bad).unwrap();
+        refused(&dir, "damaged: checksum mismatch");
+    }
+    std::fs::write(dir.join("checkpoint.bin"), &good).unwrap();
+    run_ok(&["resume", dir.to_str().unwrap(), "--quiet"]);
+    assert!(dir.join("nodes.csv").exists() && dir.join("summary.json").exists());
+}
