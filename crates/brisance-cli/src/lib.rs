@@ -266,6 +266,16 @@ fn measure_pile(path: &std::path::Path, radius: f64) -> Result<()> {
     Ok(())
 }
 
+/// The packing file a case names (`dem.packing`, relative to the case file) when it does not
+/// exist yet: `brisance validate` checks the rest of the case before it is made.
+fn packing_to_make(case: &std::path::Path, ov: &Overrides) -> Option<PathBuf> {
+    let text = std::fs::read_to_string(case).ok()?;
+    let c = brisance::load_str(&text, &case.display().to_string(), ov).ok()?;
+    let file = c.dem?.packing?;
+    let p = case.parent().unwrap_or(std::path::Path::new("")).join(file);
+    (!p.exists()).then_some(p)
+}
+
 /// Run the command line on `args` (the first is the program name).
 pub fn main_from<I, T>(args: I) -> Result<()>
 where
@@ -347,14 +357,26 @@ where
             resolution,
         } => {
             let ov = Overrides { set, resolution };
-            let c = match brisance::load_file(&case, &ov) {
+            // a packing still to be made: the case is loaded with the case file standing in
+            // for it (so that loading does not refuse it), then set up with an empty soil
+            let to_make = packing_to_make(&case, &ov);
+            let mut load = ov.clone();
+            if to_make.is_some() {
+                let me = std::path::absolute(&case).unwrap_or(case.clone());
+                load.set
+                    .push(format!("dem.packing={:?}", me.display().to_string()));
+            }
+            let mut c = match brisance::load_file(&case, &load) {
                 Ok(c) => c,
                 Err(e) => {
                     eprintln!("error: {e}");
                     std::process::exit(2);
                 }
             };
-            let sim = match brisance::Sim::new(&c) {
+            if let (Some(p), Some(d)) = (&to_make, c.dem.as_mut()) {
+                d.packing = Some(p.display().to_string());
+            }
+            let sim = match brisance::sim::dem::with_packing_to_make(|| brisance::Sim::new(&c)) {
                 Ok(s) => s,
                 Err(e) => refuse_setup(&case, &e, &ov.set),
             };
@@ -362,6 +384,13 @@ where
                 "{}",
                 output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
             );
+            if let Some(p) = &to_make {
+                println!(
+                    "# dem.packing: {} is still to be made: `brisance pack {}` writes it",
+                    p.display(),
+                    case.display()
+                );
+            }
             println!("# {}: valid", case.display());
             Ok(())
         }
@@ -416,7 +445,9 @@ where
                     })
                 })
                 .map_err(|e| anyhow!("{e}"))?;
-            brisance::sim::dem::write_packing(&out, &body.part).map_err(|e| anyhow!(e))?;
+            let header = brisance::dem::packing_file::PackingHeader::new(&c, &body.part)
+                .map_err(|e| anyhow!(e))?;
+            brisance::sim::dem::write_packing(&out, &body.part, &header).map_err(|e| anyhow!(e))?;
             println!(
                 "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
                 report.spheres,

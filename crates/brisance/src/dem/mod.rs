@@ -25,6 +25,7 @@ pub mod contact;
 pub mod history;
 pub mod keywords;
 pub mod neighbours;
+pub mod packing_file;
 pub mod pair;
 mod pass;
 pub mod presets;

@@ -7,6 +7,7 @@
 
 use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereHit, SphereSet};
+use crate::dem::packing_file::{check_against_case, PackingNotes};
 use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
@@ -35,69 +36,27 @@ pub struct DemBody {
     /// FNV-1a (64 bits) of the packing file's bytes, which the summary reports so that a
     /// result names the sand it started from (0: no packing file, as while packing).
     pub packing_fnv1a: u64,
+    /// What the check of the packing against the case found (for the run's listing).
+    #[serde(skip)]
+    pub packing_notes: PackingNotes,
 }
 
-/// FNV-1a, 64 bits, of `bytes`: a fingerprint of a file, not a checksum against tampering.
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
-        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-    })
+pub use crate::dem::packing_file::{fnv1a, read_packing, write_packing, PACKING_HEADER};
+
+thread_local! {
+    /// Whether a packing file that does not exist yet stands as an empty soil (see
+    /// [`with_packing_to_make`]).
+    static PACKING_TO_MAKE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// Header of a packing file: one sphere a line, centre and radius in metres.
-pub const PACKING_HEADER: &str = "x_m,y_m,z_m,radius_m";
-
-/// Read a packing file written by `write_packing`: (centre, radius) of each sphere, and the
-/// file's fingerprint (`fnv1a` of its bytes).
-pub fn read_packing(path: &Path) -> Result<(Vec<(Vec3, f64)>, u64), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let fingerprint = fnv1a(text.as_bytes());
-    let mut out = vec![];
-    for (n, line) in text.lines().enumerate() {
-        if n == 0 {
-            if line.trim() != PACKING_HEADER {
-                return Err(format!(
-                    "{}:1: not a packing file (first line `{PACKING_HEADER}` expected)",
-                    path.display()
-                ));
-            }
-            continue;
-        }
-        if line.trim().is_empty() {
-            continue;
-        }
-        let v: Vec<f64> = line
-            .split(',')
-            .map(|s| s.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}:{}: {e}", path.display(), n + 1))?;
-        if v.len() != 4 || !v.iter().all(|x| x.is_finite()) || v[3] <= 0.0 {
-            return Err(format!(
-                "{}:{}: expected x, y, z and a radius > 0, found `{line}`",
-                path.display(),
-                n + 1
-            ));
-        }
-        out.push(([v[0], v[1], v[2]], v[3]));
-    }
-    Ok((out, fingerprint))
-}
-
-/// Write the spheres of a part, in id order, with every digit of their positions.
-pub fn write_packing(path: &Path, part: &DemPart) -> Result<(), String> {
-    let mut order: Vec<usize> = (0..part.len()).collect();
-    order.sort_unstable_by_key(|&i| part.id[i]);
-    let mut s = String::with_capacity(80 * part.len() + 32);
-    s.push_str(PACKING_HEADER);
-    s.push('\n');
-    for i in order {
-        let x = part.x[i];
-        s.push_str(&format!(
-            "{:e},{:e},{:e},{:e}\n",
-            x[0], x[1], x[2], part.radius[i]
-        ));
-    }
-    std::fs::write(path, s).map_err(|e| format!("{}: {e}", path.display()))
+/// Run `f` (a setup for `brisance validate`) with a soil whose packing file does not exist
+/// yet set up empty, a note saying so, instead of refused: the rest of the case is checked
+/// before the packing is made.
+pub fn with_packing_to_make<R>(f: impl FnOnce() -> R) -> R {
+    let before = PACKING_TO_MAKE.with(|c| c.replace(true));
+    let r = f();
+    PACKING_TO_MAKE.with(|c| c.set(before));
+    r
 }
 
 /// Volume of the soil: its box less the charges' volume inside it (the cavity).
@@ -223,6 +182,7 @@ impl DemBody {
             frozen: false,
             gas_contact_margin: d.gas_contact_margin,
             packing_fnv1a: 0,
+            packing_notes: PackingNotes::default(),
         })
     }
 
@@ -234,7 +194,19 @@ impl DemBody {
             .packing
             .as_ref()
             .ok_or("dem.packing: missing: `brisance pack CASE` writes a packing to load")?;
-        let (spheres, fingerprint) = read_packing(Path::new(file))?;
+        let path = Path::new(file);
+        if !path.exists() && PACKING_TO_MAKE.with(|c| c.get()) {
+            let grain = d.bulk_density.unwrap_or(1620.0) / super::packing::TARGET_PACKING_FRACTION;
+            let mut body = DemBody::empty(case, shells, grain)?;
+            body.packing_notes.notes.push(format!(
+                "dem.packing: {file} is still to be made (`brisance pack CASE` writes it); \
+                 the soil was left empty for this check"
+            ));
+            return Ok(body);
+        }
+        let packing = read_packing(path)?;
+        let notes = check_against_case(case, file, &packing, soil_volume(case, d))?;
+        let (spheres, fingerprint) = (packing.spheres, packing.fnv1a);
         if spheres.is_empty() {
             return Err(format!("dem.packing: {file} holds no sphere"));
         }
@@ -254,11 +226,7 @@ impl DemBody {
                         "dem.packing: {file}:{}: the sphere at ({:.4}, {:.4}, {:.4}) m lies in \
                          charge `{}`; a packing must leave the charges' cavity open (`brisance \
                          pack` on this case makes one that does)",
-                        n + 2,
-                        x[0],
-                        x[1],
-                        x[2],
-                        c.name
+                        packing.lines[n], x[0], x[1], x[2], c.name
                     ));
                 }
             }
@@ -267,6 +235,7 @@ impl DemBody {
         let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
         let mut body = DemBody::empty(case, shells, density)?;
         body.packing_fnv1a = fingerprint;
+        body.packing_notes = notes;
         for (x, r) in spheres {
             body.part.add_sphere(x, [0.0; 3], r);
         }
@@ -523,14 +492,6 @@ mod tests {
             }
         }
         cells
-    }
-
-    /// The reference values of the 64-bit FNV-1a hash (Fowler, Noll and Vo).
-    #[test]
-    fn fnv1a_gives_the_published_values() {
-        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
-        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
     }
 
     /// Spheres that stand, drift, speed up and leave the grid: over every step the kept lists

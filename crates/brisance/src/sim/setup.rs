@@ -249,6 +249,12 @@ pub fn build(case: &Case) -> Result<(Model, Initial), String> {
         species.first().map_or(0.0, |s| s.mass)
     };
     if let Some(b) = &dem {
+        derived.notes.extend(b.packing_notes.notes.iter().cloned());
+        derived
+            .warnings
+            .extend(b.packing_notes.warnings.iter().cloned());
+    }
+    if let Some(b) = dem.as_ref().filter(|b| !b.part.is_empty()) {
         let p = &b.part;
         let n = p.len().max(1) as f64;
         let mean_mass = p.mass.iter().sum::<f64>() / n;
