@@ -1,7 +1,18 @@
 //! `brisance pack`: a small sand box around a charge, deposited under 100 g and settled
 //! back at 1 g (docs/soil-coupling.md section 5). Each test states its reference and band.
 
-use brisance::{load_str, Overrides};
+use brisance::dem::packing_file::{check_against_case, read_packing, write_packing, PackingHeader};
+use brisance::sim::dem::DemBody;
+use brisance::{load_str, Case, Overrides};
+use std::path::{Path, PathBuf};
+
+/// A scratch folder of this test process.
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("brisance-packing-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
 
 /// A 100 x 100 x 50 mm box of 3 mm spheres (about 3,100) with a cylinder charge of 30 mm
 /// diameter whose top face is 10 mm under the surface; deposition under 100 g.
@@ -28,9 +39,11 @@ packing_gravity_factor = 100
 ///   at most random close packing (the 600 mm box of 11 mm spheres gives 0.596-0.605 in its
 ///   inner slabs);
 /// - the charge's cavity open: no sphere centre within the cylinder grown by half a radius;
-/// - the spheres at rest at the end, the gravity back at 1 g: the deposition and the settling
-///   each stopped on the rest criterion (kinetic energy below 1e-4 of M g R per sphere, or
-///   1e-3 of its peak), not on their time bound;
+/// - the spheres at rest at the end: the deposition and the settling each stopped on the
+///   rest criterion (kinetic energy below 1e-4 of M g R per sphere, or 1e-3 of its peak),
+///   not on their time bound;
+/// - unloaded back to 1 g: no pair of spheres overlapping by more than 1e-3 of a radius;
+/// - the file written with its header read back whole and accepted by the case;
 /// - no sphere centre above the surface (the cut) and no sphere through the floor, by more
 ///   than a tenth of a radius: the column springs back by what 100 g compressed it, and
 ///   rests on the floor with an overlap of microns under 1 g.
@@ -87,9 +100,223 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     }
     // both phases stopped on the rest criterion, not on their time bound
     assert!(report.at_rest, "the packing did not come to rest");
-    assert_eq!(p.gravity, [0.0, 0.0, -9.81]);
+    // at rest under 1 g the contacts hold the weight above them with overlaps of microns:
+    // no pair of spheres overlaps by more than 1e-3 of the smaller radius (measured: 7.8e-5;
+    // a pile not unloaded from 100 g would overlap 20 to 100 times as deep, Hertz or linear)
+    let mut worst: f64 = 0.0;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let d = [0, 1, 2].map(|c| p.x[i][c] - p.x[j][c]);
+            let gap = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() - p.radius[i] - p.radius[j];
+            worst = worst.max(-gap / p.radius[i].min(p.radius[j]));
+        }
+    }
+    println!("largest overlap {:.3e} of the smaller radius", worst);
+    assert!(worst < 1e-3, "spheres overlap by {worst:.3e} of a radius");
+    // the file `brisance pack` writes comes back whole: the same spheres bit for bit, a
+    // header the case accepts with no warning (its own box, count, radii and fingerprint)
+    let dir = scratch("roundtrip");
+    let file = dir.join("packing.csv");
+    let header = PackingHeader::new(&case, p).unwrap();
+    write_packing(&file, p, &header).unwrap();
+    let back = read_packing(&file).unwrap();
+    assert_eq!(back.header.as_ref().map(|h| &h.0), Some(&header));
+    let mut order: Vec<usize> = (0..p.len()).collect();
+    order.sort_unstable_by_key(|&i| p.id[i]);
+    let written: Vec<([f64; 3], f64)> = order.iter().map(|&i| (p.x[i], p.radius[i])).collect();
+    assert_eq!(back.spheres, written);
+    let d = case.dem.as_ref().unwrap();
+    let volume = brisance::sim::dem::soil_volume(&case, d);
+    let notes = check_against_case(&case, "packing.csv", &back, volume).unwrap();
+    assert!(
+        notes.notes.is_empty() && notes.warnings.is_empty(),
+        "{notes:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     // the profile's slabs cover the soil box
     assert_eq!(report.profile.len(), 10);
     assert_eq!(report.profile[0].0, -0.05);
     assert!(report.profile[9].1.abs() < 1e-12);
+}
+
+/// A 60 x 60 x 30 mm box of 3 mm spheres, the charge in the air above it; `{packing}` is
+/// the packing file, `{soil_max_x}` the box's upper x and `{seed}` the run's seed.
+const SMALL: &str = r#"
+[run]
+end_time = "1 ms"
+seed = {seed}
+[domain]
+min = [0, 0, -0.04]
+max = [0.1, 0.1, 0.06]
+[[charges]]
+explosive = "M46"
+geometry = { shape = "sphere", center = [0.03, 0.03, 0.04], radius = "5 mm" }
+n_particles = 1000
+[dem]
+preset = "sand_dry"
+soil = { min = [0, 0, -0.03], max = [{soil_max_x}, 0.06, 0] }
+radius = "3 mm"
+packing = "{packing}"
+"#;
+
+fn small_case(packing: &Path, soil_max_x: f64, seed: u64) -> Case {
+    let text = SMALL
+        .replace("{packing}", &packing.display().to_string())
+        .replace("{soil_max_x}", &soil_max_x.to_string())
+        .replace("{seed}", &seed.to_string());
+    load_str(&text, "small.toml", &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The small box filled with a cubic lattice of 500 touching 3 mm spheres (packing fraction
+/// pi/6 = 0.524), raised by `dz`, written with the header `case` gives (or none).
+fn lattice(case: &Case, file: &Path, dz: f64, header: bool) {
+    let mut body = DemBody::empty(case, &[], 2650.0).unwrap();
+    for k in 0..500 {
+        let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
+        let x = [
+            0.003 + 0.006 * i as f64,
+            0.003 + 0.006 * j as f64,
+            -0.027 + 0.006 * l as f64 + dz,
+        ];
+        body.part.add_sphere(x, [0.0; 3], 3e-3);
+    }
+    if header {
+        let h = PackingHeader::new(case, &body.part).unwrap();
+        write_packing(file, &body.part, &h).unwrap();
+    } else {
+        let mut s = String::from("x_m,y_m,z_m,radius_m\n");
+        for i in 0..body.part.len() {
+            let x = body.part.x[i];
+            s += &format!(
+                "{:e},{:e},{:e},{:e}\n",
+                x[0], x[1], x[2], body.part.radius[i]
+            );
+        }
+        std::fs::write(file, s).unwrap();
+    }
+}
+
+fn refused(case: &Case) -> String {
+    match DemBody::from_case(case, &[]) {
+        Ok(_) => panic!("the packing was not refused"),
+        Err(e) => e,
+    }
+}
+
+/// A packing written for the case loads: no note, no warning, its 500 spheres at the sphere
+/// density that gives the bulk density (1620 / 0.5236 = 3094 kg/m^3, to 0.1%).
+#[test]
+fn a_packing_with_its_header_loads_without_a_note() {
+    let dir = scratch("good");
+    let file = dir.join("sand.csv");
+    let case = small_case(&file, 0.06, 1);
+    lattice(&case, &file, 0.0, true);
+    let body = DemBody::from_case(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(body.part.len(), 500);
+    let n = &body.packing_notes;
+    assert!(n.notes.is_empty() && n.warnings.is_empty(), "{n:?}");
+    let expected = 1620.0 / (std::f64::consts::PI / 6.0);
+    assert!(
+        (body.sphere_density / expected - 1.0).abs() < 1e-3,
+        "{}",
+        body.sphere_density
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A packing cut at a line boundary (250 of its 500 spheres) is refused, naming the file,
+/// both counts and that it is cut; without a header the same cut loads, with a note that
+/// the file has no header and a warning of the sphere density it then gets (6188 kg/m^3).
+#[test]
+fn a_truncated_packing_is_refused() {
+    let dir = scratch("cut");
+    let file = dir.join("sand.csv");
+    let case = small_case(&file, 0.06, 1);
+    for header in [true, false] {
+        lattice(&case, &file, 0.0, header);
+        let text = std::fs::read_to_string(&file).unwrap();
+        let keep = text.lines().count() - 250;
+        let cut: String = text.lines().take(keep).map(|l| format!("{l}\n")).collect();
+        std::fs::write(&file, cut).unwrap();
+        if header {
+            let e = refused(&case);
+            assert!(
+                e.contains("dem.packing")
+                    && e.contains("sand.csv")
+                    && e.contains("holds 250 spheres, its header says 500")
+                    && e.contains("the file is cut"),
+                "{e}"
+            );
+        } else {
+            let body = DemBody::from_case(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let n = &body.packing_notes;
+            assert!(
+                n.notes.iter().any(|m| m.contains("sand.csv has no header")),
+                "{n:?}"
+            );
+            assert!(
+                n.warnings.iter().any(|m| m.contains("sand.csv")
+                    && m.contains("0.262 of the soil volume")
+                    && m.contains("sphere density is 6188")),
+                "{n:?}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A packing of another box (60 mm wide, loaded by a case whose box is 70 mm wide) is
+/// refused, naming the file, the header's line and `dem.soil`.
+#[test]
+fn a_packing_of_another_box_is_refused() {
+    let dir = scratch("box");
+    let file = dir.join("sand.csv");
+    lattice(&small_case(&file, 0.06, 1), &file, 0.0, true);
+    let e = refused(&small_case(&file, 0.07, 1));
+    assert!(
+        e.contains("dem.packing")
+            && e.contains("sand.csv:2")
+            && e.contains("packed for the soil box")
+            && e.contains("dem.soil"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A packing with every sphere 2 m above the domain is refused, with or without a header,
+/// naming the file, the first sphere's line and `dem.soil`.
+#[test]
+fn a_packing_above_the_soil_box_is_refused() {
+    let dir = scratch("above");
+    let file = dir.join("sand.csv");
+    let case = small_case(&file, 0.06, 1);
+    for (header, line) in [(true, 9), (false, 2)] {
+        lattice(&case, &file, 2.0, header);
+        let e = refused(&case);
+        assert!(
+            e.contains("dem.packing")
+                && e.contains(&format!("sand.csv:{line}:"))
+                && e.contains("outside the soil box dem.soil"),
+            "{e}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A packing made for a case with another seed (the same box, count and radii) loads, with a
+/// warning naming the file and both fingerprints (decision D43).
+#[test]
+fn a_packing_of_another_case_loads_with_a_warning() {
+    let dir = scratch("fingerprint");
+    let file = dir.join("sand.csv");
+    lattice(&small_case(&file, 0.06, 1), &file, 0.0, true);
+    let body = DemBody::from_case(&small_case(&file, 0.06, 2), &[]).unwrap();
+    let n = &body.packing_notes;
+    assert!(
+        n.warnings.len() == 1
+            && n.warnings[0].contains("sand.csv:7")
+            && n.warnings[0].contains("fingerprint"),
+        "{n:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }
