@@ -6,12 +6,12 @@
 //! # brisance packing v2
 //! # soil_min = [0e0, 0e0, -6e-1]
 //! # soil_max = [4.75e-1, 4.75e-1, 0e0]
-//! # spheres = 14512
+//! # spheres = 14456
 //! # radius_min = 9.9e-3
 //! # radius_max = 1.21e-2
-//! # case_fingerprint = 5f1c0a83e2d4b7a9
+//! # case_fingerprint = <16 hex digits>
 //! x_m,y_m,z_m,radius_m
-//! 1.2345e-2,...
+//! <x>,<y>,<z>,<radius>
 //! ```
 //!
 //! A file without the header (the first line the column line, as every packing written

@@ -205,8 +205,7 @@ impl DemBody {
             return Ok(body);
         }
         let packing = read_packing(path)?;
-        let notes = check_against_case(case, file, &packing, soil_volume(case, d))?;
-        let (spheres, fingerprint) = (packing.spheres, packing.fnv1a);
+        let spheres = &packing.spheres;
         if spheres.is_empty() {
             return Err(format!("dem.packing: {file} holds no sphere"));
         }
@@ -231,12 +230,14 @@ impl DemBody {
                 }
             }
         }
+        // then the checks against the case (count, box, radii: decision D43)
+        let notes = check_against_case(case, file, &packing, soil_volume(case, d))?;
         let sphere_volume: f64 = spheres.iter().map(|s| 4.0 / 3.0 * PI * s.1.powi(3)).sum();
         let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
         let mut body = DemBody::empty(case, shells, density)?;
-        body.packing_fnv1a = fingerprint;
+        body.packing_fnv1a = packing.fnv1a;
         body.packing_notes = notes;
-        for (x, r) in spheres {
+        for &(x, r) in spheres {
             body.part.add_sphere(x, [0.0; 3], r);
         }
         body.set_initial_energy();
