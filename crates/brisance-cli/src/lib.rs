@@ -350,18 +350,25 @@ fn resume_run(
 }
 
 /// `brisance validate`: the case checked and printed with every default filled in, and
-/// its model built (which reads its meshes and packing).
+/// its model built (which reads its meshes and checks its packing, or says the packing is
+/// still to be made).
 fn validate_case(case: PathBuf, set: Vec<String>, resolution: Option<f64>) -> Result<i32> {
     let ov = Overrides { set, resolution };
     let c = load_case(&case, &ov)?;
-    let sim = match brisance::Sim::new(&c) {
+    let checked = match brisance::driver::check(&c) {
         Ok(s) => s,
         Err(e) => refuse_setup(&case, &e, &ov.set),
     };
     print!(
         "{}",
-        output::resolved_toml(&sim.model).map_err(|e| anyhow!(e))?
+        output::resolved_toml(&checked.model).map_err(|e| anyhow!(e))?
     );
+    if let Some(p) = &checked.awaiting_packing {
+        println!(
+            "# dem.packing: {p} is still to be made: `brisance pack {}` writes it",
+            case.display()
+        );
+    }
     println!("# {}: valid", case.display());
     Ok(0)
 }
@@ -411,7 +418,10 @@ fn pack_case(
             })
         })
         .map_err(|e| anyhow!("{e}"))?;
-    brisance::part::soil::write_packing(&out, &body.part).map_err(|e| anyhow!(e))?;
+    let header =
+        brisance::dem::packing_file::PackingHeader::new(&c, &body.part).map_err(|e| anyhow!(e))?;
+    brisance::dem::packing_file::write_packing(&out, &body.part, &header)
+        .map_err(|e| anyhow!(e))?;
     println!(
         "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
         report.spheres,

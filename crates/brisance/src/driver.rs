@@ -31,6 +31,24 @@ pub enum Ending {
     Interrupted,
 }
 
+/// A case checked as far as its setup: its model (for the resolved case and its derived
+/// numbers), and the packing file it still waits for, if any.
+pub struct Checked {
+    pub model: crate::model::Model,
+    pub awaiting_packing: Option<String>,
+}
+
+/// Check a case as a run would set it up (meshes read, packing checked against the case),
+/// without seeding a run; a packing still to be made is reported, not refused.
+pub fn check(case: &Case) -> Result<Checked, RunError> {
+    let (model, awaiting_packing) =
+        crate::sim::setup::build_for_check(case).map_err(RunError::Setup)?;
+    Ok(Checked {
+        model,
+        awaiting_packing,
+    })
+}
+
 pub struct Driver {
     pub sim: Sim,
     pub hist: Histories,

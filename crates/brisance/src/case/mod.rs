@@ -87,19 +87,8 @@ pub fn load_file(path: &Path, ov: &Overrides) -> Result<Case, CaseError> {
     }
     if let Some(d) = case.dem.as_mut() {
         if let Some(f) = d.packing.as_mut() {
-            let p = base.join(&*f);
-            if !p.is_file() {
-                return Err(CaseError {
-                    file: file.clone(),
-                    line: locate(&text, "dem.packing"),
-                    key: "dem.packing".into(),
-                    message: format!(
-                        "packing file {} not found (`brisance pack` writes it)",
-                        p.display()
-                    ),
-                });
-            }
-            *f = p.display().to_string();
+            // (read by setup: `brisance validate` checks a case before its packing is made)
+            *f = base.join(&*f).display().to_string();
         }
     }
     Ok(case)

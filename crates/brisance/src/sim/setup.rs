@@ -33,10 +33,43 @@ pub fn build(case: &Case) -> Result<(Model, Vec<AnyPart>), String> {
     assemble(case, shells, dem)
 }
 
+/// The model of a case whose packing file may not be made yet (`brisance validate`): the
+/// soil then has no sphere, and the packing it waits for is returned.
+pub fn build_for_check(case: &Case) -> Result<(Model, Option<String>), String> {
+    let waiting = case
+        .dem
+        .as_ref()
+        .and_then(|d| d.packing.clone())
+        .filter(|p| !std::path::Path::new(p).is_file());
+    let (model, _) = match &waiting {
+        None => build(case)?,
+        Some(_) => {
+            let shells = shells(case)?;
+            let d = case
+                .dem
+                .as_ref()
+                .map_or(1620.0, |d| d.bulk_density.unwrap_or(1620.0));
+            let density = d / super::packing::TARGET_PACKING_FRACTION;
+            let dem = DemBody::awaiting_packing(case, &shells, density)?;
+            assemble(case, shells, Some(dem))?
+        }
+    };
+    Ok((model, waiting))
+}
+
 /// The shells and the soil of a case, from their meshes and packing files.
 pub fn structures(case: &Case) -> Result<(Vec<ShellBody>, Option<DemBody>), String> {
-    let shells = case
-        .shells
+    let shells = shells(case)?;
+    let dem = match &case.dem {
+        Some(_) => Some(DemBody::from_case(case, &shells)?),
+        None => None,
+    };
+    Ok((shells, dem))
+}
+
+/// The shell parts of a case, from their plates or meshes.
+fn shells(case: &Case) -> Result<Vec<ShellBody>, String> {
+    case.shells
         .iter()
         .enumerate()
         .map(|(i, s)| {
@@ -45,12 +78,7 @@ pub fn structures(case: &Case) -> Result<(Vec<ShellBody>, Option<DemBody>), Stri
             ShellBody::from_case(s, std::path::Path::new(""))
                 .map_err(|e| format!("shells.{i}.{key}: shell `{}`: {e}", s.name))
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    let dem = match &case.dem {
-        Some(_) => Some(DemBody::from_case(case, &shells)?),
-        None => None,
-    };
-    Ok((shells, dem))
+        .collect()
 }
 
 /// The model of a case around its shells and soil, and its parts with the gas seeded.
@@ -233,6 +261,12 @@ pub fn assemble(
         species.first().map_or(0.0, |s| s.mass)
     };
     if let Some(b) = &dem {
+        derived.notes.extend(b.packing_notes.notes.iter().cloned());
+        derived
+            .warnings
+            .extend(b.packing_notes.warnings.iter().cloned());
+    }
+    if let Some(b) = dem.as_ref().filter(|b| !b.part.is_empty()) {
         let p = &b.part;
         let n = p.len().max(1) as f64;
         let mean_mass = p.mass.iter().sum::<f64>() / n;
