@@ -2,7 +2,7 @@
 //! back at 1 g (docs/soil-coupling.md section 5). Each test states its reference and band.
 
 use brisance::dem::packing_file::{check_against_case, read_packing, write_packing, PackingHeader};
-use brisance::sim::dem::DemBody;
+use brisance::part::soil::DemBody;
 use brisance::{load_str, Case, Overrides};
 use std::path::{Path, PathBuf};
 
@@ -126,7 +126,7 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     let written: Vec<([f64; 3], f64)> = order.iter().map(|&i| (p.x[i], p.radius[i])).collect();
     assert_eq!(back.spheres, written);
     let d = case.dem.as_ref().unwrap();
-    let volume = brisance::sim::dem::soil_volume(&case, d);
+    let volume = brisance::part::soil::soil_volume(&case, d);
     let notes = check_against_case(&case, "packing.csv", &back, volume).unwrap();
     assert!(
         notes.notes.is_empty() && notes.warnings.is_empty(),
