@@ -81,6 +81,18 @@ fn shells(case: &Case) -> Result<Vec<ShellBody>, String> {
         .collect()
 }
 
+/// The gas as the charges and the air seed it: its species and particles, with what
+/// the model derives from them.
+struct Seeded {
+    species: Vec<Species>,
+    /// Explosive particles waiting for the burn front, in activation order.
+    pending: Vec<Pending>,
+    particles: Particles,
+    air_energy: f64,
+    inflows: Vec<Inflow>,
+    next_id: u32,
+}
+
 /// The model of a case around its shells and soil, and its parts with the gas seeded.
 pub fn assemble(
     case: &Case,
@@ -105,18 +117,161 @@ pub fn assemble(
             gas_side: w.gas_side,
         })
         .collect();
-    // the air is seeded outside the soil's spheres
-    let spheres = dem.as_ref().map(|d| SphereLookup::new(&d.part));
-    let seed = case.run.seed;
-    let mut species: Vec<Species> = vec![];
-    let mut pending: Vec<Pending> = vec![];
     let mut derived = Derived::default();
-    let mut particle_mass = 0.0;
-    let mut next_id: u32 = 0;
+    let gas = seed_gas(case, &faces, &walls, dem.as_ref(), &mut derived)?;
+    if let Some(b) = &dem {
+        soil_notes(b, &gas.species, &mut derived);
+    }
+    let grid = gas_grid(case, derived.n_explosive + derived.n_air);
+    let mut wall_lists = CellLists::default();
+    wall_lists.build(&grid, walls.iter().map(|_| (d.min, d.max)), &|w, lo, hi| {
+        wall_touches(&walls[w as usize], lo, hi)
+    });
+    derived.cell_size_m = grid.min_edge();
+    derived.cells = grid.n;
+    derived.species = gas
+        .species
+        .iter()
+        .map(|s| (s.name.clone(), s.mass, s.diameter))
+        .collect();
+    let sensors = sensors(case, &walls, &shells)?;
+    let front = front_tracker(case, &faces, &gas.species, &derived);
+    let exchange = exchange(
+        case.gas.model,
+        case.gas.cpm_frame,
+        case.gas.relaxation_number,
+    );
+    let parts = parts(
+        case,
+        gas.particles,
+        gas.pending,
+        gas.air_energy,
+        gas.next_id,
+        shells,
+        dem,
+    );
+    let model = Model {
+        case: case.clone(),
+        species: gas.species,
+        exchange,
+        domain_lo: d.min,
+        domain_hi: d.max,
+        faces,
+        walls,
+        wall_lists,
+        inflows: gas.inflows,
+        sensors,
+        grid,
+        front,
+        derived,
+    };
+    Ok((model, parts))
+}
+
+/// The list of parts: the gas with its particles, the soil, then the shells.
+fn parts(
+    case: &Case,
+    particles: Particles,
+    pending: Vec<Pending>,
+    air_energy: f64,
+    next_id: u32,
+    shells: Vec<ShellBody>,
+    dem: Option<DemBody>,
+) -> Vec<AnyPart> {
+    let run = &case.run;
+    let mut gas = GasPart::new(
+        GasState {
+            particles,
+            pending,
+            initial_energy: air_energy,
+            next_id,
+            ..Default::default()
+        },
+        StepLimits {
+            cell_courant: run.cell_courant,
+            max_dt: run.max_dt,
+            collision_courant: run.collision_courant,
+        },
+    );
+    gas.touches_shells = !shells.is_empty();
+    gas.touches_soil = dem.is_some();
+    let mut parts = vec![AnyPart::Gas(gas)];
+    let sand = dem.is_some();
+    parts.extend(dem.map(AnyPart::Soil));
+    parts.extend(shells.into_iter().map(|mut b| {
+        b.sand_contact = sand;
+        AnyPart::Shell(b)
+    }));
+    parts
+}
+
+/// The explosive of the charges and the air, seeded inside the domain, on the gas side of
+/// the walls and (the air) outside the soil's spheres.
+fn seed_gas(
+    case: &Case,
+    faces: &[FaceCondition; 6],
+    walls: &[RigidWall],
+    dem: Option<&DemBody>,
+    derived: &mut Derived,
+) -> Result<Seeded, String> {
+    let d = &case.domain;
     let in_gas = |x: Vec3| {
         (0..3).all(|k| x[k] > d.min[k] && x[k] < d.max[k])
             && walls.iter().all(|w| on_gas_side(&w.shape, w.gas_side, x))
     };
+    let mut gas = Seeded {
+        species: vec![],
+        pending: vec![],
+        particles: Particles::default(),
+        air_energy: 0.0,
+        inflows: vec![],
+        next_id: 0,
+    };
+    let (particle_mass, charge_volumes) = seed_charges(case, &in_gas, &mut gas, derived)?;
+    // activation order: antiparallel pairs of consecutive particles of one charge, by time
+    gas.pending = interleave_by_time(std::mem::take(&mut gas.pending));
+    if let Some(a) = &case.air {
+        let spheres = dem.map(|d| SphereLookup::new(&d.part));
+        let place = AirPlace {
+            in_gas: &in_gas,
+            spheres: spheres.as_ref(),
+            charge_volumes: &charge_volumes,
+            walls,
+            faces,
+        };
+        seed_air_region(case, a, &place, particle_mass, &mut gas, derived)?;
+    }
+    if faces.contains(&FaceCondition::Ambient) && gas.inflows.is_empty() {
+        return Err(
+            "domain.faces: an `ambient` face needs an [air] table: it lets in the ambient air"
+                .into(),
+        );
+    }
+    if gas.species.len() > 8 {
+        return Err(format!(
+            "charges: {} gas species (charges and air): at most 8 are supported in one case",
+            gas.species.len()
+        ));
+    }
+    derived.particle_mass_kg = if particle_mass > 0.0 {
+        particle_mass
+    } else {
+        gas.species.first().map_or(0.0, |s| s.mass)
+    };
+    Ok(gas)
+}
+
+/// Each charge's species and its explosive particles, waiting for the burn. Returns the
+/// particle mass of the first charge (which the air's count follows) and each charge's
+/// volume inside the domain.
+fn seed_charges(
+    case: &Case,
+    in_gas: &(dyn Fn(Vec3) -> bool + Sync),
+    gas: &mut Seeded,
+    derived: &mut Derived,
+) -> Result<(f64, Vec<f64>), String> {
+    let d = &case.domain;
+    let mut particle_mass = 0.0;
     let mut charge_volumes = vec![];
     for (ci, c) in case.charges.iter().enumerate() {
         let rho0 = c.density.unwrap();
@@ -139,9 +294,9 @@ pub fn assemble(
             sp.diameter = 0.5 * (vol / n as f64).cbrt();
         }
         let (lo, hi) = clip_box(c.geometry.bounding_box(), d.min, d.max);
-        let si = species.len() as u8;
+        let si = gas.species.len() as u8;
         let mut pts = seed_charge(
-            seed,
+            case.run.seed,
             ci as u64,
             si,
             &c.geometry,
@@ -151,171 +306,173 @@ pub fn assemble(
             c.detonation_velocity.unwrap(),
             lo,
             hi,
-            &in_gas,
-            next_id,
+            in_gas,
+            gas.next_id,
         )?;
-        next_id += n as u32;
-        pending.append(&mut pts);
+        gas.next_id += n as u32;
+        gas.pending.append(&mut pts);
         derived.n_explosive += n;
         derived.explosive_energy += c.energy_density.unwrap() * vol;
-        species.push(sp);
+        gas.species.push(sp);
     }
-    // activation order: antiparallel pairs of consecutive particles of one charge, by time
-    pending = interleave_by_time(pending);
+    Ok((particle_mass, charge_volumes))
+}
 
-    let mut particles = Particles::default();
-    let mut air_energy = 0.0;
-    let mut inflows = vec![];
-    if let Some(a) = &case.air {
-        let rho = a.density.unwrap();
-        let e0 = a.energy_density.unwrap();
-        let region = a.region.clone().unwrap_or(Shape::Box {
-            min: d.min,
-            max: d.max,
-        });
-        let mut vol = region.volume() * fraction_in_domain(&region, d)?;
-        for v in &charge_volumes {
-            vol -= v;
-        }
-        for e in &a.exclude {
-            vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
-        }
-        if !walls.is_empty() {
-            vol *= gas_side_fraction(&region, d.min, d.max, &walls);
-        }
-        if vol <= 0.0 {
-            return Err(
-                "air: the air region has no volume left after the charges and exclusions".into(),
-            );
-        }
-        let n = match &a.n_particles {
-            Count::Number(n) => *n,
-            Count::Rule(_) => (rho * vol / particle_mass).round().max(1.0) as u64,
-        };
-        let mut sp = Species::new("air", true, rho * vol / n as f64, a.gamma.unwrap());
-        // Air is an ideal gas: no co-volume. Its collision diameter sets the mean free path
-        // lambda = 1/(sqrt(2) n sigma) to `air_mean_free_path` ambient spacings.
-        let n0 = n as f64 / vol;
-        let spacing = n0.powf(-1.0 / 3.0);
-        let lambda = case.gas.air_mean_free_path * spacing;
-        sp.diameter =
-            (1.0 / (std::f64::consts::SQRT_2 * std::f64::consts::PI * n0 * lambda)).sqrt();
-        air_energy = e0 * vol;
-        derived.n_air = n;
-        derived.air_volume_m3 = vol;
-        derived.air_energy = air_energy;
-        derived.air_pressure = (sp.gamma - 1.0) * e0;
-        derived.air_spacing_m = spacing;
-        let charges: Vec<Shape> = case.charges.iter().map(|c| c.geometry.clone()).collect();
-        let exclude = a.exclude.clone();
-        let reg = region.clone();
-        let accept = move |x: Vec3| {
-            reg.contains(x)
-                && in_gas(x)
-                && !charges.iter().any(|c| c.contains(x))
-                && !exclude.iter().any(|e| e.contains(x))
-                && !spheres.as_ref().is_some_and(|l| l.inside(x))
-        };
-        let (lo, hi) = clip_box(region.bounding_box(), d.min, d.max);
-        let si = species.len() as u8;
-        seed_air(
-            &mut particles,
-            seed,
-            si,
-            &sp,
-            n as usize,
-            air_energy,
-            lo,
-            hi,
-            &accept,
-            next_id,
-        )?;
-        next_id += n as u32;
-        for (f, cond) in faces.iter().enumerate() {
-            if *cond == FaceCondition::Ambient {
-                inflows.push(Inflow {
-                    face: f,
-                    species: si,
-                    number_density: n0,
-                    thermal_speed: ((sp.gamma - 1.0) * e0 / rho).sqrt(),
-                });
-            }
-        }
-        species.push(sp);
+/// Where air may be seeded: in the gas, outside the charges and the soil's spheres.
+struct AirPlace<'a> {
+    in_gas: &'a (dyn Fn(Vec3) -> bool + Sync),
+    spheres: Option<&'a SphereLookup>,
+    charge_volumes: &'a [f64],
+    walls: &'a [RigidWall],
+    faces: &'a [FaceCondition; 6],
+}
+
+/// The air of the case in its region, at its ambient state, and the inflow of ambient air
+/// through each `ambient` face.
+fn seed_air_region(
+    case: &Case,
+    a: &crate::case::Air,
+    place: &AirPlace,
+    particle_mass: f64,
+    gas: &mut Seeded,
+    derived: &mut Derived,
+) -> Result<(), String> {
+    let d = &case.domain;
+    let rho = a.density.unwrap();
+    let e0 = a.energy_density.unwrap();
+    let region = a.region.clone().unwrap_or(Shape::Box {
+        min: d.min,
+        max: d.max,
+    });
+    let mut vol = region.volume() * fraction_in_domain(&region, d)?;
+    for v in place.charge_volumes {
+        vol -= v;
     }
-    if faces.contains(&FaceCondition::Ambient) && inflows.is_empty() {
+    for e in &a.exclude {
+        vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
+    }
+    if !place.walls.is_empty() {
+        vol *= gas_side_fraction(&region, d.min, d.max, place.walls);
+    }
+    if vol <= 0.0 {
         return Err(
-            "domain.faces: an `ambient` face needs an [air] table: it lets in the ambient air"
-                .into(),
+            "air: the air region has no volume left after the charges and exclusions".into(),
         );
     }
-    if species.len() > 8 {
-        return Err(format!(
-            "charges: {} gas species (charges and air): at most 8 are supported in one case",
-            species.len()
-        ));
-    }
-    derived.particle_mass_kg = if particle_mass > 0.0 {
-        particle_mass
-    } else {
-        species.first().map_or(0.0, |s| s.mass)
+    let n = match &a.n_particles {
+        Count::Number(n) => *n,
+        Count::Rule(_) => (rho * vol / particle_mass).round().max(1.0) as u64,
     };
-    if let Some(b) = &dem {
-        derived.notes.extend(b.packing_notes.notes.iter().cloned());
-        derived
-            .warnings
-            .extend(b.packing_notes.warnings.iter().cloned());
-    }
-    if let Some(b) = dem.as_ref().filter(|b| !b.part.is_empty()) {
-        let p = &b.part;
-        let n = p.len().max(1) as f64;
-        let mean_mass = p.mass.iter().sum::<f64>() / n;
-        let mean_radius = p.radius.iter().sum::<f64>() / n;
-        derived.notes.push(format!(
-            "dem: {} spheres, mean radius {mean_radius:.4e} m, sphere density {:.1} kg/m^3 (soil mass {:.4e} kg), stable step {:.3e} s",
-            p.len(),
-            b.sphere_density,
-            mean_mass * n,
-            p.stable_dt()
-        ));
-        // docs/soil-coupling.md: a hit moves a sphere by 2 m / M of the particle's
-        // velocity; far below 1e-3 the sphere hardly feels single hits, far above 10 the
-        // particle barely rebounds
-        for sp in &species {
-            let ratio = sp.mass / mean_mass;
-            if !(1e-3..=10.0).contains(&ratio) {
-                derived.warnings.push(format!(
-                    "the {} particles are {ratio:.2e} of a sphere's mass, outside 1e-3 .. 10: a single hit {} (docs/soil-coupling.md)",
-                    sp.name,
-                    if ratio < 1e-3 {
-                        "barely moves a sphere; the load on the sand is then a fine-grained average"
-                    } else {
-                        "throws a sphere; the particles barely rebound"
-                    }
-                ));
-            }
+    let mut sp = Species::new("air", true, rho * vol / n as f64, a.gamma.unwrap());
+    // Air is an ideal gas: no co-volume. Its collision diameter sets the mean free path
+    // lambda = 1/(sqrt(2) n sigma) to `air_mean_free_path` ambient spacings.
+    let n0 = n as f64 / vol;
+    let spacing = n0.powf(-1.0 / 3.0);
+    let lambda = case.gas.air_mean_free_path * spacing;
+    sp.diameter = (1.0 / (std::f64::consts::SQRT_2 * std::f64::consts::PI * n0 * lambda)).sqrt();
+    gas.air_energy = e0 * vol;
+    derived.n_air = n;
+    derived.air_volume_m3 = vol;
+    derived.air_energy = gas.air_energy;
+    derived.air_pressure = (sp.gamma - 1.0) * e0;
+    derived.air_spacing_m = spacing;
+    let charges: Vec<Shape> = case.charges.iter().map(|c| c.geometry.clone()).collect();
+    let accept = |x: Vec3| {
+        region.contains(x)
+            && (place.in_gas)(x)
+            && !charges.iter().any(|c| c.contains(x))
+            && !a.exclude.iter().any(|e| e.contains(x))
+            && !place.spheres.is_some_and(|l| l.inside(x))
+    };
+    let (lo, hi) = clip_box(region.bounding_box(), d.min, d.max);
+    let si = gas.species.len() as u8;
+    seed_air(
+        &mut gas.particles,
+        case.run.seed,
+        si,
+        &sp,
+        n as usize,
+        gas.air_energy,
+        lo,
+        hi,
+        &accept,
+        gas.next_id,
+    )?;
+    gas.next_id += n as u32;
+    for (f, cond) in place.faces.iter().enumerate() {
+        if *cond == FaceCondition::Ambient {
+            gas.inflows.push(Inflow {
+                face: f,
+                species: si,
+                number_density: n0,
+                thermal_speed: ((sp.gamma - 1.0) * e0 / rho).sqrt(),
+            });
         }
     }
-    let total = derived.n_explosive + derived.n_air;
+    gas.species.push(sp);
+    Ok(())
+}
+
+/// What the listing says of the soil: its packing's notes, its spheres, and a warning for
+/// gas particles far lighter or heavier than a sphere.
+fn soil_notes(b: &DemBody, species: &[Species], derived: &mut Derived) {
+    derived.notes.extend(b.packing_notes.notes.iter().cloned());
+    derived
+        .warnings
+        .extend(b.packing_notes.warnings.iter().cloned());
+    if b.part.is_empty() {
+        return;
+    }
+    let p = &b.part;
+    let n = p.len().max(1) as f64;
+    let mean_mass = p.mass.iter().sum::<f64>() / n;
+    let mean_radius = p.radius.iter().sum::<f64>() / n;
+    derived.notes.push(format!(
+        "dem: {} spheres, mean radius {mean_radius:.4e} m, sphere density {:.1} kg/m^3 (soil mass {:.4e} kg), stable step {:.3e} s",
+        p.len(),
+        b.sphere_density,
+        mean_mass * n,
+        p.stable_dt()
+    ));
+    // docs/soil-coupling.md: a hit moves a sphere by 2 m / M of the particle's
+    // velocity; far below 1e-3 the sphere hardly feels single hits, far above 10 the
+    // particle barely rebounds
+    for sp in species {
+        let ratio = sp.mass / mean_mass;
+        if !(1e-3..=10.0).contains(&ratio) {
+            derived.warnings.push(format!(
+                "the {} particles are {ratio:.2e} of a sphere's mass, outside 1e-3 .. 10: a single hit {} (docs/soil-coupling.md)",
+                sp.name,
+                if ratio < 1e-3 {
+                    "barely moves a sphere; the load on the sand is then a fine-grained average"
+                } else {
+                    "throws a sphere; the particles barely rebound"
+                }
+            ));
+        }
+    }
+}
+
+/// The collision cells: `gas.cell_size`, or `gas.cell_factor` mean particle spacings.
+fn gas_grid(case: &Case, particles: u64) -> Grid {
+    let d = &case.domain;
     let vdom: f64 = (0..3).map(|k| d.max[k] - d.min[k]).product();
     let h = match case.gas.cell_size {
         Auto::Value(v) => v,
         // no gas: one cell for the whole domain
-        Auto::Word(_) if total == 0 => vdom.cbrt(),
-        Auto::Word(_) => case.gas.cell_factor * (vdom / total as f64).cbrt(),
+        Auto::Word(_) if particles == 0 => vdom.cbrt(),
+        Auto::Word(_) => case.gas.cell_factor * (vdom / particles as f64).cbrt(),
     };
-    let grid = Grid::new(d.min, d.max, h);
-    let mut wall_lists = CellLists::default();
-    wall_lists.build(&grid, walls.iter().map(|_| (d.min, d.max)), &|w, lo, hi| {
-        wall_touches(&walls[w as usize], lo, hi)
-    });
-    derived.cell_size_m = grid.min_edge();
-    derived.cells = grid.n;
-    derived.species = species
-        .iter()
-        .map(|s| (s.name.clone(), s.mass, s.diameter))
-        .collect();
+    Grid::new(d.min, d.max, h)
+}
 
+/// The sensors: each on a domain face, a wall or a shell part, with its patch's area.
+fn sensors(
+    case: &Case,
+    walls: &[RigidWall],
+    shells: &[ShellBody],
+) -> Result<Vec<SensorDef>, String> {
+    let d = &case.domain;
     let mut sensors = vec![];
     for (si, s) in case.sensors.iter().enumerate() {
         let target = if let Some(face) = s.wall.strip_prefix("domain.") {
@@ -361,7 +518,18 @@ pub fn assemble(
             area,
         });
     }
-    let front = case.front.as_ref().map(|f| {
+    Ok(sensors)
+}
+
+/// The shock-front tracker, if the case asks for one.
+fn front_tracker(
+    case: &Case,
+    faces: &[FaceCondition; 6],
+    species: &[Species],
+    derived: &Derived,
+) -> Option<FrontTracker> {
+    let d = &case.domain;
+    case.front.as_ref().map(|f| {
         let center = f
             .center
             .unwrap_or_else(|| case.charges[0].detonation.points[0]);
@@ -377,52 +545,7 @@ pub fn assemble(
             d.max,
             faces.map(|f| f.reflects()),
         )
-    });
-    let exchange = exchange(
-        case.gas.model,
-        case.gas.cpm_frame,
-        case.gas.relaxation_number,
-    );
-    let run = &case.run;
-    let mut gas = GasPart::new(
-        GasState {
-            particles,
-            pending,
-            initial_energy: air_energy,
-            next_id,
-            ..Default::default()
-        },
-        StepLimits {
-            cell_courant: run.cell_courant,
-            max_dt: run.max_dt,
-            collision_courant: run.collision_courant,
-        },
-    );
-    gas.touches_shells = !shells.is_empty();
-    gas.touches_soil = dem.is_some();
-    let mut parts = vec![AnyPart::Gas(gas)];
-    let sand = dem.is_some();
-    parts.extend(dem.map(AnyPart::Soil));
-    parts.extend(shells.into_iter().map(|mut b| {
-        b.sand_contact = sand;
-        AnyPart::Shell(b)
-    }));
-    let model = Model {
-        case: case.clone(),
-        species,
-        exchange,
-        domain_lo: d.min,
-        domain_hi: d.max,
-        faces,
-        walls,
-        wall_lists,
-        inflows,
-        sensors,
-        grid,
-        front,
-        derived,
-    };
-    Ok((model, parts))
+    })
 }
 
 /// Merge the per-charge activation queues (each sorted by time, pairs kept together)
