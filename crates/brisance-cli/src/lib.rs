@@ -50,14 +50,14 @@ enum Command {
         resolution: Option<f64>,
         /// Write checkpoint.bin into the results folder every T of simulated time (seconds,
         /// or with a unit: `0.5 ms`).
-        #[arg(long, value_name = "T", value_parser = positive_time)]
+        #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
         checkpoint_every: Option<f64>,
         /// Write into a results folder that is not empty.
         #[arg(long)]
         force: bool,
         /// Stop once simulated time reaches T (seconds, or with a unit), leaving a
         /// checkpoint for `brisance resume`.
-        #[arg(long, value_name = "T", value_parser = positive_time)]
+        #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
         stop_at: Option<f64>,
     },
     /// Continue a run from the checkpoint in its results folder.
@@ -67,7 +67,7 @@ enum Command {
         threads: Option<usize>,
         #[arg(long)]
         quiet: bool,
-        #[arg(long, value_name = "T", value_parser = positive_time)]
+        #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
         checkpoint_every: Option<f64>,
     },
     /// Check a case file and print it with every default filled in.
@@ -419,8 +419,8 @@ fn pack_case(
         })
         .map_err(|e| anyhow!("{e}"))?;
     let header =
-        brisance::dem::packing_file::PackingHeader::new(&c, &body.part).map_err(|e| anyhow!(e))?;
-    brisance::dem::packing_file::write_packing(&out, &body.part, &header)
+        brisance::part::packing_file::PackingHeader::new(&c, &body.part).map_err(|e| anyhow!(e))?;
+    brisance::part::packing_file::write_packing(&out, &body.part, &header)
         .map_err(|e| anyhow!(e))?;
     println!(
         "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",

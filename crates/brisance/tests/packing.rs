@@ -1,7 +1,9 @@
 //! `brisance pack`: a small sand box around a charge, deposited under 100 g and settled
 //! back at 1 g (docs/soil-coupling.md section 5). Each test states its reference and band.
 
-use brisance::dem::packing_file::{check_against_case, read_packing, write_packing, PackingHeader};
+use brisance::part::packing_file::{
+    check_against_case, read_packing, write_packing, PackingHeader,
+};
 use brisance::part::soil::DemBody;
 use brisance::{load_str, Case, Overrides};
 use std::path::{Path, PathBuf};

@@ -25,7 +25,6 @@ pub mod contact;
 pub mod history;
 pub mod keywords;
 pub mod neighbours;
-pub mod packing_file;
 pub mod pair;
 mod pass;
 pub mod presets;

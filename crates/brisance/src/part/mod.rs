@@ -8,6 +8,7 @@
 
 pub mod gas;
 pub mod ledger;
+pub mod packing_file;
 pub mod shell;
 pub mod soil;
 

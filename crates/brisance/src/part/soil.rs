@@ -7,10 +7,10 @@
 
 use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereHit, SphereSet};
-use crate::dem::packing_file::{check_against_case, PackingNotes};
 use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
+use crate::part::packing_file::{check_against_case, PackingNotes};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::f64::consts::PI;
@@ -50,7 +50,7 @@ pub struct DemBody {
     pub packing_notes: PackingNotes,
 }
 
-pub use crate::dem::packing_file::{fnv1a, read_packing, write_packing, PACKING_HEADER};
+pub use crate::part::packing_file::{fnv1a, read_packing, write_packing, PACKING_HEADER};
 
 /// Volume of the soil: its box less the charges' volume inside it (the cavity).
 pub fn soil_volume(case: &Case, d: &Dem) -> f64 {
