@@ -44,6 +44,39 @@ fn io<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> String + '_ {
     move |e| format!("{}: {e}", path.display())
 }
 
+/// The files a run writes in its results folder, besides `snapshots/*.vtp`.
+const RUN_FILES: [&str; 9] = [
+    "case.resolved.toml",
+    "energy.csv",
+    "sensors.csv",
+    "front.csv",
+    "nodes.csv",
+    "summary.json",
+    "particles.pvd",
+    CHECKPOINT,
+    "checkpoint.bin.tmp",
+];
+
+/// Remove the files a run writes in `dir` (and the snapshots), nothing else.
+fn clear_run_files(dir: &Path) -> Result<(), String> {
+    for name in RUN_FILES {
+        let p = dir.join(name);
+        if p.is_file() {
+            fs::remove_file(&p).map_err(io(&p))?;
+        }
+    }
+    let snaps = dir.join("snapshots");
+    if snaps.is_dir() {
+        for e in fs::read_dir(&snaps).map_err(io(&snaps))? {
+            let p = e.map_err(io(&snaps))?.path();
+            if p.is_file() && p.extension().is_some_and(|x| x == "vtp") {
+                fs::remove_file(&p).map_err(io(&p))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Columns of energy.csv: time, the parts' energy terms, the ledger residual.
 pub fn energy_columns(hist: &Histories) -> Vec<String> {
     let mut c = vec!["time_s".to_string()];
@@ -134,13 +167,18 @@ fn csv_line(row: &[f64]) -> String {
 }
 
 impl Writer {
-    /// A new results folder. An existing non-empty folder is refused unless `force`.
+    /// A new results folder. An existing non-empty folder is refused unless `force`, which
+    /// first removes the files a run writes there (a later `resume` must not find the old
+    /// run's checkpoint, nor its snapshots beside the new ones); other files are left.
     pub fn create(dir: &Path, sim: &Sim, hist: &Histories, force: bool) -> Result<Writer, String> {
-        if dir.exists() && fs::read_dir(dir).map_err(io(dir))?.next().is_some() && !force {
-            return Err(format!(
-                "{} exists and is not empty: results are never overwritten silently (use --force)",
-                dir.display()
-            ));
+        if dir.exists() && fs::read_dir(dir).map_err(io(dir))?.next().is_some() {
+            if !force {
+                return Err(format!(
+                    "{} exists and is not empty: results are never overwritten silently (use --force)",
+                    dir.display()
+                ));
+            }
+            clear_run_files(dir)?;
         }
         fs::create_dir_all(dir.join("snapshots")).map_err(io(dir))?;
         let w = Writer {
