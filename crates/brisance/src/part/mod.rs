@@ -115,6 +115,8 @@ pub trait Part {
 }
 
 /// One part of any kind: the schedule's list holds these, and dispatches through them.
+/// (A model has a handful of parts, so the size of the largest kind costs nothing.)
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub enum AnyPart {
     Gas(GasPart),

@@ -469,20 +469,17 @@ impl Part for ShellBody {
         const AXES: [&str; 3] = ["x", "y", "z"];
         for (p, i) in &self.points {
             let u = sub(self.part.x[*i], self.part.mesh.nodes[*i]);
-            for k in 0..3 {
-                c.push(|| format!("{n}_{p}_u{}_m", AXES[k]), u[k]);
+            for (a, uk) in AXES.iter().zip(u) {
+                c.push(|| format!("{n}_{p}_u{a}_m"), uk);
             }
         }
         c.push(|| format!("{n}_deflection_m"), self.deflection());
-        for k in 0..3 {
-            c.push(|| format!("{n}_impulse_{}_Ns", AXES[k]), self.impulse[k]);
+        for (a, j) in AXES.iter().zip(self.impulse) {
+            c.push(|| format!("{n}_impulse_{a}_Ns"), j);
         }
         if self.sand_contact {
-            for k in 0..3 {
-                c.push(
-                    || format!("{n}_dem_impulse_{}_Ns", AXES[k]),
-                    self.dem_impulse[k],
-                );
+            for (a, j) in AXES.iter().zip(self.dem_impulse) {
+                c.push(|| format!("{n}_dem_impulse_{a}_Ns"), j);
             }
         }
     }
