@@ -115,6 +115,9 @@ fn walk_item(text: &str, it: &toml_edit::Item, segs: &[&str], best: &mut Option<
     }
 }
 
+/// Most levels of a `--set` key.
+pub const MAX_SET_DEPTH: usize = 32;
+
 pub(super) fn apply_set(doc: &mut toml_edit::DocumentMut, assignment: &str) -> Result<(), String> {
     let (key, value) = assignment.split_once('=').ok_or("expected KEY=VALUE")?;
     let key = key.trim();
@@ -122,6 +125,16 @@ pub(super) fn apply_set(doc: &mut toml_edit::DocumentMut, assignment: &str) -> R
     let parsed: toml_edit::Value = value
         .parse()
         .unwrap_or_else(|_| toml_edit::Value::from(value.to_string()));
+    // bounded before the walk: each level of a new key adds a table, and the text of the
+    // edited case repeats the path in every table header, so that its size grows with the
+    // square of the depth (10,000 levels took more than 6 GB)
+    let depth = key.split('.').count();
+    if depth > MAX_SET_DEPTH {
+        return Err(format!(
+            "the key has {depth} levels: at most {MAX_SET_DEPTH} are allowed (the deepest key \
+             of a case, such as `shells.0.constraints.0.region.min`, has 6)"
+        ));
+    }
     let segs: Vec<&str> = key.split('.').collect();
     if segs.iter().any(|s| s.is_empty()) {
         return Err(format!("`{key}` is not a dotted key path"));
