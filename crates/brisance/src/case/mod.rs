@@ -3,6 +3,7 @@
 
 mod dem;
 mod dem_schema;
+pub mod memory;
 pub mod presets;
 pub mod schema;
 mod shell_schema;
@@ -106,7 +107,10 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
         err(line, "", format!("malformed TOML: {}", e.message()))
     })?;
     for s in &ov.set {
-        apply_set(&mut doc, s).map_err(|m| err(None, s, format!("--set {s}: {m}")))?;
+        apply_set(&mut doc, s).map_err(|m| {
+            let shown = abbreviate(s);
+            err(None, &shown, format!("--set {shown}: {m}"))
+        })?;
     }
     let edited = doc.to_string();
     // lines of the edited text back to the file's; None where --set wrote the line
@@ -141,9 +145,28 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
                 format!("{f} is not allowed: must be > 0"),
             ));
         }
-        for c in &mut case.charges {
+        // a count the factor takes below what gives a temperature is refused, not raised
+        let scaled = |n: &mut u64, key: &str| -> Result<(), CaseError> {
+            let m = ((*n as f64) * f).round();
+            if m < memory::MIN_SPECIES_PARTICLES as f64 {
+                return Err(err(
+                    locate(&edited, key).and_then(original_line),
+                    key,
+                    format!(
+                        "--resolution {f:e} gives {m} particles ({n} x {f:e}): at least {} per \
+                         species are needed for a temperature (allowed: a factor of at least \
+                         {:.3e} here)",
+                        memory::MIN_SPECIES_PARTICLES,
+                        (memory::MIN_SPECIES_PARTICLES as f64 - 0.5) / *n as f64
+                    ),
+                ));
+            }
+            *n = m.min(u64::MAX as f64) as u64;
+            Ok(())
+        };
+        for (i, c) in case.charges.iter_mut().enumerate() {
             if let Some(n) = c.n_particles.as_mut() {
-                *n = ((*n as f64) * f).round().max(2.0) as u64;
+                scaled(n, &format!("charges.{i}.n_particles"))?;
             }
         }
         if let Some(Air {
@@ -151,11 +174,13 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
             ..
         }) = case.air.as_mut()
         {
-            *n = ((*n as f64) * f).round().max(1.0) as u64;
+            scaled(n, "air.n_particles")?;
         }
     }
     fill_defaults(&mut case);
-    if let Err((path, message)) = validate(&case) {
+    // the checks of the values, then whether the case fits in memory (before anything is
+    // allocated for it)
+    if let Err((path, message)) = validate(&case).and_then(|()| memory::check_fit(&case)) {
         // a value given with --set has no line in the file
         let from_command_line = ov.set.iter().any(|s| {
             s.split('=')
@@ -173,6 +198,15 @@ pub fn load_str(text: &str, file: &str, ov: &Overrides) -> Result<Case, CaseErro
         ));
     }
     Ok(case)
+}
+
+/// A `--set` assignment as messages show it: at most 80 characters.
+fn abbreviate(s: &str) -> String {
+    if s.chars().count() <= 80 {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(60).collect();
+    format!("{head}... ({} characters)", s.chars().count())
 }
 
 /// Fill preset values and names so that the resolved case shows every value used.

@@ -269,7 +269,14 @@ fn validate_air(case: &Case) -> Result<(), Invalid> {
             "",
         )?;
         match &a.n_particles {
-            Count::Number(n) => range("air.n_particles", *n as f64, 1.0, 1e9, false, "particles")?,
+            Count::Number(n) => range(
+                "air.n_particles",
+                *n as f64,
+                super::memory::MIN_SPECIES_PARTICLES as f64,
+                1e9,
+                false,
+                "particles (a species needs at least 2 for a temperature)",
+            )?,
             Count::Rule(w) => {
                 check(
                     w == "equal_mass",
