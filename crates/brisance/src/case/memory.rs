@@ -1,12 +1,12 @@
 //! Whether a case fits in the machine's memory: an estimate of what its run allocates,
 //! made from the case alone (no seeding, no mesh or packing read), compared with the memory
 //! available, so that a case that cannot fit is refused before anything is allocated, naming
-//! the key of its biggest consumer (docs/case-file.md, "Memory"; decision D61).
+//! the key of its biggest consumer (docs/case-file.md, "Memory"; decision D48).
 //!
 //! The estimate counts the arrays that grow with the case; it leaves out what does not (a
 //! few MB of code, tables and per-thread scratch). Bytes per item, from the types they are
 //! stored in (the unit test `byte_counts_cover_the_types` checks the ones it can), checked
-//! against the peak resident memory of short runs (decision D61):
+//! against the peak resident memory of short runs (decision D48):
 //!
 //! - gas particle, 140 B: `gas::Particles` 61 B (position 24, velocity 24, spin 8, species 1,
 //!   id 4) twice (the spare buffers of the cell sort), the sort's cell and order 8 B, the
@@ -156,7 +156,7 @@ pub fn particle_counts(case: &Case) -> Result<(Vec<u64>, Option<u64>), Invalid> 
                     vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
                 }
                 let n = a.density.unwrap_or(0.0) * vol.max(0.0) / particle_mass;
-                if !(n >= MIN_SPECIES_PARTICLES as f64) {
+                if n.is_nan() || n < MIN_SPECIES_PARTICLES as f64 {
                     return Err((
                         "air.n_particles".into(),
                         format!(
