@@ -9,7 +9,9 @@
 //! it at step 3 of the integrator.
 
 use super::cells::Cells;
-use super::contact::{evaluate_with, Body, ContactEnergy, Grain, Kinematics, Pair, Spring};
+use super::contact::{
+    evaluate_with, Body, ContactEnergy, Grain, Kinematics, Outcome, Pair, Spring,
+};
 use super::history::{sphere_key, surface_key, surface_of, Block, Entry, BLOCK};
 use super::neighbours::Verlet;
 use super::walls::{
@@ -170,6 +172,49 @@ fn book_body(t: &mut Tally, force: Vec3, torque: Vec3, dx: Vec3, dth: Vec3) {
     t.damping -= 0.5 * (dot(force, dx) + dot(torque, dth));
 }
 
+/// The sphere a first pass is at: what its contacts read of it. The phases take it by
+/// value and are `#[inline(always)]`: by reference, or left to the inliner, it stayed a
+/// struct on the stack, copied and reloaded per sphere (4% more instructions in
+/// `bench dem`).
+#[derive(Clone, Copy)]
+struct Owner<'a> {
+    i: usize,
+    x: Vec3,
+    radius: f64,
+    /// Its side of a contact (a local of the pass, not copied into each use).
+    body: &'a Body,
+    /// Mid-step and predicted velocity and spin.
+    v: Vec3,
+    w: Vec3,
+    v_pred: Vec3,
+    w_pred: Vec3,
+}
+
+/// A sphere pair's geometry at the owner: the unit normal towards the partner and the
+/// overlap (negative: a gap).
+struct PairGeometry {
+    normal: Vec3,
+    overlap: f64,
+    radius_j: f64,
+}
+
+/// A contact evaluated against its old spring: what booking it needs.
+struct Evaluated {
+    key: u64,
+    prev: Spring,
+    spring: Spring,
+    o: Outcome,
+}
+
+/// Where the first pass marks a pair's result: the chunk's index and the places of both
+/// spheres' Verlet lists.
+#[derive(Clone, Copy)]
+struct Marks<'a> {
+    chunk: usize,
+    at: &'a [AtomicU64],
+    mirror: &'a [u32],
+}
+
 /// The first pass for sphere `i`: find the contacts it owns (sphere pairs with a partner
 /// of larger id, walls, triangles), evaluate them in key order against its old history
 /// `old` (with `old_forces`, the forces of its surface contacts), push its new history onto
@@ -179,6 +224,10 @@ fn book_body(t: &mut Tally, force: Vec3, torque: Vec3, dx: Vec3, dth: Vec3) {
 /// `at` is written by the owner of its pair alone. The sphere pairs come straight from the
 /// Verlet list, already in key order (sphere keys sort before surface keys); the surfaces
 /// through a short list of their own.
+///
+/// Its phases, as LAMMPS GRANULAR separates them: the candidates of each kind, each one's
+/// geometry (`pair_geometry`, `surface_motion`), the law (`pair_law`, `surface_law`), and
+/// the booking of forces, energy and history (`book_pair`, `book_surface`, `book_ended`).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn sphere_contacts(
     i: usize,
@@ -193,76 +242,189 @@ pub(super) fn sphere_contacts(
 ) {
     // the surface contacts' entries are the last ones, their forces in `old_forces`
     let first_surface = old.len() - old_forces.len();
-    let (xi, ri) = (s.x[i], s.radius[i]);
     let bi = s.body(i);
-    let h = s.h;
-    let (vi, wi, vpi, wpi) = (s.v[i], s.w[i], s.v_pred[i], s.w_pred[i]);
+    let me = Owner {
+        i,
+        x: s.x[i],
+        radius: s.radius[i],
+        body: &bi,
+        v: s.v[i],
+        w: s.w[i],
+        v_pred: s.v_pred[i],
+        w_pred: s.w_pred[i],
+    };
     sc.used.clear();
     sc.used.resize(old.len(), false);
+    let marks = Marks {
+        chunk,
+        at,
+        mirror: &verlet.mirror,
+    };
     let mut stored = 0.0;
+    own_pairs(
+        me,
+        s,
+        verlet,
+        sc,
+        &old[..first_surface],
+        marks,
+        tally,
+        &mut stored,
+    );
+    find_surfaces(me, s, sc);
+    match_surface_springs(s, sc, old, first_surface);
+    surface_contacts(me, s, sc, (old, old_forces), tally, &mut stored);
+    if s.h > 0.0 {
+        book_ended(s, (old, old_forces), &sc.used, tally);
+    }
+    tally.stored = stored;
+    sc.next.close_sphere();
+    sc.walls_start.push(sc.walls_out.len() as u32);
+}
 
-    // the sphere pairs it owns: the Verlet-list candidates of larger id, in id order (the
-    // key order), each matched to its spring in the old history (sorted by key too) and
-    // evaluated. `at` holds `NO_RECORD` at every place until a pair's owner marks it.
-    let (a, b) = (verlet.own[i] as usize, verlet.start[i + 1] as usize);
+/// The sphere pairs `me` owns: the Verlet-list candidates of larger id, in id order (the
+/// key order), each matched to its spring in the old history `old_pairs` (sorted by key
+/// too), evaluated and booked. `at` holds `NO_RECORD` at every place until a pair's owner
+/// marks it.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn own_pairs(
+    me: Owner,
+    s: &View,
+    verlet: &Verlet,
+    sc: &mut ChunkScratch,
+    old_pairs: &[Entry],
+    marks: Marks,
+    tally: &mut Tally,
+    stored: &mut f64,
+) {
+    let (a, b) = (verlet.own[me.i] as usize, verlet.start[me.i + 1] as usize);
     let mut k = 0;
     for (c, &j) in (a..b).zip(&verlet.nbr[a..b]) {
         let j = j as usize;
-        let d = sub(s.x[j], xi);
-        let d2 = dot(d, d);
-        let rj = s.radius[j];
-        let rr = ri + rj;
-        let cut = rr + s.reach;
-        if d2 >= cut * cut || d2 == 0.0 {
+        let Some(g) = pair_geometry(me, s, j) else {
             continue;
-        }
-        let dist = d2.sqrt();
-        let n = scale(d, 1.0 / dist);
+        };
         let key = sphere_key(s.id[j]);
-        while k < first_surface && old[k].key < key {
+        while k < old_pairs.len() && old_pairs[k].key < key {
             k += 1;
         }
-        let prev = if k < first_surface && old[k].key == key {
+        let prev = if k < old_pairs.len() && old_pairs[k].key == key {
             sc.used[k] = true;
-            old[k].spring
+            old_pairs[k].spring
         } else {
             Spring::default()
         };
-        // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
-        // mid-step and predicted (exactly the negative of the partner's)
-        let arm_half = add(scale(wi, ri), scale(s.w[j], rj));
-        let arm = add(scale(wpi, ri), scale(s.w_pred[j], rj));
-        let kin = Kinematics {
-            velocity_half: add(sub(vi, s.v[j]), cross(arm_half, n)),
-            velocity: add(sub(vpi, s.v_pred[j]), cross(arm, n)),
-            spin_half: sub(wi, s.w[j]),
-            spin: sub(wpi, s.w_pred[j]),
-        };
-        let pair = Pair::spheres(&s.grain, &bi, &s.body(j));
         let mut spring = prev;
-        let o = evaluate_with(s.contact, s.zeta, &pair, n, rr - dist, &kin, &mut spring, h);
-        let place = ((chunk as u64) << 32) | sc.records.len() as u64;
-        at[c].store(place, Relaxed);
-        at[verlet.mirror[c] as usize].store(place | PARTNER, Relaxed);
-        sc.records.push([o.force, o.torque, o.torque_other]);
-        if h > 0.0 {
-            book(tally, &prev, &spring, &o.energy, None);
-        }
-        if o.acting {
-            stored += o.energy.stored;
-            sc.next.entries.push(Entry { key, spring });
-        }
+        let o = pair_law(me, s, j, &g, &mut spring);
+        let e = Evaluated {
+            key,
+            prev,
+            spring,
+            o,
+        };
+        book_pair(sc, marks, c, s.h, &e, tally, stored);
     }
+}
 
-    // surfaces: planes, box faces and mesh triangles
+/// The geometry of the pair (`me`, `j`): `None` when they are apart by the reach or more
+/// (or coincide, with no normal).
+#[inline(always)]
+fn pair_geometry(me: Owner, s: &View, j: usize) -> Option<PairGeometry> {
+    let d = sub(s.x[j], me.x);
+    let d2 = dot(d, d);
+    let rj = s.radius[j];
+    let rr = me.radius + rj;
+    let cut = rr + s.reach;
+    if d2 >= cut * cut || d2 == 0.0 {
+        return None;
+    }
+    let dist = d2.sqrt();
+    Some(PairGeometry {
+        normal: scale(d, 1.0 / dist),
+        overlap: rr - dist,
+        radius_j: rj,
+    })
+}
+
+/// The sphere-sphere law on the pair (`me`, `j`) at its relative motion, its spring
+/// advanced in place.
+#[inline(always)]
+fn pair_law(me: Owner, s: &View, j: usize, g: &PairGeometry, spring: &mut Spring) -> Outcome {
+    let (n, ri, rj) = (g.normal, me.radius, g.radius_j);
+    // relative velocity at the contact: (v_i - v_j) + (R_i w_i + R_j w_j) x n, both
+    // mid-step and predicted (exactly the negative of the partner's)
+    let arm_half = add(scale(me.w, ri), scale(s.w[j], rj));
+    let arm = add(scale(me.w_pred, ri), scale(s.w_pred[j], rj));
+    let kin = Kinematics {
+        velocity_half: add(sub(me.v, s.v[j]), cross(arm_half, n)),
+        velocity: add(sub(me.v_pred, s.v_pred[j]), cross(arm, n)),
+        spin_half: sub(me.w, s.w[j]),
+        spin: sub(me.w_pred, s.w_pred[j]),
+    };
+    let pair = Pair::spheres(&s.grain, me.body, &s.body(j));
+    evaluate_with(s.contact, s.zeta, &pair, n, g.overlap, &kin, spring, s.h)
+}
+
+/// Book a sphere pair, Verlet candidate `c`: its result kept for both spheres' second pass
+/// and marked at both places, its energy over the step, its spring while it acts.
+#[inline(always)]
+fn book_pair(
+    sc: &mut ChunkScratch,
+    marks: Marks,
+    c: usize,
+    h: f64,
+    e: &Evaluated,
+    tally: &mut Tally,
+    stored: &mut f64,
+) {
+    let o = &e.o;
+    let place = ((marks.chunk as u64) << 32) | sc.records.len() as u64;
+    marks.at[c].store(place, Relaxed);
+    marks.at[marks.mirror[c] as usize].store(place | PARTNER, Relaxed);
+    sc.records.push([o.force, o.torque, o.torque_other]);
+    if h > 0.0 {
+        book(tally, &e.prev, &e.spring, &o.energy, None);
+    }
+    if o.acting {
+        *stored += o.energy.stored;
+        sc.next.entries.push(Entry {
+            key: e.key,
+            spring: e.spring,
+        });
+    }
+}
+
+/// The surfaces `me` touches onto `sc.geo`, in key order: planes, box faces and mesh
+/// triangles.
+#[inline(always)]
+fn find_surfaces(me: Owner, s: &View, sc: &mut ChunkScratch) {
     sc.geo.clear();
-    // planes and box faces
+    wall_surfaces(me, s, &mut sc.geo);
+    let tris = if s.meshes {
+        s.cells.triangles(s.cells.cell[me.i] as usize)
+    } else {
+        &[]
+    };
+    mesh_surfaces(me, s, tris, sc);
+    // the planes' and box faces' keys come in order (walls by index, faces by number); the
+    // triangles' need the sort (keys are unique: the order is fixed)
+    if !tris.is_empty() {
+        sc.geo.sort_unstable_by_key(|g| g.key);
+    }
+    debug_assert!(sc.geo.is_sorted_by_key(|g| g.key));
+}
+
+/// The planes and box faces `me` touches.
+#[inline(always)]
+fn wall_surfaces(me: Owner, s: &View, geo: &mut Vec<Geo>) {
+    let (xi, ri, bi) = (me.x, me.radius, me.body);
     for (w, wall) in s.walls.iter().enumerate() {
-        let range = |m: f64| wall.contact.range(&bi, &wall_body(wall, m));
+        let range = |m: f64| wall.contact.range(bi, &wall_body(wall, m));
         match &wall.shape {
             WallShape::Plane(p) => {
                 if let Some(t) = sphere_plane(xi, ri, range(f64::INFINITY), p) {
-                    sc.geo.push(Geo {
+                    geo.push(Geo {
                         key: surface_key(w as u32, 0),
                         surface: Surface::Wall(w as u32),
                         normal: t.normal,
@@ -275,7 +437,7 @@ pub(super) fn sphere_contacts(
                 let r = range(f64::INFINITY);
                 for f in (0..6).filter(|&f| b.faces[f]) {
                     if let Some(t) = sphere_box_face(xi, ri, r, b, f) {
-                        sc.geo.push(Geo {
+                        geo.push(Geo {
                             key: surface_key(w as u32, f as u32),
                             surface: Surface::Wall(w as u32),
                             normal: t.normal,
@@ -288,13 +450,12 @@ pub(super) fn sphere_contacts(
             WallShape::Mesh(_) => {}
         }
     }
+}
 
-    // triangles listed in the sphere's cell, mesh by mesh
-    let tris = if s.meshes {
-        s.cells.triangles(s.cells.cell[i] as usize)
-    } else {
-        &[]
-    };
+/// The triangles `me` touches of those listed in its cell (`tris`), mesh by mesh.
+#[inline(always)]
+fn mesh_surfaces(me: Owner, s: &View, tris: &[(u32, u32)], sc: &mut ChunkScratch) {
+    let (xi, ri) = (me.x, me.radius);
     let mut k = 0;
     while k < tris.len() {
         let w = tris[k].0;
@@ -306,7 +467,7 @@ pub(super) fn sphere_contacts(
         let WallShape::Mesh(mesh) = &wall.shape else {
             unreachable!("triangles are listed for meshes only")
         };
-        let range = wall.contact.range(&bi, &wall_body(wall, f64::INFINITY));
+        let range = wall.contact.range(me.body, &wall_body(wall, f64::INFINITY));
         sc.tri_hits.clear();
         for &(_, t) in &tris[k..e] {
             if let Some(hit) = sphere_triangle(xi, ri, range, mesh, t) {
@@ -331,15 +492,12 @@ pub(super) fn sphere_contacts(
         }
         k = e;
     }
+}
 
-    // the planes' and box faces' keys come in order (walls by index, faces by number); the
-    // triangles' need the sort (keys are unique: the order is fixed)
-    if !tris.is_empty() {
-        sc.geo.sort_unstable_by_key(|g| g.key);
-    }
-    debug_assert!(sc.geo.is_sorted_by_key(|g| g.key));
-
-    // springs from the old history's surface contacts: both sorted by key, a merge
+/// Springs from the old history's surface contacts (from `first_surface` on) for the
+/// surfaces of `sc.geo`: both sorted by key, a merge.
+#[inline]
+fn match_surface_springs(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_surface: usize) {
     let mut k = first_surface;
     for g in sc.geo.iter_mut() {
         while k < old.len() && old[k].key < g.key {
@@ -350,8 +508,12 @@ pub(super) fn sphere_contacts(
             sc.used[k] = true;
         }
     }
-    // a triangle contact new to its triangle takes over the spring of a triangle of the same
-    // mesh, sharing a node with it, that the sphere has left (rolling across an edge)
+    take_over_across_edges(s, sc, old, first_surface);
+}
+
+/// A triangle contact new to its triangle takes over the spring of a triangle of the same
+/// mesh, sharing a node with it, that the sphere has left (rolling across an edge).
+fn take_over_across_edges(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_surface: usize) {
     for g in sc.geo.iter_mut() {
         let Surface::Mesh { wall, tri, .. } = g.surface else {
             continue;
@@ -381,47 +543,23 @@ pub(super) fn sphere_contacts(
             }
         }
     }
+}
 
-    // evaluate in key order
-    for g in &sc.geo {
-        let n = g.normal;
-        // the surface's velocity at the contact and the law's pair
-        let (w, vs, pair) = match g.surface {
-            Surface::Wall(w) => {
-                let wall = &s.walls[w as usize];
-                let vs = match &wall.shape {
-                    WallShape::Plane(p) => p.velocity,
-                    _ => [0.0; 3],
-                };
-                (w, vs, Pair::new(&bi, &wall_body(wall, f64::INFINITY)))
-            }
-            Surface::Mesh {
-                wall: w,
-                tri,
-                weights,
-            } => {
-                let wall = &s.walls[w as usize];
-                let WallShape::Mesh(mesh) = &wall.shape else {
-                    unreachable!()
-                };
-                let nodes = mesh.tris[tri as usize];
-                let mut vs = [0.0; 3];
-                let mut inv = 0.0;
-                for (&a, &wk) in nodes.iter().zip(&weights) {
-                    vs = add(vs, scale(mesh.v[a as usize], wk));
-                    inv += wk * wk * mesh.inverse_mass[a as usize];
-                }
-                (w, vs, Pair::new(&bi, &wall_body(wall, 1.0 / inv)))
-            }
-        };
-        let (wall, zeta) = (&s.walls[w as usize], s.zeta_walls[w as usize]);
-        // relative velocity at the contact: (v_i - v_s) + R_i w_i x n, mid-step and predicted
-        let kin = Kinematics {
-            velocity_half: add(sub(vi, vs), cross(scale(wi, ri), n)),
-            velocity: add(sub(vpi, vs), cross(scale(wpi, ri), n)),
-            spin_half: wi,
-            spin: wpi,
-        };
+/// Evaluate and book the surface contacts of `sc.geo` in key order, against the old
+/// history's springs and forces `old`.
+#[inline(always)]
+fn surface_contacts(
+    me: Owner,
+    s: &View,
+    sc: &mut ChunkScratch,
+    (old, old_forces): (&[Entry], &[Vec3]),
+    tally: &mut Tally,
+    stored: &mut f64,
+) {
+    let first_surface = old.len() - old_forces.len();
+    for gi in 0..sc.geo.len() {
+        let g = sc.geo[gi];
+        let (w, vs, pair) = surface_motion(me, s, &g.surface);
         let (prev, prev_force) = if g.slot == NO_SLOT {
             (Spring::default(), [0.0; 3])
         } else {
@@ -429,72 +567,150 @@ pub(super) fn sphere_contacts(
             (old[k].spring, old_forces[k - first_surface])
         };
         let mut spring = prev;
-        let o = evaluate_with(
-            &wall.contact,
-            zeta,
-            &pair,
-            n,
-            g.overlap,
-            &kin,
-            &mut spring,
-            h,
-        );
-        sc.walls_out.push((o.force, o.torque));
-        if h > 0.0 {
-            let work = (add(prev_force, o.force), scale(vs, h));
-            book(tally, &prev, &spring, &o.energy, Some(work));
-        }
-        if o.acting {
-            stored += o.energy.stored;
-            sc.next.entries.push(Entry { key: g.key, spring });
-            sc.next.surface_force.push(o.force);
-        }
-        if let Surface::Mesh { wall, tri, weights } = g.surface {
-            if o.force != [0.0; 3] {
-                sc.hits.push(Hit {
-                    wall,
-                    tri,
-                    id: s.id[i],
-                    weights,
-                    force: neg(o.force),
-                });
-            }
-        }
+        let o = surface_law(me, s, (w, vs, &pair), &g, &mut spring);
+        let e = Evaluated {
+            key: g.key,
+            prev,
+            spring,
+            o,
+        };
+        book_surface(me, s, sc, (&g, vs, prev_force), &e, tally, stored);
     }
-    // contacts that ended beyond the search (apart by more than the reach): their springs'
-    // energy released and, on a surface, the last half of the trapezoid of their work on it,
-    // with the wall's motion at the triangle's centroid for a mesh (their work on the sphere
-    // is in its total force of the last step)
-    if h > 0.0 {
-        for (k, (e, &used)) in old.iter().zip(&sc.used).enumerate() {
-            if used {
-                continue;
-            }
-            let wall = match surface_of(e.key) {
-                None => None,
-                Some((w, el)) => {
-                    let vs = match &s.walls[w as usize].shape {
-                        WallShape::Plane(p) => p.velocity,
-                        WallShape::Box(_) => [0.0; 3],
-                        WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
-                            let sum = add(
-                                add(m.v[t[0] as usize], m.v[t[1] as usize]),
-                                m.v[t[2] as usize],
-                            );
-                            scale(sum, 1.0 / 3.0)
-                        }),
-                    };
-                    Some((old_forces[k - first_surface], scale(vs, h)))
-                }
+}
+
+/// The surface's velocity at the contact and the law's pair, for a wall or a triangle
+/// (whose nodes' motion and inverse masses are weighted at the contact point).
+#[inline(always)]
+fn surface_motion(me: Owner, s: &View, surface: &Surface) -> (u32, Vec3, Pair) {
+    let bi = me.body;
+    match *surface {
+        Surface::Wall(w) => {
+            let wall = &s.walls[w as usize];
+            let vs = match &wall.shape {
+                WallShape::Plane(p) => p.velocity,
+                _ => [0.0; 3],
             };
-            // the springs' energy is released: the dashpots' share (by the remainder rule)
-            let released = ContactEnergy::default();
-            book(tally, &e.spring, &Spring::default(), &released, wall);
+            (w, vs, Pair::new(bi, &wall_body(wall, f64::INFINITY)))
+        }
+        Surface::Mesh {
+            wall: w,
+            tri,
+            weights,
+        } => {
+            let wall = &s.walls[w as usize];
+            let WallShape::Mesh(mesh) = &wall.shape else {
+                unreachable!()
+            };
+            let nodes = mesh.tris[tri as usize];
+            let mut vs = [0.0; 3];
+            let mut inv = 0.0;
+            for (&a, &wk) in nodes.iter().zip(&weights) {
+                vs = add(vs, scale(mesh.v[a as usize], wk));
+                inv += wk * wk * mesh.inverse_mass[a as usize];
+            }
+            (w, vs, Pair::new(bi, &wall_body(wall, 1.0 / inv)))
         }
     }
-    tally.stored = stored;
-    sc.next.close_sphere();
-    sc.walls_start.push(sc.walls_out.len() as u32);
+}
+
+/// Wall `w`'s law on the contact `g` with a surface moving at `vs`, its spring advanced in
+/// place.
+#[inline(always)]
+fn surface_law(
+    me: Owner,
+    s: &View,
+    (w, vs, pair): (u32, Vec3, &Pair),
+    g: &Geo,
+    spring: &mut Spring,
+) -> Outcome {
+    let n = g.normal;
+    let (wall, zeta) = (&s.walls[w as usize], s.zeta_walls[w as usize]);
+    let (vi, wi, vpi, wpi, ri) = (me.v, me.w, me.v_pred, me.w_pred, me.radius);
+    // relative velocity at the contact: (v_i - v_s) + R_i w_i x n, mid-step and predicted
+    let kin = Kinematics {
+        velocity_half: add(sub(vi, vs), cross(scale(wi, ri), n)),
+        velocity: add(sub(vpi, vs), cross(scale(wpi, ri), n)),
+        spin_half: wi,
+        spin: wpi,
+    };
+    evaluate_with(&wall.contact, zeta, pair, n, g.overlap, &kin, spring, s.h)
+}
+
+/// Book a surface contact (its force on the sphere at the last step `prev_force`, the
+/// surface's velocity `vs`): its force and torque for the second pass, its energy over the
+/// step with the work on the moving surface, its spring and force while it acts, and a
+/// triangle's reaction on its mesh.
+#[inline(always)]
+fn book_surface(
+    me: Owner,
+    s: &View,
+    sc: &mut ChunkScratch,
+    (g, vs, prev_force): (&Geo, Vec3, Vec3),
+    e: &Evaluated,
+    tally: &mut Tally,
+    stored: &mut f64,
+) {
+    let o = &e.o;
+    let h = s.h;
+    sc.walls_out.push((o.force, o.torque));
+    if h > 0.0 {
+        let work = (add(prev_force, o.force), scale(vs, h));
+        book(tally, &e.prev, &e.spring, &o.energy, Some(work));
+    }
+    if o.acting {
+        *stored += o.energy.stored;
+        sc.next.entries.push(Entry {
+            key: g.key,
+            spring: e.spring,
+        });
+        sc.next.surface_force.push(o.force);
+    }
+    if let Surface::Mesh { wall, tri, weights } = g.surface {
+        if o.force != [0.0; 3] {
+            sc.hits.push(Hit {
+                wall,
+                tri,
+                id: s.id[me.i],
+                weights,
+                force: neg(o.force),
+            });
+        }
+    }
+}
+
+/// Book the contacts of the old history `old` not `used` this step, which ended beyond the
+/// search (apart by more than the reach): their springs' energy released and, on a
+/// surface, the last half of the trapezoid of their work on it, with the wall's motion at
+/// the triangle's centroid for a mesh (their work on the sphere is in its total force of
+/// the last step).
+fn book_ended(s: &View, (old, old_forces): (&[Entry], &[Vec3]), used: &[bool], tally: &mut Tally) {
+    let first_surface = old.len() - old_forces.len();
+    let h = s.h;
+    for (k, (e, &used)) in old.iter().zip(used).enumerate() {
+        if used {
+            continue;
+        }
+        let wall = match surface_of(e.key) {
+            None => None,
+            Some((w, el)) => {
+                let vs = match &s.walls[w as usize].shape {
+                    WallShape::Plane(p) => p.velocity,
+                    WallShape::Box(_) => [0.0; 3],
+                    WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
+                        let sum = add(
+                            add(m.v[t[0] as usize], m.v[t[1] as usize]),
+                            m.v[t[2] as usize],
+                        );
+                        scale(sum, 1.0 / 3.0)
+                    }),
+                };
+                Some((old_forces[k - first_surface], scale(vs, h)))
+            }
+        };
+        // the springs' energy is released: the dashpots' share (by the remainder rule)
+        let released = ContactEnergy::default();
+        book(tally, &e.spring, &Spring::default(), &released, wall);
+    }
 }
 
 /// What the second pass reads: the first pass's results.
