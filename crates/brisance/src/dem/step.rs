@@ -21,7 +21,7 @@ use super::neighbours::Verlet;
 use super::pass::{
     sphere_contacts, sum_contacts, wall_body, ChunkScratch, Hit, Results, View, CHUNK, NO_RECORD,
 };
-use super::walls::WallShape;
+use super::walls::{Wall, WallShape};
 use super::{DemPart, Tally, SORT_INTERVAL};
 use crate::geometry::Vec3;
 use rayon::prelude::*;
@@ -159,24 +159,7 @@ impl DemPart {
     /// (0: the initial state), mesh reactions added to the meshes' impulses; for `h > 0`,
     /// the closing half-kick of the step too (step 4).
     pub(super) fn compute_forces(&mut self, h: f64) {
-        let (r_max, reach_pairs, reach_walls) = self.reaches();
-        let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
-        self.work.verlet.since_build += 1;
-        let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
-        if rebuild {
-            // sort into cell order when the list is rebuilt anyway, at most every
-            // SORT_INTERVAL steps
-            if self
-                .work
-                .verlet
-                .last_sort
-                .is_none_or(|s| self.steps >= s + SORT_INTERVAL)
-            {
-                self.sort_by_cell();
-                self.work.verlet.last_sort = Some(self.steps);
-            }
-            self.work.verlet.rebuild(&self.x, &self.id, size);
-        }
+        let (size, r_max, reach_pairs, reach_walls) = self.refresh_neighbours();
         let nch = self.x.len().div_ceil(CHUNK);
         if self.work.chunks.len() < nch {
             self.work.chunks.resize_with(nch, Default::default);
@@ -243,100 +226,50 @@ impl DemPart {
         };
         // the history is stored in blocks of CHUNK spheres: block k is chunk k's
         assert_eq!(history.blocks.len(), nch);
-        // first pass: each sphere evaluates the pairs it owns and its walls, and marks where
-        // each result lies at both places of the pair in the Verlet lists (each place has
-        // one writer, its pair's owner)
         let len = verlet.nbr.len();
         let record_at = &mut record_at.0;
         record_at.resize_with(len, || AtomicU64::new(NO_RECORD));
-        history
-            .blocks
-            .par_iter_mut()
-            .zip(tally.par_chunks_mut(CHUNK))
-            .zip(chunks[..nch].par_iter_mut())
-            .enumerate()
-            .for_each(|(k, ((block, ts), sc))| {
-                sc.hits.clear();
-                sc.next.clear();
-                sc.records.clear();
-                sc.walls_out.clear();
-                sc.walls_start.clear();
-                sc.walls_start.push(0);
-                for (m, t) in ts.iter_mut().enumerate() {
-                    sphere_contacts(
-                        k * CHUNK + m,
-                        &view,
-                        verlet,
-                        sc,
-                        block.sphere(m),
-                        block.surface_forces(m),
-                        k,
-                        record_at,
-                        t,
-                    );
-                }
-                std::mem::swap(block, &mut sc.next);
-            });
-        // second pass: each sphere sums its contacts from the records, then takes the
-        // closing half-kick of the step
+        first_pass(&view, verlet, history, tally, &mut chunks[..nch], record_at);
         let results = Results {
             at: record_at,
             chunks: &chunks[..nch],
         };
-        let (hh, g, rotations) = (0.5 * h, *gravity, contact.rotations());
-        force
-            .par_chunks_mut(CHUNK)
-            .zip(torque.par_chunks_mut(CHUNK))
-            .zip(tally.par_chunks_mut(CHUNK))
-            .zip(v.par_chunks_mut(CHUNK).zip(omega.par_chunks_mut(CHUNK)))
-            .zip(mass.par_chunks(CHUNK).zip(inertia.par_chunks(CHUNK)))
-            .enumerate()
-            .for_each(|(k, ((((f, t), ts), (v, w)), (ms, is)))| {
-                for m in 0..f.len() {
-                    let (a, b) = sum_contacts(
-                        (k * CHUNK + m, k, m),
-                        verlet,
-                        &results,
-                        (v[m], w[m], h),
-                        (f[m], t[m]),
-                        &mut ts[m],
-                    );
-                    f[m] = a;
-                    t[m] = b;
-                    if h > 0.0 {
-                        let inv = 1.0 / ms[m];
-                        for c in 0..3 {
-                            v[m][c] += hh * (a[c] * inv + g[c]);
-                        }
-                        if rotations {
-                            let inv = 1.0 / is[m];
-                            for c in 0..3 {
-                                w[m][c] += hh * b[c] * inv;
-                            }
-                        }
-                    }
-                }
-            });
-        // reactions on mesh nodes, summed in (wall, triangle, sphere id) order
-        hits.clear();
-        for ch in &chunks[..nch] {
-            hits.extend_from_slice(&ch.hits);
-        }
-        if h > 0.0 && !hits.is_empty() {
-            hits.sort_unstable_by_key(|a| (a.wall, a.tri, a.id));
-            for a in hits.iter() {
-                let WallShape::Mesh(mesh) = &mut walls[a.wall as usize].shape else {
-                    unreachable!()
-                };
-                let nodes = mesh.tris[a.tri as usize];
-                for (&node, &wk) in nodes.iter().zip(&a.weights) {
-                    let j = &mut mesh.impulse[node as usize];
-                    for (jc, fc) in j.iter_mut().zip(a.force) {
-                        *jc += fc * (wk * h);
-                    }
-                }
+        let kick = (h, *gravity, contact.rotations());
+        second_pass(
+            &results,
+            verlet,
+            (force, torque),
+            tally,
+            (v, omega),
+            (mass, inertia),
+            kick,
+        );
+        mesh_reactions(hits, &chunks[..nch], walls, h);
+    }
+
+    /// Rebuild the Verlet list if it is stale (sorting the spheres into cell order first,
+    /// at most every SORT_INTERVAL steps). Returns the cell size, the largest radius and
+    /// the largest gaps a sphere-pair and a wall contact act across.
+    fn refresh_neighbours(&mut self) -> (f64, f64, f64, f64) {
+        let (r_max, reach_pairs, reach_walls) = self.reaches();
+        let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
+        self.work.verlet.since_build += 1;
+        let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
+        if rebuild {
+            // sort into cell order when the list is rebuilt anyway, at most every
+            // SORT_INTERVAL steps
+            if self
+                .work
+                .verlet
+                .last_sort
+                .is_none_or(|s| self.steps >= s + SORT_INTERVAL)
+            {
+                self.sort_by_cell();
+                self.work.verlet.last_sort = Some(self.steps);
             }
+            self.work.verlet.rebuild(&self.x, &self.id, size);
         }
+        (size, r_max, reach_pairs, reach_walls)
     }
 
     /// Largest radius; largest gap a sphere-pair contact and a wall contact act across.
@@ -350,5 +283,119 @@ impl DemPart {
             .map(|w| w.contact.range(&big, &wall_body(w, f64::INFINITY)))
             .fold(0.0, f64::max);
         (r_max, pairs, walls)
+    }
+}
+
+/// The contact pass's first pass: each sphere evaluates the pairs it owns and its walls,
+/// and marks where each result lies at both places of the pair in the Verlet lists in
+/// `record_at` (each place has one writer, its pair's owner); each chunk's new history
+/// block is swapped in for its old one.
+fn first_pass(
+    view: &View,
+    verlet: &Verlet,
+    history: &mut History,
+    tally: &mut [Tally],
+    chunks: &mut [ChunkScratch],
+    record_at: &[AtomicU64],
+) {
+    history
+        .blocks
+        .par_iter_mut()
+        .zip(tally.par_chunks_mut(CHUNK))
+        .zip(chunks.par_iter_mut())
+        .enumerate()
+        .for_each(|(k, ((block, ts), sc))| {
+            sc.hits.clear();
+            sc.next.clear();
+            sc.records.clear();
+            sc.walls_out.clear();
+            sc.walls_start.clear();
+            sc.walls_start.push(0);
+            for (m, t) in ts.iter_mut().enumerate() {
+                sphere_contacts(
+                    k * CHUNK + m,
+                    view,
+                    verlet,
+                    sc,
+                    block.sphere(m),
+                    block.surface_forces(m),
+                    k,
+                    record_at,
+                    t,
+                );
+            }
+            std::mem::swap(block, &mut sc.next);
+        });
+}
+
+/// The second pass: each sphere sums its contacts from the first pass's `results` into
+/// `force` and `torque`, then, for a step `h > 0`, takes the closing half-kick of its
+/// velocity and (with `rotations`) its spin under gravity `g`.
+fn second_pass(
+    results: &Results,
+    verlet: &Verlet,
+    (force, torque): (&mut [Vec3], &mut [Vec3]),
+    tally: &mut [Tally],
+    (v, omega): (&mut [Vec3], &mut [Vec3]),
+    (mass, inertia): (&[f64], &[f64]),
+    (h, g, rotations): (f64, Vec3, bool),
+) {
+    let hh = 0.5 * h;
+    force
+        .par_chunks_mut(CHUNK)
+        .zip(torque.par_chunks_mut(CHUNK))
+        .zip(tally.par_chunks_mut(CHUNK))
+        .zip(v.par_chunks_mut(CHUNK).zip(omega.par_chunks_mut(CHUNK)))
+        .zip(mass.par_chunks(CHUNK).zip(inertia.par_chunks(CHUNK)))
+        .enumerate()
+        .for_each(|(k, ((((f, t), ts), (v, w)), (ms, is)))| {
+            for m in 0..f.len() {
+                let (a, b) = sum_contacts(
+                    (k * CHUNK + m, k, m),
+                    verlet,
+                    results,
+                    (v[m], w[m], h),
+                    (f[m], t[m]),
+                    &mut ts[m],
+                );
+                f[m] = a;
+                t[m] = b;
+                if h > 0.0 {
+                    let inv = 1.0 / ms[m];
+                    for c in 0..3 {
+                        v[m][c] += hh * (a[c] * inv + g[c]);
+                    }
+                    if rotations {
+                        let inv = 1.0 / is[m];
+                        for c in 0..3 {
+                            w[m][c] += hh * b[c] * inv;
+                        }
+                    }
+                }
+            }
+        });
+}
+
+/// Reactions of the chunks' triangle contacts on the mesh nodes over a step `h`, summed in
+/// (wall, triangle, sphere id) order into the nodes' impulses (`hits`: scratch).
+fn mesh_reactions(hits: &mut Vec<Hit>, chunks: &[ChunkScratch], walls: &mut [Wall], h: f64) {
+    hits.clear();
+    for ch in chunks {
+        hits.extend_from_slice(&ch.hits);
+    }
+    if h > 0.0 && !hits.is_empty() {
+        hits.sort_unstable_by_key(|a| (a.wall, a.tri, a.id));
+        for a in hits.iter() {
+            let WallShape::Mesh(mesh) = &mut walls[a.wall as usize].shape else {
+                unreachable!()
+            };
+            let nodes = mesh.tris[a.tri as usize];
+            for (&node, &wk) in nodes.iter().zip(&a.weights) {
+                let j = &mut mesh.impulse[node as usize];
+                for (jc, fc) in j.iter_mut().zip(a.force) {
+                    *jc += fc * (wk * h);
+                }
+            }
+        }
     }
 }
