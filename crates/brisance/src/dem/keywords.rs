@@ -61,80 +61,93 @@ fn nonneg(k: &str, x: f64) -> Result<f64, String> {
     }
 }
 
-impl ContactModel {
-    /// The law a keyword table describes (see [`KEYWORDS`]); unknown keys and values out of
-    /// range are errors that name the key.
-    pub fn from_keywords(t: &toml::Table) -> Result<ContactModel, String> {
-        for k in t.keys() {
-            if !KEYWORDS.iter().any(|(name, _)| name == k) {
-                let names: Vec<&str> = KEYWORDS.iter().map(|(n, _)| *n).collect();
-                return Err(format!(
-                    "contact.{k}: unknown keyword; allowed: {}",
-                    names.join(", ")
-                ));
+/// Refuse a key that is not one of [`KEYWORDS`], listing those allowed.
+fn known_keys(t: &toml::Table) -> Result<(), String> {
+    for k in t.keys() {
+        if !KEYWORDS.iter().any(|(name, _)| name == k) {
+            let names: Vec<&str> = KEYWORDS.iter().map(|(n, _)| *n).collect();
+            return Err(format!(
+                "contact.{k}: unknown keyword; allowed: {}",
+                names.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The normal slot: `normal`, with `normk` or `stiffness` for a linear spring.
+fn normal_slot(t: &toml::Table) -> Result<Normal, String> {
+    let f = |k: &str| get_f64(t, k);
+    Ok(match get_str(t, "normal")?.unwrap_or("linear") {
+        "linear" => match (f("normk")?, f("stiffness")?) {
+            (Some(_), Some(_)) => {
+                return Err("contact: give normk or stiffness, not both".into());
+            }
+            (_, Some(k)) => Normal::Linear(LinearStiffness::Direct {
+                stiffness: nonneg("stiffness", k)?,
+            }),
+            (k, None) => Normal::Linear(LinearStiffness::Bulk {
+                normk: nonneg("normk", k.unwrap_or(0.01))?,
+            }),
+        },
+        "hertz" => {
+            if f("normk")?.is_some() || f("stiffness")?.is_some() {
+                return Err("contact: normk and stiffness belong to normal = \"linear\"".into());
+            }
+            Normal::Hertz
+        }
+        other => {
+            return Err(format!(
+                "contact.normal: {other:?} is not allowed: \"linear\" or \"hertz\""
+            ))
+        }
+    })
+}
+
+/// The damping slot: `damping` (by default the kind its values imply), with `ndamp` and
+/// `tdamp` or `restitution`.
+fn damping_slot(t: &toml::Table) -> Result<Damping, String> {
+    let f = |k: &str| get_f64(t, k);
+    let (ndamp, tdamp, e) = (f("ndamp")?, f("tdamp")?, f("restitution")?);
+    let damping_kind = match get_str(t, "damping")? {
+        Some(s) => s,
+        None if e.is_some() => "restitution",
+        None if ndamp.is_some() || tdamp.is_some() => "critical_fraction",
+        None => "none",
+    };
+    Ok(match damping_kind {
+        "none" => Damping::None,
+        "critical_fraction" => {
+            let n = nonneg("ndamp", ndamp.ok_or("contact.ndamp: missing")?)?;
+            Damping::CriticalFraction {
+                normal: n,
+                tangential: nonneg("tdamp", tdamp.unwrap_or(n))?,
             }
         }
-        let f = |k: &str| get_f64(t, k);
-        let sfp = nonneg("sfp", f("sfp")?.unwrap_or(1.0))?;
-        let normal = match get_str(t, "normal")?.unwrap_or("linear") {
-            "linear" => match (f("normk")?, f("stiffness")?) {
-                (Some(_), Some(_)) => {
-                    return Err("contact: give normk or stiffness, not both".into());
-                }
-                (_, Some(k)) => Normal::Linear(LinearStiffness::Direct {
-                    stiffness: nonneg("stiffness", k)?,
-                }),
-                (k, None) => Normal::Linear(LinearStiffness::Bulk {
-                    normk: nonneg("normk", k.unwrap_or(0.01))?,
-                }),
-            },
-            "hertz" => {
-                if f("normk")?.is_some() || f("stiffness")?.is_some() {
-                    return Err("contact: normk and stiffness belong to normal = \"linear\"".into());
-                }
-                Normal::Hertz
+        "restitution" => {
+            let e = e.ok_or("contact.restitution: missing")?;
+            if !(e > 0.0 && e <= 1.0) {
+                return Err(format!("contact.restitution: must be in (0, 1], got {e}"));
             }
-            other => {
-                return Err(format!(
-                    "contact.normal: {other:?} is not allowed: \"linear\" or \"hertz\""
-                ))
-            }
-        };
-        let (ndamp, tdamp, e) = (f("ndamp")?, f("tdamp")?, f("restitution")?);
-        let damping_kind = match get_str(t, "damping")? {
-            Some(s) => s,
-            None if e.is_some() => "restitution",
-            None if ndamp.is_some() || tdamp.is_some() => "critical_fraction",
-            None => "none",
-        };
-        let damping = match damping_kind {
-            "none" => Damping::None,
-            "critical_fraction" => {
-                let n = nonneg("ndamp", ndamp.ok_or("contact.ndamp: missing")?)?;
-                Damping::CriticalFraction {
-                    normal: n,
-                    tangential: nonneg("tdamp", tdamp.unwrap_or(n))?,
-                }
-            }
-            "restitution" => {
-                let e = e.ok_or("contact.restitution: missing")?;
-                if !(e > 0.0 && e <= 1.0) {
-                    return Err(format!("contact.restitution: must be in (0, 1], got {e}"));
-                }
-                Damping::Restitution { restitution: e }
-            }
-            other => {
-                return Err(format!(
-                    "contact.damping: {other:?} is not allowed: \"none\", \"critical_fraction\" or \"restitution\""
-                ))
-            }
-        };
-        let frics = f("frics")?;
-        let tangential = match get_str(t, "tangential")?.unwrap_or(if frics.is_some() {
-            "history"
-        } else {
-            "none"
-        }) {
+            Damping::Restitution { restitution: e }
+        }
+        other => {
+            return Err(format!(
+                "contact.damping: {other:?} is not allowed: \"none\", \"critical_fraction\" or \"restitution\""
+            ))
+        }
+    })
+}
+
+/// The tangential slot: `tangential` (history by default when `frics` is given), with
+/// `sheark` (whose default and `"mindlin"` depend on the `normal` law), `frics`, `fricd`
+/// and `dc`.
+fn tangential_slot(t: &toml::Table, normal: Normal) -> Result<Tangential, String> {
+    let f = |k: &str| get_f64(t, k);
+    let frics = f("frics")?;
+    Ok(
+        match get_str(t, "tangential")?.unwrap_or(if frics.is_some() { "history" } else { "none" })
+        {
             "none" => Tangential::None,
             "history" => {
                 let stiffness = match t.get("sheark") {
@@ -168,9 +181,16 @@ impl ContactModel {
                     "contact.tangential: {other:?} is not allowed: \"none\" or \"history\""
                 ))
             }
-        };
-        let fricr = f("fricr")?;
-        let rolling = match get_str(t, "rolling")?.unwrap_or(if fricr.is_some_and(|r| r > 0.0) {
+        },
+    )
+}
+
+/// The rolling slot: `rolling` (a constant torque by default when `fricr > 0`), with
+/// `fricr`.
+fn rolling_slot(t: &toml::Table) -> Result<Rolling, String> {
+    let fricr = get_f64(t, "fricr")?;
+    Ok(
+        match get_str(t, "rolling")?.unwrap_or(if fricr.is_some_and(|r| r > 0.0) {
             "constant_torque"
         } else {
             "none"
@@ -184,13 +204,18 @@ impl ContactModel {
                     "contact.rolling: {other:?} is not allowed: \"none\" or \"constant_torque\""
                 ))
             }
-        };
-        let gamma = f("gamma")?;
-        let cohesion = match get_str(t, "cohesion")?.unwrap_or(if gamma.is_some() {
-            "capillary"
-        } else {
-            "none"
-        }) {
+        },
+    )
+}
+
+/// The cohesion slot: `cohesion` (capillary by default when `gamma` is given), with
+/// `gamma`, `ang`, `vol` and `gap`.
+fn cohesion_slot(t: &toml::Table) -> Result<Cohesion, String> {
+    let f = |k: &str| get_f64(t, k);
+    let gamma = f("gamma")?;
+    Ok(
+        match get_str(t, "cohesion")?.unwrap_or(if gamma.is_some() { "capillary" } else { "none" })
+        {
             "none" => Cohesion::None,
             "capillary" => Cohesion::Capillary {
                 surface_tension: nonneg("gamma", gamma.ok_or("contact.gamma: missing")?)?,
@@ -206,7 +231,21 @@ impl ContactModel {
                     "contact.cohesion: {other:?} is not allowed: \"none\" or \"capillary\""
                 ))
             }
-        };
+        },
+    )
+}
+
+impl ContactModel {
+    /// The law a keyword table describes (see [`KEYWORDS`]); unknown keys and values out of
+    /// range are errors that name the key.
+    pub fn from_keywords(t: &toml::Table) -> Result<ContactModel, String> {
+        known_keys(t)?;
+        let sfp = nonneg("sfp", get_f64(t, "sfp")?.unwrap_or(1.0))?;
+        let normal = normal_slot(t)?;
+        let damping = damping_slot(t)?;
+        let tangential = tangential_slot(t, normal)?;
+        let rolling = rolling_slot(t)?;
+        let cohesion = cohesion_slot(t)?;
         let tension = match t.get("tension") {
             None => false,
             Some(toml::Value::Boolean(b)) => *b,
