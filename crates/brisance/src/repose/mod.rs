@@ -21,7 +21,9 @@ mod fit;
 
 pub use fit::{fit_angle, AngleFit, SectorFit};
 
-use crate::dem::{preset, DemPart, LinearStiffness, Normal, Rolling, Tangential, Wall};
+use crate::dem::{
+    preset, ContactModel, DemPart, LinearStiffness, Normal, Rolling, Tangential, Wall,
+};
 use crate::geometry::Vec3;
 use crate::rng::{stream, Stream};
 use rand::Rng;
@@ -198,7 +200,110 @@ pub fn pour(
 ) -> Result<(DemPart, ReposeReport), String> {
     opts.validate()?;
     let (soil, _) = preset(&opts.preset).ok_or("unknown preset")?;
-    let mut law = soil.contact;
+    let (law, ground_law) = laws(opts, soil.contact, soil.box_wall)?;
+    let g = 9.81;
+    let mut part = DemPart::new(soil.material, law, [0.0, 0.0, -g])?;
+    let (rm, s) = (opts.radius, opts.spread);
+    let (d, r_max) = (2.0 * rm, rm * (1.0 + s));
+    let floor = lay_floor(&mut part, opts, r_max);
+    // below the floor, a plane with the box-wall law catches what rolls off its edge
+    part.add_wall(Wall::plane("ground", [0.0; 3], [0.0, 0.0, 1.0], ground_law))?;
+    let stream = Nozzle::new(opts, r_max);
+    // released at the speed of a fall of one drop height, then falling that height again:
+    // a batch clears its layer before the next
+    let v0 = (2.0 * g * opts.drop_height * d).sqrt();
+    let interval = {
+        let clear = stream.spacing * 1.02;
+        ((v0 * v0 + 2.0 * g * clear).sqrt() - v0) / g
+    };
+    let settle_chunk = 0.02;
+    // one step for the whole pour: that of the smallest and largest spheres the stream can
+    // release (the floor's huge masses would make the part's own bound meaningless)
+    let h = {
+        let mut probe = DemPart::new(soil.material, law, [0.0, 0.0, -g])?;
+        probe.add_sphere([0.0; 3], [0.0; 3], rm * (1.0 - s));
+        probe.add_sphere([1.0, 0.0, 0.0], [0.0; 3], r_max);
+        probe.add_wall(part.walls[0].clone())?;
+        probe.stable_dt()
+    };
+    let mut released = 0usize;
+    let mut batch = 0u64;
+    let mut release_z = floor.top + opts.drop_height * d;
+    let mut peak: f64 = 0.0;
+    let mut t_last_release = 0.0;
+    let mut settled = false;
+    let mut kinetic;
+    let mut ordered: Vec<usize> = vec![];
+    // a stream that cannot release (its slots kept blocked) must not spin for ever
+    let batch_bound = 100 * opts.spheres.div_ceil(stream.slots.len().max(1)) as u64;
+    loop {
+        if batch > batch_bound {
+            return Err(format!(
+                "the stream released only {released} of {} spheres in {batch} batches",
+                opts.spheres
+            ));
+        }
+        if released < opts.spheres {
+            // the release height follows the top of the resting spheres under the stream
+            // (a funnel raised as the pile grows, never lowered)
+            let top = resting_top(&part, stream.radius + d, v0, floor.top);
+            release_z = release_z.max(top + opts.drop_height * d);
+            released += stream.release(&mut part, opts, (batch, release_z, v0), released);
+            batch += 1;
+            t_last_release = part.time;
+        }
+        let dt = if released < opts.spheres {
+            interval
+        } else {
+            settle_chunk
+        };
+        advance_pinned(&mut part, &floor, (dt, h, g));
+        if floor.stop_rolled_off(&mut part) {
+            part.refresh_forces();
+        }
+        kinetic = floor.poured_kinetic(&part, &mut ordered);
+        peak = peak.max(kinetic);
+        progress(part.time, released, kinetic);
+        if released == opts.spheres {
+            let since = part.time - t_last_release;
+            // at least the time to fall to the floor and for a last avalanche to run
+            if since > 0.1 && kinetic < opts.rest_fraction * peak {
+                settled = true;
+                break;
+            }
+            if since >= opts.max_settling_time {
+                break;
+            }
+        }
+    }
+    let pile = measure(&part, opts, &floor, &ordered)?;
+    let report = ReposeReport {
+        height: pile.fit.top - floor.top,
+        pile_radius: pile.radius,
+        fit: pile.fit,
+        spheres: opts.spheres,
+        floor_spheres: floor.spheres,
+        floor_radius: floor.radius,
+        pour_time: t_last_release,
+        settling_time: part.time - t_last_release,
+        steps: part.steps,
+        sphere_steps: part.sphere_steps,
+        step: h,
+        peak_kinetic: peak,
+        final_kinetic: kinetic,
+        settled,
+        off_floor: pile.off_floor,
+    };
+    Ok((part, report))
+}
+
+/// The preset's sphere-sphere law and ground-plane law with the options' friction,
+/// rolling friction and NORMK.
+fn laws(
+    opts: &ReposeOptions,
+    mut law: ContactModel,
+    mut ground_law: ContactModel,
+) -> Result<(ContactModel, ContactModel), String> {
     if let Some(mu) = opts.friction {
         match &mut law.tangential {
             Tangential::History {
@@ -219,7 +324,6 @@ pub fn pour(
             Rolling::None
         };
     }
-    let mut ground_law = soil.box_wall;
     if let Some(k) = opts.normk {
         // the ground plane's too: its stiffness would otherwise set the step
         for l in [&mut law, &mut ground_law] {
@@ -229,12 +333,22 @@ pub fn pour(
             }
         }
     }
-    let g = 9.81;
-    let mut part = DemPart::new(soil.material, law, [0.0, 0.0, -g])?;
-    let (rm, s) = (opts.radius, opts.spread);
-    let (d, r_max) = (2.0 * rm, rm * (1.0 + s));
+    Ok((law, ground_law))
+}
 
-    // the floor: sized for a pile of FLOOR_SIZING_ANGLE_DEG
+/// The rough floor under a pour: its fixed spheres are the part's first `spheres`.
+struct Floor {
+    spheres: usize,
+    radius: f64,
+    /// Mean top of its spheres, m.
+    top: f64,
+}
+
+/// Lay the floor's spheres (the part's first) on a jittered hexagonal lattice, sized for a
+/// pile of FLOOR_SIZING_ANGLE_DEG, and fix them by their mass and inertia.
+fn lay_floor(part: &mut DemPart, opts: &ReposeOptions, r_max: f64) -> Floor {
+    let (rm, s) = (opts.radius, opts.spread);
+    let d = 2.0 * rm;
     let mean_volume = 4.0 / 3.0 * PI * rm.powi(3) * (1.0 + s * s);
     let pile_volume = opts.spheres as f64 * mean_volume / PILE_PACKING_FRACTION;
     let r_low = (3.0 * pile_volume / (PI * FLOOR_SIZING_ANGLE_DEG.to_radians().tan())).cbrt();
@@ -273,127 +387,28 @@ pub fn pour(
         part.mass[i] *= FIXED_MASS_FACTOR;
         part.inertia[i] *= FIXED_MASS_FACTOR;
     }
-    // below the floor, a plane with the box-wall law catches what rolls off its edge
-    part.add_wall(Wall::plane("ground", [0.0; 3], [0.0, 0.0, 1.0], ground_law))?;
-    let is_floor = |id: u64| (id as usize) < floor;
-
-    // the stream: one layer of release slots, hexagonal, within the stream radius
-    let a_s = 2.0 * r_max * 1.05;
-    let r_stream = opts.stream_radius * d - r_max;
-    let mut slots = vec![];
-    let n_s = (r_stream / a_s).ceil() as i64 + 1;
-    for j in -n_s..=n_s {
-        for i in -n_s..=n_s {
-            let px = (i as f64 + 0.5 * (j.rem_euclid(2)) as f64) * a_s;
-            let py = j as f64 * a_s * 0.75f64.sqrt();
-            if px * px + py * py <= r_stream * r_stream {
-                slots.push([px, py]);
-            }
-        }
+    Floor {
+        spheres: floor,
+        radius: floor_radius,
+        top: floor_top,
     }
-    // released at the speed of a fall of one drop height, then falling that height again:
-    // a batch clears its layer before the next
-    let v0 = (2.0 * g * opts.drop_height * d).sqrt();
-    let interval = {
-        let clear = a_s * 1.02;
-        ((v0 * v0 + 2.0 * g * clear).sqrt() - v0) / g
-    };
-    let settle_chunk = 0.02;
-    // one step for the whole pour: that of the smallest and largest spheres the stream can
-    // release (the floor's huge masses would make the part's own bound meaningless)
-    let h = {
-        let mut probe = DemPart::new(soil.material, law, [0.0, 0.0, -g])?;
-        probe.add_sphere([0.0; 3], [0.0; 3], rm * (1.0 - s));
-        probe.add_sphere([1.0, 0.0, 0.0], [0.0; 3], r_max);
-        probe.add_wall(part.walls[0].clone())?;
-        probe.stable_dt()
-    };
-    let mut released = 0usize;
-    let mut batch = 0u64;
-    let mut release_z = floor_top + opts.drop_height * d;
-    let mut peak: f64 = 0.0;
-    let mut t_last_release = 0.0;
-    let mut settled = false;
-    let mut kinetic;
-    let mut ordered: Vec<usize> = vec![];
-    // a stream that cannot release (its slots kept blocked) must not spin for ever
-    let batch_bound = 100 * opts.spheres.div_ceil(slots.len().max(1)) as u64;
-    loop {
-        if batch > batch_bound {
-            return Err(format!(
-                "the stream released only {released} of {} spheres in {batch} batches",
-                opts.spheres
-            ));
-        }
-        if released < opts.spheres {
-            // the release height follows the top of the resting spheres under the stream
-            // (a funnel raised as the pile grows, never lowered)
-            let reach = r_stream + d;
-            let top = (0..part.len())
-                .filter(|&i| {
-                    let p = part.x[i];
-                    p[0] * p[0] + p[1] * p[1] < reach * reach
-                        && crate::geometry::norm(part.v[i]) < 0.5 * v0
-                })
-                .map(|i| part.x[i][2] + part.radius[i])
-                .fold(floor_top, f64::max);
-            release_z = release_z.max(top + opts.drop_height * d);
-            for (k, slot) in slots.iter().enumerate() {
-                if released == opts.spheres {
-                    break;
-                }
-                let mut rng = stream(opts.seed, Stream::Repose, batch + 1, k as u64);
-                let jit = 0.02 * a_s;
-                let x = [
-                    slot[0] + rng.gen_range(-jit..=jit),
-                    slot[1] + rng.gen_range(-jit..=jit),
-                    release_z,
-                ];
-                let radius = rm * (1.0 + rng.gen_range(-s..=s));
-                let free = (0..part.len()).all(|j| {
-                    let p = part.x[j];
-                    let gap = part.radius[j] + radius;
-                    (p[2] - x[2]).abs() >= gap
-                        || (p[0] - x[0]).powi(2) + (p[1] - x[1]).powi(2) + (p[2] - x[2]).powi(2)
-                            >= gap * gap
-                });
-                if free {
-                    part.add_sphere(x, [0.0, 0.0, -v0], radius);
-                    released += 1;
-                }
-            }
-            batch += 1;
-            t_last_release = part.time;
-        }
-        let dt = if released < opts.spheres {
-            interval
-        } else {
-            settle_chunk
-        };
-        // the floor spheres' weight, cancelled by an upward kick of M g hs at each sub-step
-        // hs, from a downward -g hs / 2: their velocity then swings between -+g hs / 2 and
-        // they stay where they are (to g hs^2 / 8) instead of rising by g hs^2 / 2 a step
-        let n_sub = (dt / h * (1.0 - 1e-9)).ceil().max(1.0);
-        let hs = dt / n_sub;
-        for _ in 0..n_sub as u64 {
-            for i in 0..part.len() {
-                if is_floor(part.id[i]) {
-                    part.v[i] = [0.0, 0.0, -0.5 * g * hs];
-                    let j = part.mass[i] * g * hs;
-                    part.add_impulse(i, [0.0, 0.0, j]);
-                }
-            }
-            part.advance(hs, hs);
-        }
-        // a sphere that rolled off the floor's edge is stopped where it lies: it is no part
-        // of the pile, and one rolling on for ever (no rolling friction) would keep the
-        // kinetic energy up and stretch the neighbour grid
+}
+
+impl Floor {
+    fn holds(&self, id: u64) -> bool {
+        (id as usize) < self.spheres
+    }
+
+    /// Stop the poured spheres that rolled off the floor's edge where they lie: they are no
+    /// part of the pile, and one rolling on for ever (no rolling friction) would keep the
+    /// kinetic energy up and stretch the neighbour grid. Whether any was stopped.
+    fn stop_rolled_off(&self, part: &mut DemPart) -> bool {
         let mut stopped = false;
         for i in 0..part.len() {
             let p = part.x[i];
-            if !is_floor(part.id[i])
-                && p[2] < floor_top
-                && p[0] * p[0] + p[1] * p[1] > floor_radius * floor_radius
+            if !self.holds(part.id[i])
+                && p[2] < self.top
+                && p[0] * p[0] + p[1] * p[1] > self.radius * self.radius
                 && (part.v[i] != [0.0; 3] || part.omega[i] != [0.0; 3])
             {
                 part.v[i] = [0.0; 3];
@@ -401,67 +416,165 @@ pub fn pour(
                 stopped = true;
             }
         }
-        if stopped {
-            part.refresh_forces();
-        }
-        // kinetic energy of the poured spheres, summed in id order (thread-count independent)
+        stopped
+    }
+
+    /// Kinetic energy of the poured spheres, summed in id order (thread-count
+    /// independent); `ordered` is left holding their indices in that order.
+    fn poured_kinetic(&self, part: &DemPart, ordered: &mut Vec<usize>) -> f64 {
         ordered.clear();
-        ordered.extend((0..part.len()).filter(|&i| !is_floor(part.id[i])));
+        ordered.extend((0..part.len()).filter(|&i| !self.holds(part.id[i])));
         ordered.sort_unstable_by_key(|&i| part.id[i]);
-        kinetic = ordered
+        ordered
             .iter()
             .map(|&i| {
                 let (v, w) = (part.v[i], part.omega[i]);
                 0.5 * part.mass[i] * crate::geometry::dot(v, v)
                     + 0.5 * part.inertia[i] * crate::geometry::dot(w, w)
             })
-            .sum::<f64>();
-        peak = peak.max(kinetic);
-        progress(part.time, released, kinetic);
-        if released == opts.spheres {
-            let since = part.time - t_last_release;
-            // at least the time to fall to the floor and for a last avalanche to run
-            if since > 0.1 && kinetic < opts.rest_fraction * peak {
-                settled = true;
-                break;
-            }
-            if since >= opts.max_settling_time {
-                break;
+            .sum::<f64>()
+    }
+}
+
+/// The stream's release slots: one hexagonal layer within the stream radius.
+struct Nozzle {
+    slots: Vec<[f64; 2]>,
+    /// Slot spacing and the radius of the slots' centres, m.
+    spacing: f64,
+    radius: f64,
+}
+
+impl Nozzle {
+    fn new(opts: &ReposeOptions, r_max: f64) -> Nozzle {
+        let d = 2.0 * opts.radius;
+        let a_s = 2.0 * r_max * 1.05;
+        let r_stream = opts.stream_radius * d - r_max;
+        let mut slots = vec![];
+        let n_s = (r_stream / a_s).ceil() as i64 + 1;
+        for j in -n_s..=n_s {
+            for i in -n_s..=n_s {
+                let px = (i as f64 + 0.5 * (j.rem_euclid(2)) as f64) * a_s;
+                let py = j as f64 * a_s * 0.75f64.sqrt();
+                if px * px + py * py <= r_stream * r_stream {
+                    slots.push([px, py]);
+                }
             }
         }
+        Nozzle {
+            slots,
+            spacing: a_s,
+            radius: r_stream,
+        }
     }
-    // measure the poured spheres still on the floor, in id order
+
+    /// Release batch `batch` at height `release_z` and speed `v0`: a sphere at each slot
+    /// left free, until `opts.spheres` are out (`released` so far). Returns how many it
+    /// released.
+    fn release(
+        &self,
+        part: &mut DemPart,
+        opts: &ReposeOptions,
+        (batch, release_z, v0): (u64, f64, f64),
+        released: usize,
+    ) -> usize {
+        let (rm, s) = (opts.radius, opts.spread);
+        let mut count = 0;
+        for (k, slot) in self.slots.iter().enumerate() {
+            if released + count == opts.spheres {
+                break;
+            }
+            let mut rng = stream(opts.seed, Stream::Repose, batch + 1, k as u64);
+            let jit = 0.02 * self.spacing;
+            let x = [
+                slot[0] + rng.gen_range(-jit..=jit),
+                slot[1] + rng.gen_range(-jit..=jit),
+                release_z,
+            ];
+            let radius = rm * (1.0 + rng.gen_range(-s..=s));
+            let free = (0..part.len()).all(|j| {
+                let p = part.x[j];
+                let gap = part.radius[j] + radius;
+                (p[2] - x[2]).abs() >= gap
+                    || (p[0] - x[0]).powi(2) + (p[1] - x[1]).powi(2) + (p[2] - x[2]).powi(2)
+                        >= gap * gap
+            });
+            if free {
+                part.add_sphere(x, [0.0, 0.0, -v0], radius);
+                count += 1;
+            }
+        }
+        count
+    }
+}
+
+/// Top of the highest sphere within `reach` of the stream's axis that moves slower than
+/// `v0 / 2` (at rest on the pile, not falling), or `floor_top`.
+fn resting_top(part: &DemPart, reach: f64, v0: f64, floor_top: f64) -> f64 {
+    (0..part.len())
+        .filter(|&i| {
+            let p = part.x[i];
+            p[0] * p[0] + p[1] * p[1] < reach * reach && crate::geometry::norm(part.v[i]) < 0.5 * v0
+        })
+        .map(|i| part.x[i][2] + part.radius[i])
+        .fold(floor_top, f64::max)
+}
+
+/// Advance the part by `dt` in sub-steps of at most `h`, the floor spheres held under
+/// gravity `g`.
+fn advance_pinned(part: &mut DemPart, floor: &Floor, (dt, h, g): (f64, f64, f64)) {
+    // the floor spheres' weight, cancelled by an upward kick of M g hs at each sub-step
+    // hs, from a downward -g hs / 2: their velocity then swings between -+g hs / 2 and
+    // they stay where they are (to g hs^2 / 8) instead of rising by g hs^2 / 2 a step
+    let n_sub = (dt / h * (1.0 - 1e-9)).ceil().max(1.0);
+    let hs = dt / n_sub;
+    for _ in 0..n_sub as u64 {
+        for i in 0..part.len() {
+            if floor.holds(part.id[i]) {
+                part.v[i] = [0.0, 0.0, -0.5 * g * hs];
+                let j = part.mass[i] * g * hs;
+                part.add_impulse(i, [0.0, 0.0, j]);
+            }
+        }
+        part.advance(hs, hs);
+    }
+}
+
+/// The angle fit of a pile and what else is measured of it.
+struct Pile {
+    fit: AngleFit,
+    /// Mean of the sectors' pile radii, m.
+    radius: f64,
+    /// Poured spheres whose centre ended beyond the floor's edge.
+    off_floor: usize,
+}
+
+/// Measure the pile of the poured spheres still on the floor (`ordered`: the poured ones in
+/// id order).
+fn measure(
+    part: &DemPart,
+    opts: &ReposeOptions,
+    floor: &Floor,
+    ordered: &[usize],
+) -> Result<Pile, String> {
+    let d = 2.0 * opts.radius;
     let on: Vec<usize> = ordered
         .iter()
         .copied()
         .filter(|&i| {
             let p = part.x[i];
-            p[0] * p[0] + p[1] * p[1] <= floor_radius * floor_radius
+            p[0] * p[0] + p[1] * p[1] <= floor.radius * floor.radius
         })
         .collect();
     let off_floor = ordered.len() - on.len();
     let xs: Vec<Vec3> = on.iter().map(|&i| part.x[i]).collect();
     let rs: Vec<f64> = on.iter().map(|&i| part.radius[i]).collect();
     let fit = fit_angle(&xs, &rs, d, opts.sectors, opts.band)?;
-    let pile_radius = fit.sectors.iter().map(|f| f.radius).sum::<f64>() / fit.sectors.len() as f64;
-    let report = ReposeReport {
-        height: fit.top - floor_top,
-        pile_radius,
+    let radius = fit.sectors.iter().map(|f| f.radius).sum::<f64>() / fit.sectors.len() as f64;
+    Ok(Pile {
         fit,
-        spheres: opts.spheres,
-        floor_spheres: floor,
-        floor_radius,
-        pour_time: t_last_release,
-        settling_time: part.time - t_last_release,
-        steps: part.steps,
-        sphere_steps: part.sphere_steps,
-        step: h,
-        peak_kinetic: peak,
-        final_kinetic: kinetic,
-        settled,
+        radius,
         off_floor,
-    };
-    Ok((part, report))
+    })
 }
 
 #[cfg(test)]
