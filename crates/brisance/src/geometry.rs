@@ -204,134 +204,150 @@ pub enum GasSide {
 /// than a wall is thick.
 pub fn first_hit(shape: &Shape, side: GasSide, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
     match (shape, side) {
-        (Shape::Plane { point, normal }, _) => {
-            // gas on the +normal side for side = Outside (the plane's solid is behind it)
-            let n = normalized(*normal);
-            let n = if side == GasSide::Outside {
-                n
-            } else {
-                scale(n, -1.0)
-            };
-            let s0 = dot(sub(x0, *point), n);
-            let s1 = s0 + dot(d, n);
-            if s1 < 0.0 && s0 >= 0.0 {
-                Some((s0 / (s0 - s1), n))
-            } else if s1 < 0.0 {
-                // started (numerically) behind the plane: reflect at the start
-                Some((0.0, n))
-            } else {
-                None
-            }
-        }
-        (Shape::Sphere { center, radius }, GasSide::Inside) => {
-            let p = sub(x0, *center);
-            let e = add(p, d);
-            if dot(e, e) <= radius * radius {
-                return None;
-            }
-            // largest root of |p + s d|^2 = R^2
-            let a = dot(d, d);
-            let b = dot(p, d);
-            let c = dot(p, p) - radius * radius;
-            let disc = (b * b - a * c).max(0.0);
-            let s = ((-b + disc.sqrt()) / a).clamp(0.0, 1.0);
-            let hit = add(p, scale(d, s));
-            Some((s, scale(normalized(hit), -1.0)))
-        }
+        (Shape::Plane { point, normal }, _) => plane_hit(*point, *normal, side, x0, d),
+        (Shape::Sphere { center, radius }, GasSide::Inside) => sphere_exit(*center, *radius, x0, d),
         (Shape::Sphere { center, radius }, GasSide::Outside) => {
-            let p = sub(x0, *center);
-            let a = dot(d, d);
-            let b = dot(p, d);
-            let c = dot(p, p) - radius * radius;
-            if b >= 0.0 && c >= 0.0 {
-                return None; // moving away and outside
-            }
-            if c < 0.0 {
-                // numerically inside the obstacle: push out at the start
-                return Some((0.0, normalized(p)));
-            }
-            let disc = b * b - a * c;
-            if disc < 0.0 {
-                return None;
-            }
-            let s = (-b - disc.sqrt()) / a;
-            if s > 1.0 {
-                return None;
-            }
-            let s = s.max(0.0);
-            Some((s, normalized(add(p, scale(d, s)))))
+            sphere_entry(*center, *radius, x0, d)
         }
-        (Shape::Box { min, max }, GasSide::Inside) => {
-            let e = add(x0, d);
-            let mut best: Option<(f64, Vec3)> = None;
-            for k in 0..3 {
-                let (s, n) = if e[k] < min[k] {
-                    ((min[k] - x0[k]) / d[k], unit(k, 1.0))
-                } else if e[k] > max[k] {
-                    ((max[k] - x0[k]) / d[k], unit(k, -1.0))
-                } else {
-                    continue;
-                };
-                let s = if s.is_finite() {
-                    s.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                if best.is_none_or(|(b, _)| s < b) {
-                    best = Some((s, n));
-                }
-            }
-            best
-        }
-        (Shape::Box { min, max }, GasSide::Outside) => {
-            // slab method for the entry point of the segment
-            let mut s_in = 0.0f64;
-            let mut s_out = 1.0f64;
-            let mut axis = usize::MAX;
-            let mut sign = 0.0;
-            for k in 0..3 {
-                if d[k] == 0.0 {
-                    if x0[k] <= min[k] || x0[k] >= max[k] {
-                        return None;
-                    }
-                    continue;
-                }
-                let inv = 1.0 / d[k];
-                let (mut t0, mut t1) = ((min[k] - x0[k]) * inv, (max[k] - x0[k]) * inv);
-                let mut sg = -1.0; // entering through the min face: normal -e_k
-                if t0 > t1 {
-                    std::mem::swap(&mut t0, &mut t1);
-                    sg = 1.0;
-                }
-                if t0 > s_in {
-                    s_in = t0;
-                    axis = k;
-                    sign = sg;
-                }
-                s_out = s_out.min(t1);
-                if s_in > s_out {
-                    return None;
-                }
-            }
-            if axis == usize::MAX {
-                // started inside: push out through the nearest face
-                let mut best = (f64::INFINITY, 0usize, 0.0);
-                for k in 0..3 {
-                    let dm = x0[k] - min[k];
-                    let dp = max[k] - x0[k];
-                    if dm < best.0 {
-                        best = (dm, k, -1.0);
-                    }
-                    if dp < best.0 {
-                        best = (dp, k, 1.0);
-                    }
-                }
-                return Some((0.0, unit(best.1, best.2)));
-            }
-            Some((s_in, unit(axis, sign)))
-        }
+        (Shape::Box { min, max }, GasSide::Inside) => box_exit(*min, *max, x0, d),
+        (Shape::Box { min, max }, GasSide::Outside) => box_entry(*min, *max, x0, d),
         (Shape::Cylinder { .. }, _) => None, // rejected for walls by validation
     }
+}
+
+/// [`first_hit`] on a plane, gas on the +normal side for `side = Outside` (the plane's
+/// solid is behind it).
+fn plane_hit(point: Vec3, normal: Vec3, side: GasSide, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
+    let n = normalized(normal);
+    let n = if side == GasSide::Outside {
+        n
+    } else {
+        scale(n, -1.0)
+    };
+    let s0 = dot(sub(x0, point), n);
+    let s1 = s0 + dot(d, n);
+    if s1 < 0.0 && s0 >= 0.0 {
+        Some((s0 / (s0 - s1), n))
+    } else if s1 < 0.0 {
+        // started (numerically) behind the plane: reflect at the start
+        Some((0.0, n))
+    } else {
+        None
+    }
+}
+
+/// [`first_hit`] on a spherical vessel: where the segment leaves it, decided by its end.
+fn sphere_exit(center: Vec3, radius: f64, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
+    let p = sub(x0, center);
+    let e = add(p, d);
+    if dot(e, e) <= radius * radius {
+        return None;
+    }
+    // largest root of |p + s d|^2 = R^2
+    let a = dot(d, d);
+    let b = dot(p, d);
+    let c = dot(p, p) - radius * radius;
+    let disc = (b * b - a * c).max(0.0);
+    let s = ((-b + disc.sqrt()) / a).clamp(0.0, 1.0);
+    let hit = add(p, scale(d, s));
+    Some((s, scale(normalized(hit), -1.0)))
+}
+
+/// [`first_hit`] on a spherical obstacle: where the segment enters it, solved for exactly.
+fn sphere_entry(center: Vec3, radius: f64, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
+    let p = sub(x0, center);
+    let a = dot(d, d);
+    let b = dot(p, d);
+    let c = dot(p, p) - radius * radius;
+    if b >= 0.0 && c >= 0.0 {
+        return None; // moving away and outside
+    }
+    if c < 0.0 {
+        // numerically inside the obstacle: push out at the start
+        return Some((0.0, normalized(p)));
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let s = (-b - disc.sqrt()) / a;
+    if s > 1.0 {
+        return None;
+    }
+    let s = s.max(0.0);
+    Some((s, normalized(add(p, scale(d, s)))))
+}
+
+/// [`first_hit`] on a box vessel: the first face the segment's end lies beyond.
+fn box_exit(min: Vec3, max: Vec3, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
+    let e = add(x0, d);
+    let mut best: Option<(f64, Vec3)> = None;
+    for k in 0..3 {
+        let (s, n) = if e[k] < min[k] {
+            ((min[k] - x0[k]) / d[k], unit(k, 1.0))
+        } else if e[k] > max[k] {
+            ((max[k] - x0[k]) / d[k], unit(k, -1.0))
+        } else {
+            continue;
+        };
+        let s = if s.is_finite() {
+            s.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        if best.is_none_or(|(b, _)| s < b) {
+            best = Some((s, n));
+        }
+    }
+    best
+}
+
+/// [`first_hit`] on a box obstacle: the segment's entry point by the slab method.
+fn box_entry(min: Vec3, max: Vec3, x0: Vec3, d: Vec3) -> Option<(f64, Vec3)> {
+    let mut s_in = 0.0f64;
+    let mut s_out = 1.0f64;
+    let mut axis = usize::MAX;
+    let mut sign = 0.0;
+    for k in 0..3 {
+        if d[k] == 0.0 {
+            if x0[k] <= min[k] || x0[k] >= max[k] {
+                return None;
+            }
+            continue;
+        }
+        let inv = 1.0 / d[k];
+        let (mut t0, mut t1) = ((min[k] - x0[k]) * inv, (max[k] - x0[k]) * inv);
+        let mut sg = -1.0; // entering through the min face: normal -e_k
+        if t0 > t1 {
+            std::mem::swap(&mut t0, &mut t1);
+            sg = 1.0;
+        }
+        if t0 > s_in {
+            s_in = t0;
+            axis = k;
+            sign = sg;
+        }
+        s_out = s_out.min(t1);
+        if s_in > s_out {
+            return None;
+        }
+    }
+    if axis == usize::MAX {
+        // started inside: push out through the nearest face
+        let mut best = (f64::INFINITY, 0usize, 0.0);
+        for k in 0..3 {
+            let dm = x0[k] - min[k];
+            let dp = max[k] - x0[k];
+            if dm < best.0 {
+                best = (dm, k, -1.0);
+            }
+            if dp < best.0 {
+                best = (dp, k, 1.0);
+            }
+        }
+        return Some((0.0, unit(best.1, best.2)));
+    }
+    Some((s_in, unit(axis, sign)))
 }
 
 #[inline]
