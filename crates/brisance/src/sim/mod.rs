@@ -419,6 +419,9 @@ impl Sim {
         let moves_against = gas || parts.soil.is_some();
         self.facets.parts.clear();
         let mut shell_x0 = vec![];
+        if parts.shells.is_empty() {
+            return shell_x0;
+        }
         for b in parts.shells {
             let x0 = moves_against.then(|| b.part.x.clone());
             b.advance(t0, dt, max_sub);
