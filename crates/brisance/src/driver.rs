@@ -38,8 +38,9 @@ pub struct Checked {
     pub awaiting_packing: Option<String>,
 }
 
-/// Check a case as a run would set it up (meshes read, packing checked against the case),
-/// without seeding a run; a packing still to be made is reported, not refused.
+/// Check a case by setting it up as a run would (meshes read, the packing checked against
+/// the case, the gas seeded), without running it; a packing still to be made is reported,
+/// not refused.
 pub fn check(case: &Case) -> Result<Checked, RunError> {
     let (model, awaiting_packing) =
         crate::sim::setup::build_for_check(case).map_err(RunError::Setup)?;

@@ -120,58 +120,7 @@ pub(super) fn validate_shell(p: &str, sh: &Shell, d: &Domain) -> Result<(), Inva
         "s",
     )?;
     if let Some(pl) = &sh.plate {
-        let q = format!("{p}.plate");
-        range(
-            &format!("{q}.elements.0"),
-            pl.elements[0] as f64,
-            1.0,
-            1e5,
-            false,
-            "",
-        )?;
-        range(
-            &format!("{q}.elements.1"),
-            pl.elements[1] as f64,
-            1.0,
-            1e5,
-            false,
-            "",
-        )?;
-        check(
-            pl.max[0] > pl.min[0] && pl.max[1] > pl.min[1],
-            format!("{q}.max"),
-            format!("plate max {:?} must exceed min {:?}", pl.max, pl.min),
-        )?;
-        let n = pl.normal.index();
-        let (a, b) = ((n + 1) % 3, (n + 2) % 3);
-        let tol = 1e-9;
-        let inside = pl.position >= d.min[n] - tol
-            && pl.position <= d.max[n] + tol
-            && pl.min[0] >= d.min[a] - tol
-            && pl.max[0] <= d.max[a] + tol
-            && pl.min[1] >= d.min[b] - tol
-            && pl.max[1] <= d.max[b] + tol;
-        check(
-            inside,
-            format!("{q}.min"),
-            format!(
-                "the plate ({} = {}, {:?} .. {:?} in the other axes) lies outside the domain {:?} .. {:?}",
-                ["x", "y", "z"][n], pl.position, pl.min, pl.max, d.min, d.max
-            ),
-        )?;
-        check(
-            pl.window_min.is_some() == pl.window_max.is_some(),
-            format!("{q}.window_min"),
-            "give both window_min and window_max, or neither",
-        )?;
-        if let (Some(wa), Some(wb)) = (pl.window_min, pl.window_max) {
-            check(
-                (0..2)
-                    .all(|k| wa[k] >= pl.min[k] - tol && wb[k] <= pl.max[k] + tol && wb[k] > wa[k]),
-                format!("{q}.window_max"),
-                "the window must lie within the plate, with max beyond min",
-            )?;
-        }
+        validate_plate(&format!("{p}.plate"), pl, d)?;
     }
     validate_material(&format!("{p}.material"), &sh.material)?;
     let mut seen: Vec<&str> = vec![];
@@ -193,6 +142,62 @@ pub(super) fn validate_shell(p: &str, sh: &Shell, d: &Domain) -> Result<(), Inva
     for (j, c) in sh.constraints.iter().enumerate() {
         check_shape(&format!("{p}.constraints.{j}.region"), &c.region, true)?;
     }
+    Ok(())
+}
+
+/// A generated plate: its mesh size, its extent inside the domain and its window.
+fn validate_plate(q: &str, pl: &super::PlateInput, d: &Domain) -> Result<(), Invalid> {
+    range(
+        &format!("{q}.elements.0"),
+        pl.elements[0] as f64,
+        1.0,
+        1e5,
+        false,
+        "",
+    )?;
+    range(
+        &format!("{q}.elements.1"),
+        pl.elements[1] as f64,
+        1.0,
+        1e5,
+        false,
+        "",
+    )?;
+    check(
+        pl.max[0] > pl.min[0] && pl.max[1] > pl.min[1],
+        format!("{q}.max"),
+        format!("plate max {:?} must exceed min {:?}", pl.max, pl.min),
+    )?;
+    let n = pl.normal.index();
+    let (a, b) = ((n + 1) % 3, (n + 2) % 3);
+    let tol = 1e-9;
+    let inside = pl.position >= d.min[n] - tol
+        && pl.position <= d.max[n] + tol
+        && pl.min[0] >= d.min[a] - tol
+        && pl.max[0] <= d.max[a] + tol
+        && pl.min[1] >= d.min[b] - tol
+        && pl.max[1] <= d.max[b] + tol;
+    check(
+        inside,
+        format!("{q}.min"),
+        format!(
+            "the plate ({} = {}, {:?} .. {:?} in the other axes) lies outside the domain {:?} .. {:?}",
+            ["x", "y", "z"][n], pl.position, pl.min, pl.max, d.min, d.max
+        ),
+    )?;
+    check(
+        pl.window_min.is_some() == pl.window_max.is_some(),
+        format!("{q}.window_min"),
+        "give both window_min and window_max, or neither",
+    )?;
+    if let (Some(wa), Some(wb)) = (pl.window_min, pl.window_max) {
+        check(
+            (0..2).all(|k| wa[k] >= pl.min[k] - tol && wb[k] <= pl.max[k] + tol && wb[k] > wa[k]),
+            format!("{q}.window_max"),
+            "the window must lie within the plate, with max beyond min",
+        )?;
+    }
+
     Ok(())
 }
 

@@ -5,7 +5,29 @@ use super::shells::validate_shell;
 use super::*;
 
 pub fn validate(case: &Case) -> Result<(), Invalid> {
-    let r = &case.run;
+    validate_steps(&case.run)?;
+    validate_domain(&case.domain)?;
+    validate_gas(&case.gas)?;
+    check(
+        !case.charges.is_empty() || case.air.is_some() || !case.shells.is_empty(),
+        "charges",
+        "the case has nothing to simulate: give a [[charges]], an [air] or a [[shells]] table",
+    )?;
+    validate_phases(&case.run)?;
+    validate_charges(case)?;
+    validate_air(case)?;
+    let names = validate_walls(case)?;
+    let part_names = validate_shells(case, &names)?;
+    if let Some(dm) = &case.dem {
+        super::dem::validate_dem(dm, &case.domain)?;
+    }
+    validate_sensors(case, &names, &part_names)?;
+    validate_front(case)?;
+    validate_output(case)
+}
+
+/// The bounds on the step: its end, the Courant numbers and the longest step.
+fn validate_steps(r: &Run) -> Result<(), Invalid> {
     positive("run.end_time", r.end_time, "s")?;
     range(
         "run.cell_courant",
@@ -24,7 +46,10 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         false,
         "(collisions per step)",
     )?;
-    let d = &case.domain;
+    Ok(())
+}
+
+fn validate_domain(d: &Domain) -> Result<(), Invalid> {
     for k in 0..3 {
         check(
             d.max[k] > d.min[k] && d.max[k].is_finite() && d.min[k].is_finite(),
@@ -35,7 +60,11 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
             ),
         )?;
     }
-    let g = &case.gas;
+    Ok(())
+}
+
+/// The gas's exchange rule and collision cells.
+fn validate_gas(g: &Gas) -> Result<(), Invalid> {
     range(
         "gas.relaxation_number",
         g.relaxation_number,
@@ -69,12 +98,11 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         true,
         "ambient spacings",
     )?;
+    Ok(())
+}
 
-    check(
-        !case.charges.is_empty() || case.air.is_some() || !case.shells.is_empty(),
-        "charges",
-        "the case has nothing to simulate: give a [[charges]], an [air] or a [[shells]] table",
-    )?;
+/// The blast phase and the shells' ring-down and sub-step.
+fn validate_phases(r: &Run) -> Result<(), Invalid> {
     range(
         "run.particle_end_time",
         r.particle_end_time,
@@ -92,8 +120,11 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         "(of the peak kinetic energy)",
     )?;
     range("run.shell_courant", r.shell_courant, 0.0, 1.0, true, "")?;
-    validate_charges(case)?;
-    validate_air(case)?;
+    Ok(())
+}
+
+/// The rigid walls; returns their names.
+fn validate_walls(case: &Case) -> Result<Vec<&str>, Invalid> {
     let mut names: Vec<&str> = vec![];
     for (i, w) in case.walls.iter().enumerate() {
         let p = format!("walls.{i}");
@@ -110,6 +141,12 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
             "cylinder walls are not supported yet; allowed: plane, box, sphere",
         )?;
     }
+    Ok(names)
+}
+
+/// The shell parts, each named once among the walls and the shells; returns their names.
+fn validate_shells<'a>(case: &'a Case, names: &[&str]) -> Result<Vec<&'a str>, Invalid> {
+    let d = &case.domain;
     let mut part_names: Vec<&str> = vec![];
     for (i, sh) in case.shells.iter().enumerate() {
         validate_shell(&format!("shells.{i}"), sh, d)?;
@@ -120,12 +157,7 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
         )?;
         part_names.push(&sh.name);
     }
-    if let Some(dm) = &case.dem {
-        super::dem::validate_dem(dm, d)?;
-    }
-    validate_sensors(case, &names, &part_names)?;
-    validate_front(case)?;
-    validate_output(case)
+    Ok(part_names)
 }
 
 fn validate_charges(case: &Case) -> Result<(), Invalid> {

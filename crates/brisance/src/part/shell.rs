@@ -113,44 +113,7 @@ pub fn material(m: &crate::case::MaterialInput) -> Result<Material, String> {
 
 impl ShellBody {
     pub fn from_case(s: &Shell, base: &Path) -> Result<ShellBody, String> {
-        let mut mesh = if let Some(p) = &s.plate {
-            let window = match (p.window_min, p.window_max) {
-                (Some(a), Some(b)) => Some((a, b)),
-                _ => None,
-            };
-            let t = s.thickness.unwrap_or(0.0);
-            shell::generate_plate_rect(
-                p.min,
-                p.max,
-                p.position,
-                p.normal.index(),
-                window,
-                p.elements,
-                t,
-            )?
-            .0
-        } else {
-            let file = s.mesh.as_ref().ok_or("a shell needs `plate` or `mesh`")?;
-            shell::read_keyword(&base.join(file))?
-        };
-        if let Some(t) = s.thickness {
-            mesh.thickness.iter_mut().for_each(|x| *x = t);
-        }
-        let window_clamped = match &s.plate {
-            Some(p) if p.window_min.is_some() => Some(
-                shell::generate_plate_rect(
-                    p.min,
-                    p.max,
-                    p.position,
-                    p.normal.index(),
-                    Some((p.window_min.unwrap(), p.window_max.unwrap())),
-                    p.elements,
-                    mesh.thickness[0],
-                )?
-                .1,
-            ),
-            _ => None,
-        };
+        let (mesh, window_clamped) = case_mesh(s, base)?;
         let tris = mesh
             .quads
             .iter()
@@ -162,22 +125,7 @@ impl ShellBody {
             s.integration_points as usize,
             s.hourglass,
         )?;
-        if let Some(cl) = window_clamped {
-            for (i, c) in cl.iter().enumerate() {
-                if *c {
-                    part.fix(i, Fixity::Clamped.dofs());
-                }
-            }
-        }
-        for c in &s.constraints {
-            for i in part.nodes_where(|x| c.region.contains(x) || on_boundary(&c.region, x)) {
-                let mut f = part.fixed[i];
-                for (k, d) in c.fix.dofs().iter().enumerate() {
-                    f[k] |= d;
-                }
-                part.fix(i, f);
-            }
-        }
+        hold(&mut part, s, window_clamped.as_deref());
         let n = part.x.len();
         for i in 0..n {
             for k in 0..3 {
@@ -187,25 +135,7 @@ impl ShellBody {
             }
         }
         let initial_energy = part.energies().kinetic;
-        let nearest = |p: Vec3| {
-            (0..n)
-                .min_by(|&a, &b| {
-                    let da = sub(part.mesh.nodes[a], p);
-                    let db = sub(part.mesh.nodes[b], p);
-                    dot(da, da).total_cmp(&dot(db, db))
-                })
-                .unwrap()
-        };
-        let points: Vec<(String, usize)> = s
-            .points
-            .iter()
-            .map(|p| (p.name.clone(), nearest(p.position)))
-            .collect();
-        let centroid = scale(
-            part.mesh.nodes.iter().fold([0.0; 3], |a, &b| add(a, b)),
-            1.0 / n as f64,
-        );
-        let reference_node = points.first().map_or_else(|| nearest(centroid), |p| p.1);
+        let (points, reference_node) = named_points(&part, s);
         let normal = part_normal(&part);
         Ok(ShellBody {
             name: s.name.clone(),
@@ -404,6 +334,97 @@ impl ShellBody {
     pub fn kinetic_energy(&self) -> f64 {
         self.part.energies().kinetic
     }
+}
+
+/// A case's shell mesh, generated or read from its keyword file, with the case's
+/// thickness; for a plate with a window, which of its nodes the clamped border holds.
+fn case_mesh(s: &Shell, base: &Path) -> Result<(shell::ShellMesh, Option<Vec<bool>>), String> {
+    let mut mesh = if let Some(p) = &s.plate {
+        let window = match (p.window_min, p.window_max) {
+            (Some(a), Some(b)) => Some((a, b)),
+            _ => None,
+        };
+        let t = s.thickness.unwrap_or(0.0);
+        shell::generate_plate_rect(
+            p.min,
+            p.max,
+            p.position,
+            p.normal.index(),
+            window,
+            p.elements,
+            t,
+        )?
+        .0
+    } else {
+        let file = s.mesh.as_ref().ok_or("a shell needs `plate` or `mesh`")?;
+        shell::read_keyword(&base.join(file))?
+    };
+    if let Some(t) = s.thickness {
+        mesh.thickness.iter_mut().for_each(|x| *x = t);
+    }
+    let window_clamped = match &s.plate {
+        Some(p) if p.window_min.is_some() => Some(
+            shell::generate_plate_rect(
+                p.min,
+                p.max,
+                p.position,
+                p.normal.index(),
+                Some((p.window_min.unwrap(), p.window_max.unwrap())),
+                p.elements,
+                mesh.thickness[0],
+            )?
+            .1,
+        ),
+        _ => None,
+    };
+    Ok((mesh, window_clamped))
+}
+
+/// The case's holding of the part: the window's clamped border, then each constraint on
+/// the nodes of its region (and on the region's surface).
+fn hold(part: &mut ShellPart, s: &Shell, window_clamped: Option<&[bool]>) {
+    if let Some(cl) = window_clamped {
+        for (i, c) in cl.iter().enumerate() {
+            if *c {
+                part.fix(i, Fixity::Clamped.dofs());
+            }
+        }
+    }
+    for c in &s.constraints {
+        for i in part.nodes_where(|x| c.region.contains(x) || on_boundary(&c.region, x)) {
+            let mut f = part.fixed[i];
+            for (k, d) in c.fix.dofs().iter().enumerate() {
+                f[k] |= d;
+            }
+            part.fix(i, f);
+        }
+    }
+}
+
+/// The case's named points, each at the node nearest it, and the node whose displacement
+/// is the part's deflection: the first named point, else the node nearest the centroid.
+fn named_points(part: &ShellPart, s: &Shell) -> (Vec<(String, usize)>, usize) {
+    let n = part.x.len();
+    let nearest = |p: Vec3| {
+        (0..n)
+            .min_by(|&a, &b| {
+                let da = sub(part.mesh.nodes[a], p);
+                let db = sub(part.mesh.nodes[b], p);
+                dot(da, da).total_cmp(&dot(db, db))
+            })
+            .unwrap()
+    };
+    let points: Vec<(String, usize)> = s
+        .points
+        .iter()
+        .map(|p| (p.name.clone(), nearest(p.position)))
+        .collect();
+    let centroid = scale(
+        part.mesh.nodes.iter().fold([0.0; 3], |a, &b| add(a, b)),
+        1.0 / n as f64,
+    );
+    let reference_node = points.first().map_or_else(|| nearest(centroid), |p| p.1);
+    (points, reference_node)
 }
 
 impl Part for ShellBody {

@@ -219,40 +219,7 @@ pub fn pack(
         }
     }
     add_cavities(case, &mut body)?;
-    let margin = r * (1.0 + s);
-    let mut placed = 0;
-    'fill: for layer in 0..layers * 3 {
-        for j in 0..ny {
-            for i in 0..nx {
-                if placed == count {
-                    break 'fill;
-                }
-                let k = (layer * ny + j) * nx + i;
-                let mut rng = stream(case.run.seed, Stream::Packing, k as u64, 0);
-                let jit = 0.01 * a;
-                let x = [
-                    soil.min[0] + (i as f64 + 0.5) * a + rng.gen_range(-jit..jit),
-                    soil.min[1] + (j as f64 + 0.5) * a + rng.gen_range(-jit..jit),
-                    soil.min[2] + (layer as f64 + 0.5) * a,
-                ];
-                // not in or touching a charge
-                if case.charges.iter().any(|c| {
-                    let g = &c.geometry;
-                    g.contains(x)
-                        || (0..6).any(|q| {
-                            let mut p = x;
-                            p[q / 2] += if q % 2 == 0 { margin } else { -margin };
-                            g.contains(p)
-                        })
-                }) {
-                    continue;
-                }
-                let radius = r * (1.0 + rng.gen_range(-s..=s));
-                body.part.add_sphere(x, [0.0; 3], radius);
-                placed += 1;
-            }
-        }
-    }
+    place_spheres(case, d, &mut body, count, layers, (nx, ny, a));
     // settle until the spheres are at rest: kinetic energy below 1e-3 of its peak (the
     // fall's), or per sphere below 1e-4 of M g R (a speed of about 1.4% of sqrt(g R)), or
     // a time bound of 20 free-fall times over the column. The deposition runs under
@@ -275,52 +242,14 @@ pub fn pack(
     let fall = (2.0 * (top - soil.min[2]) / (factor * g)).sqrt();
     let ramp = 2.0 * fall;
     let mean_mass = grain * 4.0 / 3.0 * PI * mean_r3;
-    let rest = 1e-4 * mean_mass * g * r * body.part.len() as f64;
-    let check = 0.25 * fall.min(0.05);
-    // a phase under a gravity factor going from `from` to `to` over `ramp` (0: `to` at once)
-    let mut settle = |body: &mut DemBody,
-                      phase: &str,
-                      (from, to, ramp): (f64, f64, f64),
-                      bound: f64|
-     -> (f64, bool) {
-        let gravity_at = |t: f64| {
-            if ramp > 0.0 {
-                from + (to - from) * (t / ramp).min(1.0)
-            } else {
-                to
-            }
-        };
-        let mut t = 0.0;
-        let mut peak: f64 = 0.0;
-        while t < bound {
-            // within the ramp, the gravity changes every few sub-steps, not in jumps of
-            // (G - 1)/8 g every check, each of which would set the column ringing
-            let h = body.part.stable_dt();
-            let chunk = if t < ramp {
-                (16.0 * h).min(check)
-            } else {
-                check
-            };
-            let mut s = 0.0;
-            while s < check * (1.0 - 1e-9) {
-                let dt = chunk.min(check - s);
-                body.part.gravity = scale(d.gravity, gravity_at(t + s + 0.5 * dt));
-                body.part.advance(dt, h);
-                s += dt;
-            }
-            t += check;
-            let f = gravity_at(t);
-            let e = body.part.energies();
-            let ke = e.translational + e.rotational;
-            progress(phase, t, ke);
-            peak = peak.max(ke);
-            if t > (0.5 * fall).max(ramp) && (ke < f * rest || ke < 1e-3 * peak) {
-                body.part.gravity = d.gravity;
-                return (t, true);
-            }
-        }
-        body.part.gravity = d.gravity;
-        (t, false)
+    let settling = Settling {
+        gravity: d.gravity,
+        fall,
+        rest: 1e-4 * mean_mass * g * r * body.part.len() as f64,
+        check: 0.25 * fall.min(0.05),
+    };
+    let mut settle = |body: &mut DemBody, phase: &str, gravity: (f64, f64, f64), bound: f64| {
+        settling.run(body, phase, gravity, bound, progress)
     };
     let (mut deposition_time, mut deposited) =
         settle(&mut body, "deposition", (factor, factor, 0.0), 20.0 * fall);
@@ -364,6 +293,118 @@ pub fn pack(
         profile: profile(case, d, &body.part),
     };
     Ok((body, report))
+}
+
+/// The spheres of the deposition on a jittered lattice of `nx` x `ny` places of pitch `a`
+/// a layer, `layers` layers (three times over, past the places a charge takes), until
+/// `count` are placed: none in or touching a charge.
+fn place_spheres(
+    case: &Case,
+    d: &Dem,
+    body: &mut DemBody,
+    count: usize,
+    layers: usize,
+    (nx, ny, a): (usize, usize, f64),
+) {
+    let soil = &d.soil;
+    let (r, s) = (d.radius, d.radius_spread);
+    let margin = r * (1.0 + s);
+    let mut placed = 0;
+    'fill: for layer in 0..layers * 3 {
+        for j in 0..ny {
+            for i in 0..nx {
+                if placed == count {
+                    break 'fill;
+                }
+                let k = (layer * ny + j) * nx + i;
+                let mut rng = stream(case.run.seed, Stream::Packing, k as u64, 0);
+                let jit = 0.01 * a;
+                let x = [
+                    soil.min[0] + (i as f64 + 0.5) * a + rng.gen_range(-jit..jit),
+                    soil.min[1] + (j as f64 + 0.5) * a + rng.gen_range(-jit..jit),
+                    soil.min[2] + (layer as f64 + 0.5) * a,
+                ];
+                // not in or touching a charge
+                if case.charges.iter().any(|c| {
+                    let g = &c.geometry;
+                    g.contains(x)
+                        || (0..6).any(|q| {
+                            let mut p = x;
+                            p[q / 2] += if q % 2 == 0 { margin } else { -margin };
+                            g.contains(p)
+                        })
+                }) {
+                    continue;
+                }
+                let radius = r * (1.0 + rng.gen_range(-s..=s));
+                body.part.add_sphere(x, [0.0; 3], radius);
+                placed += 1;
+            }
+        }
+    }
+}
+
+/// When a phase of the packing has come to rest: its kinetic energy below 1e-3 of its
+/// peak, or below `rest` (1e-4 of M g R per sphere), checked every `check` seconds after
+/// half the fall time `fall`.
+struct Settling {
+    gravity: Vec3,
+    fall: f64,
+    rest: f64,
+    check: f64,
+}
+
+impl Settling {
+    /// A phase under a gravity factor going from `from` to `to` over `ramp` (0: `to` at
+    /// once), up to the time `bound`: the time it took, and whether it came to rest.
+    fn run(
+        &self,
+        body: &mut DemBody,
+        phase: &str,
+        (from, to, ramp): (f64, f64, f64),
+        bound: f64,
+        progress: &mut dyn FnMut(&str, f64, f64),
+    ) -> (f64, bool) {
+        let check = self.check;
+        let gravity_at = |t: f64| {
+            if ramp > 0.0 {
+                from + (to - from) * (t / ramp).min(1.0)
+            } else {
+                to
+            }
+        };
+        let mut t = 0.0;
+        let mut peak: f64 = 0.0;
+        while t < bound {
+            // within the ramp, the gravity changes every few sub-steps, not in jumps of
+            // (G - 1)/8 g every check, each of which would set the column ringing
+            let h = body.part.stable_dt();
+            let chunk = if t < ramp {
+                (16.0 * h).min(check)
+            } else {
+                check
+            };
+            let mut s = 0.0;
+            while s < check * (1.0 - 1e-9) {
+                let dt = chunk.min(check - s);
+                body.part.gravity = scale(self.gravity, gravity_at(t + s + 0.5 * dt));
+                body.part.advance(dt, h);
+                s += dt;
+            }
+            t += check;
+            let f = gravity_at(t);
+            let e = body.part.energies();
+            let ke = e.translational + e.rotational;
+            progress(phase, t, ke);
+            peak = peak.max(ke);
+            if t > (0.5 * self.fall).max(ramp) && (ke < f * self.rest || ke < 1e-3 * peak) {
+                body.part.gravity = self.gravity;
+                return (t, true);
+            }
+        }
+        body.part.gravity = self.gravity;
+        (t, false)
+    }
 }
 
 /// The charges as rigid triangulated obstacles with the spheres' present law, so that their
