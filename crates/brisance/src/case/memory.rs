@@ -308,8 +308,8 @@ pub fn estimate(case: &Case) -> Result<Estimate, Invalid> {
         let v: f64 = (0..3).map(|k| dm.soil.max[k] - dm.soil.min[k]).product();
         let (r, s) = (dm.radius, dm.radius_spread);
         let mean_r3 = r.powi(3) * (1.0 + s * s);
-        let spheres = crate::sim::packing::FILL_PACKING_FRACTION * v
-            / (4.0 / 3.0 * std::f64::consts::PI * mean_r3);
+        let spheres =
+            crate::dem::FILL_PACKING_FRACTION * v / (4.0 / 3.0 * std::f64::consts::PI * mean_r3);
         e.add(
             "dem.radius".into(),
             format!("{spheres:.3e} DEM spheres of radius {r} m"),

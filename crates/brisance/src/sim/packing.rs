@@ -20,12 +20,7 @@ use std::f64::consts::PI;
 /// deposition (the run's density is scaled to the packing reached).
 pub const TARGET_PACKING_FRACTION: f64 = 0.60;
 
-/// Packing fraction the sphere count is made for: random close packing, the densest a
-/// poured pile reaches, so that the pile always stands above the sand surface and the cut
-/// leaves the surface full. A count made for 0.60 left the surface of the paper's box of
-/// 5.5 mm spheres 10 mm low over the charge and up to 35 mm low in a corner, where the
-/// pile packed at 0.61-0.62.
-pub const FILL_PACKING_FRACTION: f64 = 0.64;
+pub use crate::dem::FILL_PACKING_FRACTION;
 
 /// What the packing reached.
 #[derive(Debug, Clone)]
