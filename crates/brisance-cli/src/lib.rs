@@ -32,34 +32,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a case file into a results folder.
-    Run {
-        case: PathBuf,
-        #[arg(long)]
-        out: PathBuf,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress bar and no start-up listing.
-        #[arg(long)]
-        quiet: bool,
-        /// Override a case value by its dotted path, e.g. --set gas.model=cpm (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Multiply every gas particle count by this factor.
-        #[arg(long)]
-        resolution: Option<f64>,
-        /// Write checkpoint.bin into the results folder every T of simulated time (seconds,
-        /// or with a unit: `0.5 ms`).
-        #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
-        checkpoint_every: Option<f64>,
-        /// Write into a results folder that is not empty.
-        #[arg(long)]
-        force: bool,
-        /// Stop once simulated time reaches T (seconds, or with a unit), leaving a
-        /// checkpoint for `brisance resume`.
-        #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
-        stop_at: Option<f64>,
-    },
+    Run(RunArgs),
     /// Continue a run from the checkpoint in its results folder.
     Resume {
         dir: PathBuf,
@@ -92,36 +65,7 @@ enum Command {
     },
     /// Pour a pile of a soil preset's spheres onto a rough floor and measure its angle of
     /// repose (docs/dem-model.md, "Angle of repose").
-    Repose {
-        /// Soil preset: sand_dry or sand_wet.
-        #[arg(long, default_value = "sand_dry")]
-        preset: String,
-        /// Spheres poured (the fixed spheres of the floor are extra).
-        #[arg(long, default_value_t = 3000)]
-        spheres: usize,
-        /// Mean sphere radius, m (radii uniform within +-10%).
-        #[arg(long, default_value_t = 5.5e-3)]
-        radius: f64,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Sphere-sphere friction FRICS = FRICD instead of the preset's (0 means 3 DOF).
-        #[arg(long)]
-        friction: Option<f64>,
-        /// Rolling friction FRICR instead of the preset's.
-        #[arg(long)]
-        rolling_friction: Option<f64>,
-        /// NORMK instead of the preset's.
-        #[arg(long)]
-        normk: Option<f64>,
-        /// Write the settled pile as CSV (x_m,y_m,z_m,radius_m,fixed).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Pour nothing: fit the angle of a pile written by --out (bins of 2 --radius).
-        #[arg(long, value_name = "CSV")]
-        measure: Option<PathBuf>,
-    },
+    Repose(ReposeArgs),
     /// Version, presets with their sources, and the machine's thread count.
     Info,
     /// Benchmarks (`brisance bench gas`).
@@ -129,6 +73,68 @@ enum Command {
         #[command(subcommand)]
         which: bench::Which,
     },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    case: PathBuf,
+    #[arg(long)]
+    out: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar and no start-up listing.
+    #[arg(long)]
+    quiet: bool,
+    /// Override a case value by its dotted path, e.g. --set gas.model=cpm (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Multiply every gas particle count by this factor.
+    #[arg(long)]
+    resolution: Option<f64>,
+    /// Write checkpoint.bin into the results folder every T of simulated time (seconds,
+    /// or with a unit: `0.5 ms`).
+    #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
+    checkpoint_every: Option<f64>,
+    /// Write into a results folder that is not empty.
+    #[arg(long)]
+    force: bool,
+    /// Stop once simulated time reaches T (seconds, or with a unit), leaving a
+    /// checkpoint for `brisance resume`.
+    #[arg(long, value_name = "T", value_parser = positive_time, allow_hyphen_values = true)]
+    stop_at: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct ReposeArgs {
+    /// Soil preset: sand_dry or sand_wet.
+    #[arg(long, default_value = "sand_dry")]
+    preset: String,
+    /// Spheres poured (the fixed spheres of the floor are extra).
+    #[arg(long, default_value_t = 3000)]
+    spheres: usize,
+    /// Mean sphere radius, m (radii uniform within +-10%).
+    #[arg(long, default_value_t = 5.5e-3)]
+    radius: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Sphere-sphere friction FRICS = FRICD instead of the preset's (0 means 3 DOF).
+    #[arg(long)]
+    friction: Option<f64>,
+    /// Rolling friction FRICR instead of the preset's.
+    #[arg(long)]
+    rolling_friction: Option<f64>,
+    /// NORMK instead of the preset's.
+    #[arg(long)]
+    normk: Option<f64>,
+    /// Write the settled pile as CSV (x_m,y_m,z_m,radius_m,fixed).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Pour nothing: fit the angle of a pile written by --out (bins of 2 --radius).
+    #[arg(long, value_name = "CSV")]
+    measure: Option<PathBuf>,
 }
 
 /// Bad input (a case, an option, a file): reported as `error: ...` with exit status 2,
@@ -289,18 +295,18 @@ fn load_case(case: &std::path::Path, ov: &Overrides) -> Result<brisance::Case> {
 }
 
 /// `brisance run`.
-#[allow(clippy::too_many_arguments)]
-fn run_case(
-    case: PathBuf,
-    out: PathBuf,
-    nt: Option<usize>,
-    quiet: bool,
-    set: Vec<String>,
-    resolution: Option<f64>,
-    checkpoint_every: Option<f64>,
-    force: bool,
-    stop_at: Option<f64>,
-) -> Result<i32> {
+fn run_case(a: RunArgs) -> Result<i32> {
+    let RunArgs {
+        case,
+        out,
+        threads: nt,
+        quiet,
+        set,
+        resolution,
+        checkpoint_every,
+        force,
+        stop_at,
+    } = a;
     let ov = Overrides { set, resolution };
     let c = load_case(&case, &ov)?;
     let pool = threads(nt)?;
@@ -500,19 +506,19 @@ fn measure_pile(path: &std::path::Path, radius: f64) -> Result<()> {
 }
 
 /// `brisance repose`: pour a pile and fit its angle (or fit a pile written before).
-#[allow(clippy::too_many_arguments)]
-fn repose_pile(
-    preset: String,
-    spheres: usize,
-    radius: f64,
-    seed: u64,
-    n: Option<usize>,
-    friction: Option<f64>,
-    rolling_friction: Option<f64>,
-    normk: Option<f64>,
-    out: Option<PathBuf>,
-    measure: Option<PathBuf>,
-) -> Result<i32> {
+fn repose_pile(a: ReposeArgs) -> Result<i32> {
+    let ReposeArgs {
+        preset,
+        spheres,
+        radius,
+        seed,
+        threads: n,
+        friction,
+        rolling_friction,
+        normk,
+        out,
+        measure,
+    } = a;
     if let Some(path) = measure {
         return measure_pile(&path, radius).map(|_| 0);
     }
@@ -625,27 +631,7 @@ where
 {
     let cli = Cli::parse_from(args);
     match cli.command {
-        Command::Run {
-            case,
-            out,
-            threads,
-            quiet,
-            set,
-            resolution,
-            checkpoint_every,
-            force,
-            stop_at,
-        } => run_case(
-            case,
-            out,
-            threads,
-            quiet,
-            set,
-            resolution,
-            checkpoint_every,
-            force,
-            stop_at,
-        ),
+        Command::Run(a) => run_case(a),
         Command::Resume {
             dir,
             threads,
@@ -663,29 +649,7 @@ where
             threads,
             set,
         } => pack_case(case, out, threads, set),
-        Command::Repose {
-            preset,
-            spheres,
-            radius,
-            seed,
-            threads,
-            friction,
-            rolling_friction,
-            normk,
-            out,
-            measure,
-        } => repose_pile(
-            preset,
-            spheres,
-            radius,
-            seed,
-            threads,
-            friction,
-            rolling_friction,
-            normk,
-            out,
-            measure,
-        ),
+        Command::Repose(a) => repose_pile(a),
         Command::Info => {
             info::print_info();
             Ok(0)

@@ -113,19 +113,8 @@ fn run_force_clears_the_earlier_runs_files_only() {
 fn resume_from_another_folder_needs_no_mesh_or_packing_file() {
     let base = tmp("resume-elsewhere");
     std::fs::create_dir_all(&base).unwrap();
-    std::fs::write(base.join("sand.toml"), SAND_ON_PLATE).unwrap();
-    let r = 4e-3;
-    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
-    for k in 0..27 {
-        let (i, j, l) = (k % 3, (k / 3) % 3, k / 9);
-        let x = [
-            -0.01 + 2.05 * r * i as f64,
-            -0.01 + 2.05 * r * j as f64,
-            0.003 + r + 2.05 * r * l as f64,
-        ];
-        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
-    }
-    std::fs::write(base.join("pile.csv"), packing).unwrap();
+    std::fs::write(base.join("sand.toml"), SAND_CASE).unwrap();
+    write_sand_pile(&base);
     let in_base = |args: &[&str]| {
         let out = bin().args(args).current_dir(&*base).output().unwrap();
         let text = String::from_utf8_lossy(&out.stdout).to_string()
@@ -165,34 +154,6 @@ fn resume_from_another_folder_needs_no_mesh_or_packing_file() {
         "differs after resume",
     );
 }
-
-/// 27 spheres of 4 mm (pile.csv, written by the test) on a free plate, a small charge above.
-const SAND_ON_PLATE: &str = r#"
-[run]
-end_time = "3 ms"
-[domain]
-min = [-0.05, -0.05, -0.05]
-max = [0.05, 0.05, 0.1]
-[[charges]]
-explosive = "M46"
-geometry = { shape = "sphere", center = [0, 0, 0.07], radius = "5 mm" }
-n_particles = 1000
-[[shells]]
-name = "plate"
-thickness = "2 mm"
-material = { model = "elastic", density = 7850, youngs_modulus = "210 GPa", poisson_ratio = 0.3 }
-plate = { normal = "z", position = 0, min = [-0.04, -0.04], max = [0.04, 0.04], elements = [8, 8] }
-[dem]
-preset = "sand_dry"
-packing = "pile.csv"
-soil = { min = [-0.02, -0.02, 0.002], max = [0.02, 0.02, 0.04] }
-radius = "4 mm"
-box_walls = false
-gravity = [0, 0, -981]
-[output]
-history_interval = "0.05 ms"
-vtk = false
-"#;
 
 /// A mesh path that is a folder is named as one, not as a missing file.
 #[test]

@@ -112,3 +112,47 @@ pub fn assert_each_refused(dir: &std::path::Path, cases: &[(&str, String, Vec<&s
         assert!(!out.exists(), "{name}: a results folder was created");
     }
 }
+
+/// 64 spheres of 4 mm (pile.csv, written by `write_sand_pile`) on a free plate, a small charge above.
+pub const SAND_CASE: &str = r#"
+[run]
+end_time = "4 ms"
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.1]
+[[charges]]
+explosive = "M46"
+geometry = { shape = "sphere", center = [0, 0, 0.07], radius = "5 mm" }
+n_particles = 2000
+[[shells]]
+name = "plate"
+thickness = "2 mm"
+material = { model = "elastic", density = 7850, youngs_modulus = "210 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0, min = [-0.04, -0.04], max = [0.04, 0.04], elements = [8, 8] }
+[dem]
+preset = "sand_dry"
+packing = "pile.csv"
+soil = { min = [-0.02, -0.02, 0.002], max = [0.02, 0.02, 0.04] }
+radius = "4 mm"
+box_walls = false
+gravity = [0, 0, -981]
+[output]
+history_interval = "0.05 ms"
+vtk = false
+"#;
+
+/// The 4 x 4 x 4 block of touching 4 mm spheres that `SAND_CASE` loads, as `dir/pile.csv`.
+pub fn write_sand_pile(dir: &Path) {
+    let r = 4e-3;
+    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
+    for k in 0..64 {
+        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
+        let x = [
+            -0.0123 + 2.05 * r * i as f64,
+            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
+            0.001 + 0.002 + r + 2.05 * r * l as f64,
+        ];
+        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
+    }
+    std::fs::write(dir.join("pile.csv"), packing).unwrap();
+}
