@@ -80,8 +80,18 @@ fn results_folder_has_every_output() {
 fn energy_history_identical_with_one_and_two_threads() {
     let case = root().join("examples/closed_vessel_tnt.toml");
     let (a, b) = (tmp("threads1"), tmp("threads2"));
+    // 140,000 explosive particles: several chunks of every parallel pass (the cell sort's
+    // 65,536 particles the largest)
+    let many = [
+        "--set",
+        "charges.0.n_particles=140000",
+        "--set",
+        "run.end_time=4e-6",
+        "--set",
+        "output.vtk=false",
+    ];
     for (dir, n) in [(&a, "1"), (&b, "2")] {
-        run_case(&case, dir, &[&["--quiet", "--threads", n], &SMALL]);
+        run_case(&case, dir, &[&["--quiet", "--threads", n], &many]);
     }
     assert_eq!(read(&a.join("energy.csv")), read(&b.join("energy.csv")));
     assert_eq!(read(&a.join("sensors.csv")), read(&b.join("sensors.csv")));

@@ -6,11 +6,12 @@ mod support;
 use std::process::Command;
 use support::*;
 
-/// The air-blast example, small: 1,250 explosive and about 10,000 air particles in the
-/// quarter, a 10 x 10 window, 0.3 ms.
+/// The air-blast example, short: about 140,000 gas particles in the quarter (several
+/// chunks of every parallel pass, the cell sort's 65,536 particles the largest), a 10 x 10
+/// window, 0.3 ms.
 const SMALL_PLATE: [&str; 10] = [
     "--resolution",
-    "0.1",
+    "1.2",
     "--set",
     "shells.0.plate.elements=[10, 10]",
     "--set",

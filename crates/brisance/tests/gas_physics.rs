@@ -398,11 +398,13 @@ vtk = false
 /// Same case and seed: bitwise-identical energy history with 1 and 2 threads.
 #[test]
 fn identical_results_with_any_thread_count() {
+    // 140,000 explosive particles (and the vessel's air): several chunks of every
+    // parallel pass, the cell sort's 65,536 particles the largest
     let case = load_file(
         &example("closed_vessel_tnt.toml"),
         &overrides(&[
-            "charges.0.n_particles=6000",
-            "run.end_time=20e-6",
+            "charges.0.n_particles=140000",
+            "run.end_time=4e-6",
             "output.vtk=false",
         ]),
     )
