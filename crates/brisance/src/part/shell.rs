@@ -1,10 +1,9 @@
-//! Shell parts: each gas step, a part first advances over the step in
-//! sub-steps of its own stable size, loaded by the gas impulses of the previous gas step
-//! (held as a constant force over the step) and by its prescribed pressures; the gas then
-//! drifts against the facets moving from where the part was to where it now is, and the
-//! impulses of that drift wait for the next step. The end of the blast phase drops the
-//! particles and their pending loads and rings the part down with mass-proportional
-//! damping, critical for its fundamental mode.
+//! Shell parts: each gas step, a part first advances over the step in sub-steps of its own
+//! stable size, loaded by the gas impulses of the previous gas step (held as a constant force
+//! over the step) and by its prescribed pressures; the gas then drifts against the facets
+//! moving from where the part was to where it now is, and the impulses of that drift wait for
+//! the next step. The end of the blast phase drops the particles and their pending loads and
+//! rings the part down with mass-proportional damping, critical for its fundamental mode.
 
 use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
 use super::{Columns, Part};

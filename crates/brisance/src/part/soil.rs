@@ -1,9 +1,9 @@
-//! The soil part: each gas step, after the shells have advanced, the DEM
-//! advances over the step in sub-steps of its own stable size, loaded by the gas impulses of
-//! the previous gas step (a kick at the start, decision D26) and touching the shells' facets as
-//! they move from where they were to where they now are; the reactions of the spheres on a
-//! shell's nodes wait for the shell's next step, as the gas impulses do. The gas then drifts
-//! against the spheres moving from where they were to where they are.
+//! The soil part: each gas step, after the shells have advanced, the DEM advances over the
+//! step in sub-steps of its own stable size, loaded by the gas impulses of the previous gas
+//! step (a kick at the start, decision D26) and touching the shells' facets as they move
+//! from where they were to where they now are; the reactions of the spheres on a shell's
+//! nodes wait for the shell's next step, as the gas impulses do. The gas then drifts against
+//! the spheres moving from where they were to where they are.
 
 use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereHit, SphereSet};
