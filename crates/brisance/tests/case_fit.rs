@@ -93,13 +93,13 @@ fn a_billion_explosive_particles_do_not_fit_in_sixteen_gib() {
 #[test]
 fn an_equal_mass_air_is_booked_under_the_first_charge() {
     // the air-blast case's air is "equal_mass": a billion explosive particles take it to
-    // 8.4 billion, past the 32-bit ids, and the key to change is the charge's
+    // 8.4 billion, and the key to change is the charge's
     let e = refused(
         "airblast_al6xn_150mm.toml",
         &with(&["charges.0.n_particles=1000000000"], None),
     );
     assert_eq!(e.key, "charges.0.n_particles", "{e}");
-    assert!(e.to_string().contains("32-bit"), "{e}");
+    assert!(e.to_string().contains("(estimate)"), "{e}");
 }
 
 #[test]

@@ -8,12 +8,12 @@
 //! stored in (the unit test `byte_counts_cover_the_types` checks the ones it can), checked
 //! against the peak resident memory of short runs (decision D49):
 //!
-//! - gas particle, 140 B: `gas::Particles` 61 B (position 24, velocity 24, spin 8, species 1,
-//!   id 4) twice (the spare buffers of the cell sort), the sort's cell and order 8 B, the
-//!   drift's time of flight 8 B: 138 B. With `output.vtk`, 130 B more for a snapshot's
+//! - gas particle, 150 B: `gas::Particles` 65 B (position 24, velocity 24, spin 8, species 1,
+//!   id 8) twice (the spare buffers of the cell sort), the sort's cell and order 8 B, the
+//!   drift's time of flight 8 B: 146 B. With `output.vtk`, 135 B more for a snapshot's
 //!   copies (its fields, the vertex cells and their compressed blocks, all held until the
-//!   file is written: 125 B measured).
-//! - explosive particle, 40 B more: its `gas::Pending` in the burn queue, kept for the run
+//!   file is written: 125 B measured with 4-byte ids, the id now 8).
+//! - explosive particle, 48 B more: its `gas::Pending` in the burn queue, kept for the run
 //!   (seeding holds the queue twice for a moment, 88 B, which the particle's bytes, not yet
 //!   allocated then, cover).
 //! - collision cell, 32 B: the sort's start and fill 8 B, the per-cell density and its
@@ -44,9 +44,9 @@
 
 use super::{fraction_in_domain, Auto, Case, Count, Invalid};
 
-pub const GAS_PARTICLE_BYTES: f64 = 140.0;
-pub const GAS_SNAPSHOT_BYTES: f64 = 130.0;
-pub const EXPLOSIVE_QUEUE_BYTES: f64 = 40.0;
+pub const GAS_PARTICLE_BYTES: f64 = 150.0;
+pub const GAS_SNAPSHOT_BYTES: f64 = 135.0;
+pub const EXPLOSIVE_QUEUE_BYTES: f64 = 48.0;
 pub const CELL_BYTES: f64 = 32.0;
 pub const SHELL_NODE_BYTES: f64 = 400.0;
 pub const SHELL_ELEMENT_BYTES: f64 = 700.0;
@@ -267,15 +267,6 @@ pub fn estimate(case: &Case) -> Result<Estimate, Invalid> {
         );
     }
     e.merge();
-    if total >= u32::MAX as u64 {
-        return Err((
-            e.biggest().map_or(first.to_string(), |c| c.key.clone()),
-            format!(
-                "{total} gas particles in all: at most {} are allowed (their ids are 32-bit)",
-                u32::MAX - 1
-            ),
-        ));
-    }
     for (i, sh) in case.shells.iter().enumerate() {
         let Some(pl) = &sh.plate else { continue };
         let [a, b] = plate_elements(pl);
@@ -474,7 +465,7 @@ mod tests {
     #[test]
     fn byte_counts_cover_the_types() {
         use crate::geometry::Vec3;
-        let particle = 2 * size_of::<Vec3>() + size_of::<f64>() + 1 + size_of::<u32>();
+        let particle = 2 * size_of::<Vec3>() + size_of::<f64>() + 1 + size_of::<u64>();
         assert!(2 * particle + 16 <= GAS_PARTICLE_BYTES as usize);
         assert!(size_of::<crate::gas::Pending>() <= EXPLOSIVE_QUEUE_BYTES as usize);
         let element =

@@ -94,7 +94,7 @@ pub struct Particles {
     pub spin: Vec<f64>,
     pub species: Vec<u8>,
     /// Stable identity, for snapshots and per-particle random streams.
-    pub id: Vec<u32>,
+    pub id: Vec<u64>,
 }
 
 /// Species index that marks a particle to be removed at the next sort.
@@ -107,7 +107,7 @@ impl Particles {
     pub fn is_empty(&self) -> bool {
         self.pos.is_empty()
     }
-    pub fn push(&mut self, x: Vec3, v: Vec3, spin: f64, species: u8, id: u32) {
+    pub fn push(&mut self, x: Vec3, v: Vec3, spin: f64, species: u8, id: u64) {
         self.pos.push(x);
         self.vel.push(v);
         self.spin.push(spin);
@@ -134,5 +134,5 @@ pub struct Pending {
     pub pos: Vec3,
     pub activation_time: f64,
     pub species: u8,
-    pub id: u32,
+    pub id: u64,
 }

@@ -38,7 +38,7 @@ pub struct GasState {
     /// Fractional particle counts carried to the next step, per face.
     pub injection_carry: [f64; 6],
     /// Next free particle id (injected particles get new ones).
-    pub next_id: u32,
+    pub next_id: u64,
     pub released_energy: f64,
     pub initial_energy: f64,
     /// Energy of the particles dropped at the end of the blast phase, J.
@@ -327,7 +327,7 @@ impl GasPart {
                 s.inflow_energy += 0.5 * sp.mass * dot(v, v) + spin;
                 s.injected += 1;
                 s.particles.push(x, v, spin, f.species, s.next_id);
-                s.next_id = s.next_id.wrapping_add(1);
+                s.next_id += 1;
             }
         }
     }

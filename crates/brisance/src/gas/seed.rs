@@ -45,7 +45,7 @@ pub fn seed_air(
     lo: Vec3,
     hi: Vec3,
     accept: &(dyn Fn(Vec3) -> bool + Sync),
-    first_id: u32,
+    first_id: u64,
 ) -> Result<(), String> {
     use rayon::prelude::*;
     let sigma = ((sp.gamma - 1.0) * energy / (n as f64 * sp.mass)).sqrt();
@@ -78,7 +78,7 @@ pub fn seed_air(
         let (x, v, e) = d.ok_or(
             "could not place an air particle: the air region has (almost) no admissible volume",
         )?;
-        p.push(x, v, e, species_index, first_id + k as u32);
+        p.push(x, v, e, species_index, first_id + k as u64);
     }
     // exact totals
     let range = start..p.len();
@@ -130,7 +130,7 @@ pub fn seed_charge(
     lo: Vec3,
     hi: Vec3,
     accept: &(dyn Fn(Vec3) -> bool + Sync),
-    first_id: u32,
+    first_id: u64,
 ) -> Result<Vec<Pending>, String> {
     use rayon::prelude::*;
     let out: Vec<Option<Pending>> = (0..n as u64)
@@ -150,7 +150,7 @@ pub fn seed_charge(
                 pos: x,
                 activation_time: t_det + t / velocity,
                 species: species_index,
-                id: first_id + i as u32,
+                id: first_id + i as u64,
             })
         })
         .collect();

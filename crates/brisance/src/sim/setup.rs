@@ -90,7 +90,7 @@ struct Seeded {
     particles: Particles,
     air_energy: f64,
     inflows: Vec<Inflow>,
-    next_id: u32,
+    next_id: u64,
 }
 
 /// The model of a case around its shells and soil, and its parts with the gas seeded.
@@ -174,7 +174,7 @@ fn parts(
     particles: Particles,
     pending: Vec<Pending>,
     air_energy: f64,
-    next_id: u32,
+    next_id: u64,
     shells: Vec<ShellBody>,
     dem: Option<DemBody>,
 ) -> Vec<AnyPart> {
@@ -309,7 +309,7 @@ fn seed_charges(
             in_gas,
             gas.next_id,
         )?;
-        gas.next_id += n as u32;
+        gas.next_id += n;
         gas.pending.append(&mut pts);
         derived.n_explosive += n;
         derived.explosive_energy += c.energy_density.unwrap() * vol;
@@ -398,7 +398,7 @@ fn seed_air_region(
         &accept,
         gas.next_id,
     )?;
-    gas.next_id += n as u32;
+    gas.next_id += n;
     for (f, cond) in place.faces.iter().enumerate() {
         if *cond == FaceCondition::Ambient {
             gas.inflows.push(Inflow {

@@ -30,6 +30,7 @@ pub enum Data<'a> {
     I32(&'a [i32]),
     I64(&'a [i64]),
     U32(&'a [u32]),
+    U64(&'a [u64]),
     U8(&'a [u8]),
 }
 
@@ -42,6 +43,7 @@ impl Data<'_> {
             Data::I32(_) => "Int32",
             Data::I64(_) => "Int64",
             Data::U32(_) => "UInt32",
+            Data::U64(_) => "UInt64",
             Data::U8(_) => "UInt8",
         }
     }
@@ -54,6 +56,7 @@ impl Data<'_> {
             Data::I32(d) => d.len(),
             Data::I64(d) => d.len(),
             Data::U32(d) => d.len(),
+            Data::U64(d) => d.len(),
             Data::U8(d) => d.len(),
         }
     }
@@ -77,6 +80,7 @@ impl Data<'_> {
             Data::I32(d) => le(d, i32::to_le_bytes),
             Data::I64(d) => le(d, i64::to_le_bytes),
             Data::U32(d) => le(d, u32::to_le_bytes),
+            Data::U64(d) => le(d, u64::to_le_bytes),
             Data::U8(d) => d.to_vec(),
         }
     }

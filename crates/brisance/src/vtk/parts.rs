@@ -10,7 +10,7 @@ use std::io::{self, Write};
 /// The gas particles: active particles, then explosive still waiting for the burn front
 /// (velocity and energies zero, `active` = 0). Fields: velocity (m/s, Float32 x 3),
 /// translational_energy and spin_energy (J, Float32), species (index into the model's
-/// species, UInt8), id (UInt32), active (UInt8).
+/// species, UInt8), id (UInt64), active (UInt8).
 pub fn write_particles<W: Write>(
     w: W,
     species: &[Species],
@@ -46,7 +46,7 @@ pub fn write_particles<W: Write>(
         .copied()
         .chain(waiting.iter().map(|q| q.species))
         .collect();
-    let id: Vec<u32> =
+    let id: Vec<u64> =
         p.id.iter()
             .copied()
             .chain(waiting.iter().map(|q| q.id))
@@ -59,7 +59,7 @@ pub fn write_particles<W: Write>(
         Field::scalar("translational_energy", Data::F32(&translational)),
         Field::scalar("spin_energy", Data::F32(&spin)),
         Field::scalar("species", Data::U8(&species)),
-        Field::scalar("id", Data::U32(&id)),
+        Field::scalar("id", Data::U64(&id)),
         Field::scalar("active", Data::U8(&active)),
     ];
     write_points(w, t, &points, &fields)
