@@ -150,7 +150,7 @@ pub fn seed_charge(
                 pos: x,
                 activation_time: t_det + t / velocity,
                 species: species_index,
-                id: first_id + i as u64,
+                id: first_id + i,
             })
         })
         .collect();
