@@ -223,17 +223,6 @@ impl Sim {
         })
     }
 
-    fn gas_mut_split(&mut self) -> &mut GasPart {
-        self.state
-            .parts
-            .iter_mut()
-            .find_map(|p| match p {
-                AnyPart::Gas(g) => Some(g),
-                _ => None,
-            })
-            .expect("a model has a gas part")
-    }
-
     pub fn t(&self) -> f64 {
         self.state.clock.t
     }
@@ -256,7 +245,14 @@ impl Sim {
     }
 
     pub fn gas_mut(&mut self) -> &mut GasPart {
-        self.gas_mut_split()
+        self.state
+            .parts
+            .iter_mut()
+            .find_map(|p| match p {
+                AnyPart::Gas(g) => Some(g),
+                _ => None,
+            })
+            .expect("a model has a gas part")
     }
 
     pub fn shells(&self) -> impl Iterator<Item = &ShellBody> {
@@ -366,7 +362,7 @@ impl Sim {
         for p in &mut self.state.parts {
             dropped.push(p.part_mut().end_blast(&self.model, t_end));
         }
-        let gas = self.gas_mut_split();
+        let gas = self.gas_mut();
         for e in dropped {
             gas.state.dropped_energy += e;
         }
