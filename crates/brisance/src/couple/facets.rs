@@ -2,7 +2,11 @@
 //! linearly from their position at the start of the gas step to the one at its end, with
 //! the swept hit test of a particle against such a triangle.
 
+use super::sensors::{book_sensors, SensorDef, SensorTarget};
 use super::smoothing::LoadKernel;
+use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
+use super::{segment_box, CellLists, DriftTally};
+use crate::grid::Grid;
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use std::sync::Arc;
 
@@ -189,6 +193,118 @@ fn inside(
     })
 }
 
+/// Distance a particle is put off a shell facet or a sphere after it rebounds, m: far above
+/// round-off of the coordinates and far below any length of the model, so that the next
+/// search starts unambiguously on the side it rebounded to.
+pub const STANDOFF: f64 = 1e-9;
+
+/// The facets of every shell part over one gas step, listed by the cells their swept boxes
+/// touch.
+pub struct FacetSet<'a> {
+    pub grid: &'a Grid,
+    pub parts: &'a [FacetPart],
+    /// Facets listed by cell: item = index into `ids`.
+    pub lists: &'a CellLists,
+    /// (part, triangle) of each listed facet.
+    pub ids: &'a [(u32, u32)],
+    /// Box each facet sweeps over the step (same index as `ids`).
+    pub boxes: &'a [(Vec3, Vec3)],
+    pub sensors: &'a [SensorDef],
+}
+
+impl FacetSet<'_> {
+    fn facet(&self, item: u32) -> (u32, &FacetPart, usize) {
+        let (p, k) = self.ids[item as usize];
+        (p, &self.parts[p as usize], k as usize)
+    }
+}
+
+impl Surface for FacetSet<'_> {
+    #[inline]
+    fn lists(&self) -> Option<&CellLists> {
+        (!self.lists.is_empty()).then_some(self.lists)
+    }
+
+    #[inline]
+    fn hit(&self, item: u32, path: &Path) -> Option<Contact> {
+        let (flo, fhi) = self.boxes[item as usize];
+        if (0..3).any(|a| fhi[a] < path.lo[a] || flo[a] > path.hi[a]) {
+            return None;
+        }
+        let (_, part, k) = self.facet(item);
+        part.swept_hit(k, path.x, path.d, path.theta0, path.tau)
+            .map(|h| Contact {
+                s: h.s,
+                item,
+                normal: h.normal,
+                weights: h.weights,
+            })
+    }
+
+    /// Just off the surface on its side, rebounded or not.
+    #[inline]
+    fn arrive(&self, c: &Contact, x: &mut Vec3) -> Arrival {
+        *x = add(*x, scale(c.normal, STANDOFF));
+        Arrival::Rebound
+    }
+
+    /// A held facet is fixed. A free one meets the particle with the momentum-consistent
+    /// point of its nodes: the velocity `sum N_a v_a` and the effective mass
+    /// `M_s = (sum N_a^2 / M_a)^-1`, where `N_a` are the shape functions at the contact or
+    /// the smoothing kernel's weights about it (kept in `tally.weights` for the booking).
+    fn meet(&self, c: &Contact, tally: &mut DriftTally, _path_start: usize) -> Meeting {
+        let (_, part, k) = self.facet(c.item);
+        if part.rigid[k] {
+            return Meeting::FIXED;
+        }
+        let nodes = part.tris[k];
+        let weights = &mut tally.weights;
+        match &part.smoothing {
+            Some(kernel) => kernel.weights(k, nodes, c.weights, weights),
+            None => {
+                weights.clear();
+                weights.extend(nodes.iter().zip(c.weights).map(|(&i, w)| (i, w)));
+            }
+        }
+        let mut velocity = [0.0; 3];
+        let mut inv_mass = 0.0;
+        for &(i, wa) in weights.iter() {
+            velocity = add(velocity, scale(part.vel[i as usize], wa));
+            inv_mass += wa * wa * part.inv_mass[i as usize];
+        }
+        Meeting { velocity, inv_mass }
+    }
+
+    /// The nodes receive `N_a I`. A held facet's load goes to the support, booked as the
+    /// part's (a load cell under the holder reads it); it is not sensed.
+    fn book(&self, c: &Contact, x: Vec3, _m: f64, e: &Exchange, tally: &mut DriftTally) {
+        let (p, part, k) = self.facet(c.item);
+        if part.rigid[k] {
+            tally.held_impulses.push((p, e.impulse));
+            return;
+        }
+        tally.work_on_shells += e.work;
+        for &(i, wa) in &tally.weights {
+            tally.node_impulses.push((p, i, scale(e.impulse, wa)));
+        }
+        book_sensors(self.sensors, SensorTarget::Part(p as usize), x, e, tally);
+    }
+
+    fn crosses(&self, from: Vec3, to: Vec3, scratch: &mut Vec<u32>) -> bool {
+        if self.lists.is_empty() {
+            return false;
+        }
+        let (lo, hi) = segment_box(from, to);
+        self.lists.gather(self.grid, lo, hi, scratch);
+        let d = sub(to, from);
+        scratch.iter().any(|&f| {
+            let (_, part, k) = self.facet(f);
+            let t = part.tris[k].map(|i| part.x1[i as usize]);
+            swept_triangle_hit(t, [[0.0; 3]; 3], from, d).is_some()
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -239,3 +355,4 @@ mod tests {
             .is_none());
     }
 }
+

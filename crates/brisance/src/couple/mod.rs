@@ -9,21 +9,17 @@ pub mod facets;
 pub mod sensors;
 pub mod smoothing;
 pub mod spheres;
+pub mod surface;
+pub mod walls;
 
-use crate::geometry::{add, dot, first_hit, on_gas_side, scale, GasSide, Shape, Vec3};
+use crate::geometry::{add, Vec3};
 use crate::grid::Grid;
-pub use faces::FaceCondition;
-pub use facets::{FacetHit, FacetPart};
-use sensors::{SensorDef, SensorTarget};
-use serde::{Deserialize, Serialize};
-pub use spheres::{SphereHit, SphereSet};
-
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RigidWall {
-    pub name: String,
-    pub shape: Shape,
-    pub gas_side: GasSide,
-}
+pub use faces::{DomainFaces, FaceCondition};
+pub use facets::{FacetHit, FacetPart, FacetSet};
+use sensors::SensorDef;
+pub use spheres::{SphereHit, SphereSet, SphereSurface};
+use surface::{rebound, Contact, Path, Surface};
+pub use walls::{wall_touches, RigidWall, WallSet};
 
 /// For each cell of the grid, the items (walls or facets) whose bounding box, padded,
 /// touches it; stored compressed (`start[c]..start[c+1]` index `items`).
@@ -150,53 +146,6 @@ impl CellLists {
     }
 }
 
-/// Whether a wall's surface passes through the box `lo..hi` (conservatively).
-pub fn wall_touches(w: &RigidWall, lo: Vec3, hi: Vec3) -> bool {
-    let corners = (0..8).map(|m| {
-        [
-            if m & 1 == 0 { lo[0] } else { hi[0] },
-            if m & 2 == 0 { lo[1] } else { hi[1] },
-            if m & 4 == 0 { lo[2] } else { hi[2] },
-        ]
-    });
-    match w.shape {
-        Shape::Plane { point, normal } => {
-            let (mut neg, mut pos) = (false, false);
-            for c in corners {
-                let s = dot(crate::geometry::sub(c, point), normal);
-                neg |= s <= 0.0;
-                pos |= s >= 0.0;
-            }
-            neg && pos
-        }
-        Shape::Sphere { center, radius } => {
-            // nearest and farthest distance from the centre to the box
-            let (mut near, mut far) = (0.0, 0.0);
-            for k in 0..3 {
-                let a = (lo[k] - center[k]).abs();
-                let b = (hi[k] - center[k]).abs();
-                let d = if center[k] < lo[k] {
-                    lo[k] - center[k]
-                } else if center[k] > hi[k] {
-                    center[k] - hi[k]
-                } else {
-                    0.0
-                };
-                near += d * d;
-                far += a.max(b).powi(2);
-            }
-            near <= radius * radius && far >= radius * radius
-        }
-        Shape::Box { min, max } => {
-            // overlaps the box but is not strictly inside it
-            let overlaps = (0..3).all(|k| hi[k] >= min[k] && lo[k] <= max[k]);
-            let inside = (0..3).all(|k| lo[k] > min[k] && hi[k] < max[k]);
-            overlaps && !inside
-        }
-        Shape::Cylinder { .. } => true,
-    }
-}
-
 /// What a drift chunk tallies at the surfaces.
 #[derive(Debug, Clone, Default)]
 pub struct DriftTally {
@@ -236,39 +185,24 @@ impl DriftTally {
     }
 }
 
-/// Every surface of one gas step: the fixed ones of the model and the facets of the parts
-/// where they are during this step.
+/// Every surface of one gas step: the fixed ones of the model and the facets and spheres of
+/// the parts where they are during this step. A path is tested against them in this order;
+/// at equal fractions of the path the earlier one is hit.
 pub struct Surfaces<'a> {
     pub grid: &'a Grid,
-    pub lo: Vec3,
-    pub hi: Vec3,
-    pub faces: &'a [FaceCondition; 6],
-    pub walls: &'a [RigidWall],
-    pub wall_lists: &'a CellLists,
-    pub parts: &'a [FacetPart],
-    /// Facets listed by cell: item = index into `facet_ids`.
-    pub facet_lists: &'a CellLists,
-    pub facet_ids: &'a [(u32, u32)],
-    /// Box each facet sweeps over the step (same index as `facet_ids`).
-    pub facet_boxes: &'a [(Vec3, Vec3)],
-    pub spheres: &'a SphereSet,
-    /// Spheres listed by cell (the boxes they sweep over the step).
-    pub sphere_lists: &'a CellLists,
-    /// Length of the gas step the spheres move over, s.
-    pub dt: f64,
+    pub faces: DomainFaces<'a>,
+    pub walls: WallSet<'a>,
+    pub facets: FacetSet<'a>,
+    pub spheres: SphereSurface<'a>,
     pub sensors: &'a [SensorDef],
 }
 
-/// Distance a particle is put off a shell facet after it rebounds, m: far above round-off
-/// of the coordinates and far below any length of the model, so that the next search
-/// starts unambiguously on the side it rebounded to.
-const FACET_STANDOFF: f64 = 1e-9;
-
-enum Target {
-    Face(usize, Vec3),
-    Wall(usize, Vec3),
-    Facet(usize, FacetHit),
-    Sphere(usize, Vec3),
+/// Which surface a path meets first.
+enum Struck {
+    Face(Contact),
+    Wall(Contact),
+    Facet(Contact),
+    Sphere(Contact),
 }
 
 impl Surfaces<'_> {
@@ -279,44 +213,50 @@ impl Surfaces<'_> {
         }
     }
 
-    /// Whether a point is inside the domain, on the gas side of every wall and outside
-    /// every sphere (where the spheres are at the end of the step).
+    /// Whether a point is inside the domain and in none of the surfaces' solids (the spheres
+    /// where they are at the end of the step).
     pub fn admissible(&self, x: Vec3) -> bool {
-        (0..3).all(|k| x[k] >= self.lo[k] && x[k] <= self.hi[k])
-            && self
-                .walls
-                .iter()
-                .all(|w| on_gas_side(&w.shape, w.gas_side, x))
-            && (self.sphere_lists.is_empty() || !self.in_sphere(x))
-    }
-
-    /// Whether `x` is inside a sphere: a sphere is listed in every cell its box touches,
-    /// so the cell holding `x` lists every candidate (no gather, no allocation: the
-    /// collisions ask this for every displaced particle).
-    fn in_sphere(&self, x: Vec3) -> bool {
-        let (c, _) = self.grid.cell_range(x, x);
-        let n = self.grid.n;
-        let cell = (c[2] * n[1] + c[1]) * n[0] + c[0];
-        let l = self.sphere_lists;
-        l.items[l.start[cell] as usize..l.start[cell + 1] as usize]
-            .iter()
-            .any(|&i| self.spheres.contains(i as usize, x, self.dt))
+        !self.faces.blocks(x) && !self.walls.blocks(x) && !self.spheres.blocks(x)
     }
 
     /// Whether the straight move `from -> to` (within one instant) crosses a shell facet.
     pub fn crosses_facet(&self, from: Vec3, to: Vec3, scratch: &mut Vec<u32>) -> bool {
-        if self.facet_lists.is_empty() {
-            return false;
+        self.facets.crosses(from, to, scratch)
+    }
+
+    /// Whether any surface is listed by cell (else the cells of a path need not be found).
+    fn any_listed(&self) -> bool {
+        self.walls.lists().is_some()
+            || self.facets.lists().is_some()
+            || self.spheres.lists().is_some()
+    }
+
+    /// The surface the path meets first, if any.
+    #[inline]
+    fn first_contact(&self, path: &Path, scratch: &mut Vec<u32>) -> Option<Struck> {
+        let no_cells = ([0; 3], [0; 3]);
+        let mut best = None;
+        let mut best_s = f64::INFINITY;
+        if let Some(c) = self.faces.first_hit(self.grid, no_cells, path, scratch, best_s) {
+            best_s = c.s;
+            best = Some(Struck::Face(c));
         }
-        let (lo, hi) = segment_box(from, to);
-        self.facet_lists.gather(self.grid, lo, hi, scratch);
-        let d = crate::geometry::sub(to, from);
-        scratch.iter().any(|&f| {
-            let (p, k) = self.facet_ids[f as usize];
-            let part = &self.parts[p as usize];
-            let t = part.tris[k as usize].map(|i| part.x1[i as usize]);
-            facets::swept_triangle_hit(t, [[0.0; 3]; 3], from, d).is_some()
-        })
+        if !self.any_listed() {
+            return best;
+        }
+        let cells = self.grid.cell_range(path.lo, path.hi);
+        if let Some(c) = self.walls.first_hit(self.grid, cells, path, scratch, best_s) {
+            best_s = c.s;
+            best = Some(Struck::Wall(c));
+        }
+        if let Some(c) = self.facets.first_hit(self.grid, cells, path, scratch, best_s) {
+            best_s = c.s;
+            best = Some(Struck::Facet(c));
+        }
+        if let Some(c) = self.spheres.first_hit(self.grid, cells, path, scratch, best_s) {
+            best = Some(Struck::Sphere(c));
+        }
+        best
     }
 
     /// Move one particle for `tau` (the end of the gas step of length `dt`), rebounding
@@ -333,261 +273,45 @@ impl Surfaces<'_> {
         tally: &mut DriftTally,
         scratch: &mut Vec<u32>,
     ) -> bool {
-        let lo = self.lo;
-        let hi = self.hi;
         let path_start = tally.sphere_hits.len();
         for _ in 0..32 {
             let d = [v[0] * tau, v[1] * tau, v[2] * tau];
-            let mut best_s = f64::INFINITY;
-            let mut best: Option<Target> = None;
-            for k in 0..3 {
-                let e = x[k] + d[k];
-                if e < lo[k] {
-                    let s = ((lo[k] - x[k]) / d[k]).clamp(0.0, 1.0);
-                    if s < best_s {
-                        best_s = s;
-                        let mut n = [0.0; 3];
-                        n[k] = 1.0;
-                        best = Some(Target::Face(2 * k, n));
-                    }
-                } else if e > hi[k] {
-                    let s = ((hi[k] - x[k]) / d[k]).clamp(0.0, 1.0);
-                    if s < best_s {
-                        best_s = s;
-                        let mut n = [0.0; 3];
-                        n[k] = -1.0;
-                        best = Some(Target::Face(2 * k + 1, n));
-                    }
-                }
-            }
-            if !self.wall_lists.is_empty()
-                || !self.facet_lists.is_empty()
-                || !self.sphere_lists.is_empty()
-            {
-                let (blo, bhi) = segment_box(*x, add(*x, d));
-                let cells = self.grid.cell_range(blo, bhi);
-                self.wall_lists.gather_cells(self.grid, cells, scratch);
-                for &w in scratch.iter() {
-                    let wall = &self.walls[w as usize];
-                    if let Some((s, n)) = first_hit(&wall.shape, wall.gas_side, *x, d) {
-                        if s < best_s {
-                            best_s = s;
-                            best = Some(Target::Wall(w as usize, n));
-                        }
-                    }
-                }
-                self.facet_lists.gather_cells(self.grid, cells, scratch);
-                for &f in scratch.iter() {
-                    let (flo, fhi) = self.facet_boxes[f as usize];
-                    if (0..3).any(|a| fhi[a] < blo[a] || flo[a] > bhi[a]) {
-                        continue;
-                    }
-                    let (p, k) = self.facet_ids[f as usize];
-                    let part = &self.parts[p as usize];
-                    if let Some(h) = part.swept_hit(k as usize, *x, d, dt - tau, tau) {
-                        if h.s < best_s {
-                            best_s = h.s;
-                            best = Some(Target::Facet(f as usize, h));
-                        }
-                    }
-                }
-                self.sphere_lists.gather_cells(self.grid, cells, scratch);
-                for &i in scratch.iter() {
-                    if let Some((s, n)) = self.spheres.swept_hit(i as usize, *x, d, dt - tau, tau) {
-                        if s < best_s {
-                            best_s = s;
-                            best = Some(Target::Sphere(i as usize, n));
-                        }
-                    }
-                }
-            }
-            let Some(target) = best else {
+            let (lo, hi) = segment_box(*x, add(*x, d));
+            let path = Path {
+                x: *x,
+                d,
+                theta0: dt - tau,
+                tau,
+                lo,
+                hi,
+            };
+            let Some(struck) = self.first_contact(&path, scratch) else {
                 *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];
                 return true;
             };
-            *x = [
-                x[0] + best_s * d[0],
-                x[1] + best_s * d[1],
-                x[2] + best_s * d[2],
-            ];
-            tau *= 1.0 - best_s;
-            match target {
-                Target::Face(f, n) => {
-                    if matches!(self.faces[f], FaceCondition::Free | FaceCondition::Ambient) {
-                        return false;
-                    }
-                    // land exactly on the face
-                    let k = f / 2;
-                    x[k] = if f % 2 == 0 { lo[k] } else { hi[k] };
-                    self.rigid_rebound(v, n, m, SensorTarget::Face(f), *x, tally);
-                }
-                Target::Wall(w, n) => {
-                    self.rigid_rebound(v, n, m, SensorTarget::Wall(w), *x, tally);
-                }
-                Target::Facet(f, h) => {
-                    self.facet_rebound(x, v, m, f, &h, tally);
-                }
-                Target::Sphere(i, n) => {
-                    self.sphere_rebound(x, v, m, i, n, path_start, tally);
-                }
+            let c = match &struck {
+                Struck::Face(c) | Struck::Wall(c) | Struck::Facet(c) | Struck::Sphere(c) => *c,
+            };
+            *x = [x[0] + c.s * d[0], x[1] + c.s * d[1], x[2] + c.s * d[2]];
+            tau *= 1.0 - c.s;
+            let stays = match struck {
+                Struck::Face(c) => rebound(&self.faces, &c, x, v, m, tally, path_start),
+                Struck::Wall(c) => rebound(&self.walls, &c, x, v, m, tally, path_start),
+                Struck::Facet(c) => rebound(&self.facets, &c, x, v, m, tally, path_start),
+                Struck::Sphere(c) => rebound(&self.spheres, &c, x, v, m, tally, path_start),
+            };
+            if !stays {
+                return false;
             }
             if tau <= 0.0 {
                 break;
             }
         }
+        let (lo, hi) = (self.faces.lo, self.faces.hi);
         for k in 0..3 {
             x[k] = x[k].clamp(lo[k], hi[k]);
         }
         true
-    }
-
-    /// Specular rebound off a fixed surface (infinite mass): v' = v - 2 (v.n) n.
-    #[inline]
-    fn rigid_rebound(
-        &self,
-        v: &mut Vec3,
-        n: Vec3,
-        m: f64,
-        target: SensorTarget,
-        x: Vec3,
-        tally: &mut DriftTally,
-    ) {
-        let vn = dot(*v, n);
-        if vn < 0.0 {
-            *v = [
-                v[0] - 2.0 * vn * n[0],
-                v[1] - 2.0 * vn * n[1],
-                v[2] - 2.0 * vn * n[2],
-            ];
-            let j = -2.0 * m * vn;
-            for (k, s) in self.sensors.iter().enumerate() {
-                if s.catches(target, x) {
-                    tally.sensor[k] += j;
-                }
-            }
-        }
-    }
-
-    /// Rebound off a moving shell facet in the facet's frame, with the momentum-consistent
-    /// rule: the facet point has the effective mass `M_s = (sum N_a^2 / M_a)^-1` of its
-    /// nodes, the particle leaves with `v' = v - 2 M_s/(m + M_s) w n` (w the normal
-    /// approach speed relative to the facet point), and the nodes receive `N_a I` with
-    /// `I = m (v - v')`. Momentum and kinetic energy of the pair are conserved exactly.
-    fn facet_rebound(
-        &self,
-        x: &mut Vec3,
-        v: &mut Vec3,
-        m: f64,
-        f: usize,
-        h: &FacetHit,
-        tally: &mut DriftTally,
-    ) {
-        let (p, k) = self.facet_ids[f];
-        let part = &self.parts[p as usize];
-        let nodes = part.tris[k as usize];
-        let n = h.normal;
-        if part.rigid[k as usize] {
-            // a fixed surface: the specular rebound; the load goes to the support, and is
-            // booked as the part's (a load cell under the holder reads it)
-            *x = add(*x, scale(n, FACET_STANDOFF));
-            let vn = dot(*v, n);
-            if vn < 0.0 {
-                *v = add(*v, scale(n, -2.0 * vn));
-                tally.held_impulses.push((p, scale(n, 2.0 * m * vn)));
-            }
-            return;
-        }
-        // the nodes that take the hit and their weights: the shape functions, or the
-        // smoothing kernel's weights about the hit point
-        let mut weights = std::mem::take(&mut tally.weights);
-        match &part.smoothing {
-            Some(kernel) => kernel.weights(k as usize, nodes, h.weights, &mut weights),
-            None => {
-                weights.clear();
-                weights.extend(nodes.iter().zip(h.weights).map(|(&i, w)| (i, w)));
-            }
-        }
-        let mut vs = [0.0; 3];
-        let mut inv_ms = 0.0;
-        for &(i, wa) in &weights {
-            vs = add(vs, scale(part.vel[i as usize], wa));
-            inv_ms += wa * wa * part.inv_mass[i as usize];
-        }
-        let w = dot(crate::geometry::sub(*v, vs), n);
-        // put the particle just off the surface on its side, rebounded or not
-        *x = add(*x, scale(n, FACET_STANDOFF));
-        if w >= 0.0 {
-            tally.weights = weights;
-            return;
-        }
-        let factor = 2.0 / (1.0 + m * inv_ms);
-        let e0 = 0.5 * m * dot(*v, *v);
-        *v = add(*v, scale(n, -factor * w));
-        let e1 = 0.5 * m * dot(*v, *v);
-        tally.work_on_shells += e0 - e1;
-        let impulse = scale(n, m * factor * w);
-        for &(i, wa) in &weights {
-            tally.node_impulses.push((p, i, scale(impulse, wa)));
-        }
-        tally.weights = weights;
-        let jn = -m * factor * w;
-        for (s, sensor) in self.sensors.iter().enumerate() {
-            if sensor.catches(SensorTarget::Part(p as usize), *x) {
-                tally.sensor[s] += jn;
-            }
-        }
-    }
-}
-
-impl Surfaces<'_> {
-    /// Elastic rebound off a moving sphere, through its centre: with `w` the normal
-    /// approach speed relative to the sphere's velocity `u` and M its mass, the particle
-    /// leaves with `v' = v - 2 M/(m + M) w n` and the sphere receives `I = m (v - v')`.
-    /// Momentum and kinetic energy of the pair are conserved exactly; the sphere's spin is
-    /// untouched. `u` is the end-of-step velocity plus what this particle's earlier hits on
-    /// the same sphere in this step gave it (from `path_start` in the tally): a particle
-    /// rattling in a closing pore meets the sphere as its own hits left it, one binary
-    /// collision after the other, and its hits make no energy among themselves.
-    #[allow(clippy::too_many_arguments)]
-    fn sphere_rebound(
-        &self,
-        x: &mut Vec3,
-        v: &mut Vec3,
-        m: f64,
-        i: usize,
-        n: Vec3,
-        path_start: usize,
-        tally: &mut DriftTally,
-    ) {
-        *x = add(*x, scale(n, FACET_STANDOFF));
-        let inv_big_m = self.spheres.inv_mass[i];
-        let mut u = self.spheres.v_end[i];
-        for h in &tally.sphere_hits[path_start..] {
-            if h.sphere == i as u32 {
-                u = add(u, scale(h.impulse, inv_big_m));
-            }
-        }
-        let w = dot(crate::geometry::sub(*v, u), n);
-        if w >= 0.0 {
-            return;
-        }
-        let factor = 2.0 / (1.0 + m * inv_big_m);
-        let v_pre = *v;
-        let e0 = 0.5 * m * dot(*v, *v);
-        *v = add(*v, scale(n, -factor * w));
-        let e1 = 0.5 * m * dot(*v, *v);
-        tally.work_on_spheres += e0 - e1;
-        tally.sphere_hits.push(SphereHit {
-            sphere: i as u32,
-            particle: u32::MAX,
-            last: false,
-            left: false,
-            mass: m,
-            normal: n,
-            v_pre,
-            v_post: *v,
-            impulse: scale(n, m * factor * w),
-        });
     }
 }
 

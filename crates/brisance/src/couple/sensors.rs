@@ -1,6 +1,8 @@
 //! Sensors: patches of the surfaces (a domain face, a rigid wall, a shell part) that sum the
 //! normal impulse of the particles that hit them.
 
+use super::surface::Exchange;
+use super::DriftTally;
 use crate::geometry::{dot, sub, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -31,5 +33,21 @@ impl SensorDef {
                 let d = sub(hit, c);
                 dot(d, d) <= r * r
             })
+    }
+}
+
+/// Add the normal impulse of a rebound at `x` on `target` to every sensor that catches it.
+#[inline]
+pub fn book_sensors(
+    sensors: &[SensorDef],
+    target: SensorTarget,
+    x: Vec3,
+    e: &Exchange,
+    tally: &mut DriftTally,
+) {
+    for (k, s) in sensors.iter().enumerate() {
+        if s.catches(target, x) {
+            tally.sensor[k] += e.normal_impulse;
+        }
     }
 }

@@ -1,11 +1,15 @@
 //! DEM spheres as the gas sees them: hard spheres whose centres move linearly from where
 //! they were at the start of the gas step to where the DEM part has taken them by its end
 //! (the DEM advances first, as the shells do), with the swept hit test of a particle
-//! against such a sphere. The rebound (in `Surfaces`) is elastic in the sphere's frame and
+//! against such a sphere. The rebound ([`super::surface::rebound`]) is elastic in the sphere's frame and
 //! through its centre: it carries no torque (docs/physics.md section 9). The hit test uses
 //! the mean velocity of the step, the rebound the velocity the impulse will meet.
 
+use super::facets::STANDOFF;
+use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
+use super::{CellLists, DriftTally};
 use crate::geometry::{add, dot, scale, sub, Vec3};
+use crate::grid::Grid;
 
 /// The spheres of the DEM over one gas step.
 #[derive(Debug, Clone, Default)]
@@ -64,6 +68,88 @@ impl SphereSet {
         let c = add(self.x0[i], scale(self.vel[i], dt));
         let r = sub(x, c);
         dot(r, r) < self.radius[i] * self.radius[i]
+    }
+}
+
+/// The spheres of one gas step as a surface, listed by the cells of the boxes they sweep.
+pub struct SphereSurface<'a> {
+    pub grid: &'a Grid,
+    pub set: &'a SphereSet,
+    pub lists: &'a CellLists,
+    /// Length of the gas step the spheres move over, s.
+    pub dt: f64,
+}
+
+impl Surface for SphereSurface<'_> {
+    #[inline]
+    fn lists(&self) -> Option<&CellLists> {
+        (!self.lists.is_empty()).then_some(self.lists)
+    }
+
+    #[inline]
+    fn hit(&self, item: u32, path: &Path) -> Option<Contact> {
+        self.set
+            .swept_hit(item as usize, path.x, path.d, path.theta0, path.tau)
+            .map(|(s, normal)| Contact {
+                s,
+                item,
+                normal,
+                weights: [0.0; 3],
+            })
+    }
+
+    #[inline]
+    fn arrive(&self, c: &Contact, x: &mut Vec3) -> Arrival {
+        *x = add(*x, scale(c.normal, STANDOFF));
+        Arrival::Rebound
+    }
+
+    /// The sphere moves at its end-of-step velocity plus what this particle's earlier hits
+    /// on it in this step gave it: a particle rattling in a closing pore meets the sphere as
+    /// its own hits left it, one binary collision after the other, and its hits make no
+    /// energy among themselves. The rebound goes through the centre: the spin is untouched.
+    fn meet(&self, c: &Contact, tally: &mut DriftTally, path_start: usize) -> Meeting {
+        let i = c.item as usize;
+        let inv_mass = self.set.inv_mass[i];
+        let mut velocity = self.set.v_end[i];
+        for h in &tally.sphere_hits[path_start..] {
+            if h.sphere == c.item {
+                velocity = add(velocity, scale(h.impulse, inv_mass));
+            }
+        }
+        Meeting { velocity, inv_mass }
+    }
+
+    fn book(&self, c: &Contact, _x: Vec3, m: f64, e: &Exchange, tally: &mut DriftTally) {
+        tally.work_on_spheres += e.work;
+        tally.sphere_hits.push(SphereHit {
+            sphere: c.item,
+            particle: u32::MAX,
+            last: false,
+            left: false,
+            mass: m,
+            normal: c.normal,
+            v_pre: e.v_pre,
+            v_post: e.v_post,
+            impulse: e.impulse,
+        });
+    }
+
+    /// Inside a sphere where the spheres are at the end of the step. A sphere is listed in
+    /// every cell its box touches, so the cell holding `x` lists every candidate (no
+    /// gather, no allocation: the collisions ask this for every displaced particle).
+    #[inline]
+    fn blocks(&self, x: Vec3) -> bool {
+        if self.lists.is_empty() {
+            return false;
+        }
+        let (c, _) = self.grid.cell_range(x, x);
+        let n = self.grid.n;
+        let cell = (c[2] * n[1] + c[1]) * n[0] + c[0];
+        let l = self.lists;
+        l.items[l.start[cell] as usize..l.start[cell + 1] as usize]
+            .iter()
+            .any(|&i| self.set.contains(i as usize, x, self.dt))
     }
 }
 
@@ -163,7 +249,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
 /// would make from nothing, by cooling the particles that hit the sphere in the step in
 /// their own centre-of-mass frame: their momentum, and so the exchange's, stays what it was.
 ///
-/// One particle's hits on a sphere already follow one another (`Surfaces::sphere_rebound`),
+/// One particle's hits on a sphere already follow one another (`SphereSurface::meet`),
 /// so its not-replayed hits act as one of impulse `J_p` and cost the gas `J_p.v_end +
 /// |J_p|^2 / 2M`. Kicked by their sum the sphere gains the cross terms `J_p.J_q / M` of
 /// different particles more. In a sequence of binary collisions the later particles would

@@ -8,7 +8,9 @@
 pub mod packing;
 pub mod setup;
 
-use crate::couple::{CellLists, FacetPart, SphereSet, Surfaces};
+use crate::couple::{
+    CellLists, DomainFaces, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces, WallSet,
+};
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::GasPart;
 use crate::geometry::{add, Vec3};
@@ -514,18 +516,31 @@ impl Sim {
         let clock = Instant::now();
         let surfaces = Surfaces {
             grid: &model.grid,
-            lo: model.domain_lo,
-            hi: model.domain_hi,
-            faces: &model.faces,
-            walls: &model.walls,
-            wall_lists: &model.wall_lists,
-            parts: &self.facets.parts,
-            facet_lists: &self.facets.lists,
-            facet_ids: &self.facets.ids,
-            facet_boxes: &self.facets.boxes,
-            spheres: &self.spheres.set,
-            sphere_lists: &self.spheres.lists.cells,
-            dt,
+            faces: DomainFaces {
+                lo: model.domain_lo,
+                hi: model.domain_hi,
+                faces: &model.faces,
+                sensors: &model.sensors,
+            },
+            walls: WallSet {
+                walls: &model.walls,
+                lists: &model.wall_lists,
+                sensors: &model.sensors,
+            },
+            facets: FacetSet {
+                grid: &model.grid,
+                parts: &self.facets.parts,
+                lists: &self.facets.lists,
+                ids: &self.facets.ids,
+                boxes: &self.facets.boxes,
+                sensors: &model.sensors,
+            },
+            spheres: SphereSurface {
+                grid: &model.grid,
+                set: &self.spheres.set,
+                lists: &self.spheres.lists.cells,
+                dt,
+            },
             sensors: &model.sensors,
         };
         let mut tally = gas.drift(&model.species, &surfaces, dt, first_new);
