@@ -49,7 +49,7 @@ impl Surface for DomainFaces<'_> {
         let (f, x, d) = (item as usize, path.x, path.d);
         let k = f / 2;
         let e = x[k] + d[k];
-        let (beyond, plane, sign) = if f % 2 == 0 {
+        let (beyond, plane, sign) = if f.is_multiple_of(2) {
             (e < self.lo[k], self.lo[k], 1.0)
         } else {
             (e > self.hi[k], self.hi[k], -1.0)
@@ -106,7 +106,7 @@ impl Surface for DomainFaces<'_> {
         }
         // land exactly on the face
         let k = f / 2;
-        x[k] = if f % 2 == 0 { self.lo[k] } else { self.hi[k] };
+        x[k] = if f.is_multiple_of(2) { self.lo[k] } else { self.hi[k] };
         Arrival::Rebound
     }
 

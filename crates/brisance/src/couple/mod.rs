@@ -13,7 +13,7 @@ pub mod surface;
 pub mod walls;
 
 use crate::geometry::{add, Vec3};
-use crate::grid::Grid;
+use crate::grid::{CellSort, Grid};
 pub use faces::{DomainFaces, FaceCondition};
 pub use facets::{FacetHit, FacetPart, FacetSet};
 use sensors::SensorDef;
@@ -28,7 +28,8 @@ pub struct CellLists {
     pub start: Vec<u32>,
     pub items: Vec<u32>,
     pairs: Vec<(u32, u32)>,
-    cursor: Vec<u32>,
+    keys: Vec<u32>,
+    sort: CellSort,
 }
 
 impl CellLists {
@@ -87,26 +88,17 @@ impl CellLists {
     }
 
     fn sort_pairs(&mut self, grid: &Grid) {
-        // a counting sort by cell: the pairs come in item order, so the scatter leaves the
-        // items of a cell ascending (the order a sort by (cell, item) gives), in linear time
-        let nc = grid.cell_count();
+        // the pairs come in item order and the sort is stable, so the items of a cell stay
+        // ascending (the order a sort by (cell, item) gives)
+        self.keys.clear();
+        self.keys.extend(self.pairs.iter().map(|&(c, _)| c));
+        self.sort.sort_keys(&self.keys, grid.cell_count());
         self.start.clear();
-        self.start.resize(nc + 1, 0);
-        for &(c, _) in &self.pairs {
-            self.start[c as usize + 1] += 1;
-        }
-        for c in 0..nc {
-            self.start[c + 1] += self.start[c];
-        }
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&self.start[..nc]);
+        self.start.extend_from_slice(&self.sort.start);
         self.items.clear();
-        self.items.resize(self.pairs.len(), 0);
-        for &(c, i) in &self.pairs {
-            let at = &mut self.cursor[c as usize];
-            self.items[*at as usize] = i;
-            *at += 1;
-        }
+        let pairs = &self.pairs;
+        self.items
+            .extend(self.sort.order().iter().map(|&k| pairs[k as usize].1));
     }
 
     /// The items listed in the cells of the box `lo..hi`, ascending and without repeats.

@@ -1,6 +1,6 @@
 //! The cell grid of the neighbour search: a uniform grid over the spheres' bounding box, of
 //! cells no smaller than the largest contact distance (largest diameter plus the reach of a
-//! liquid bridge), and a stable counting sort of the sphere indices by cell. A sphere's
+//! liquid bridge), and the sphere indices sorted by cell (the grid's stable counting sort). A sphere's
 //! contacts then lie in the 27 cells around its own, three runs of consecutive cells.
 //! Triangles of meshes are listed in every cell their bounding box, padded by the largest
 //! contact distance, meets, so a sphere looks only at its own cell's list. The Verlet list
@@ -8,7 +8,7 @@
 
 use super::walls::{Wall, WallShape};
 use crate::geometry::Vec3;
-use crate::grid::Grid;
+use crate::grid::{CellSort, Grid};
 use rayon::prelude::*;
 
 /// Most cells per sphere (plus a constant); beyond, the cells grow (spheres flung far from
@@ -28,6 +28,8 @@ pub struct Cells {
     pub tri_start: Vec<u32>,
     pub tri_items: Vec<(u32, u32)>,
     tri_cells: Vec<(u32, u32, u32)>,
+    tri_keys: Vec<u32>,
+    sort: CellSort,
 }
 
 /// A grid of cells of edge at least `size` over the box `lo..hi`, with at most
@@ -89,7 +91,11 @@ impl Cells {
             .zip(x.par_iter())
             .with_min_len(4096)
             .for_each(|(c, p)| *c = grid.cell_of(*p) as u32);
-        counting_sort(&self.cell, nc, &mut self.start, &mut self.items);
+        self.sort.sort_keys(&self.cell, nc);
+        self.start.clear();
+        self.start.extend_from_slice(&self.sort.start);
+        self.items.clear();
+        self.items.extend_from_slice(self.sort.order());
         self.grid = Some(grid);
     }
 
@@ -144,22 +150,20 @@ impl Cells {
                 }
             }
         }
-        // stable counting sort by cell: within a cell, in (wall, triangle) order
+        // stable: within a cell, in (wall, triangle) order
+        self.tri_keys.clear();
+        self.tri_keys.extend(self.tri_cells.iter().map(|&(c, _, _)| c));
+        self.sort.sort_keys(&self.tri_keys, nc);
         self.tri_start.clear();
-        self.tri_start.resize(nc + 1, 0);
-        for &(c, _, _) in &self.tri_cells {
-            self.tri_start[c as usize + 1] += 1;
-        }
-        for c in 0..nc {
-            self.tri_start[c + 1] += self.tri_start[c];
-        }
-        self.tri_items.resize(self.tri_cells.len(), (0, 0));
-        let mut fill = self.tri_start[..nc].to_vec();
-        for &(c, w, t) in &self.tri_cells {
-            let d = &mut fill[c as usize];
-            self.tri_items[*d as usize] = (w, t);
-            *d += 1;
-        }
+        self.tri_start.extend_from_slice(&self.sort.start);
+        self.tri_items.clear();
+        let tri_cells = &self.tri_cells;
+        self.tri_items.extend(
+            self.sort
+                .order()
+                .iter()
+                .map(|&k| (tri_cells[k as usize].1, tri_cells[k as usize].2)),
+        );
     }
 
     /// The (wall, triangle) pairs listed in cell `c` (none before `bin_triangles`).
@@ -176,30 +180,6 @@ impl Cells {
         self.tri_start.clear();
         self.tri_items.clear();
     }
-}
-
-/// Stable counting sort of indices `0..cell.len()` by `cell` (values `< nc`).
-fn counting_sort(cell: &[u32], nc: usize, start: &mut Vec<u32>, items: &mut Vec<u32>) {
-    start.clear();
-    start.resize(nc + 1, 0);
-    for &c in cell {
-        start[c as usize + 1] += 1;
-    }
-    for c in 0..nc {
-        start[c + 1] += start[c];
-    }
-    items.resize(cell.len(), 0);
-    // place by a second pass over the counts, reusing `start` shifted by one
-    for (i, &c) in cell.iter().enumerate() {
-        let d = &mut start[c as usize];
-        items[*d as usize] = i as u32;
-        *d += 1;
-    }
-    // start[c] now holds the end of cell c: shift back
-    for c in (1..=nc).rev() {
-        start[c] = start[c - 1];
-    }
-    start[0] = 0;
 }
 
 #[cfg(test)]

@@ -328,6 +328,36 @@ impl CellSort {
         );
     }
 
+    /// Order any items by the keys `keys` (values `>= nc` left out), the same stable counting
+    /// sort as [`CellSort::sort`]: the spheres of the DEM's cells, the (cell, surface) pairs
+    /// of the cell lists, the triangles of the DEM's walls. Afterwards `order()` and `start`
+    /// are as after `sort`.
+    pub fn sort_keys(&mut self, keys: &[u32], nc: usize) {
+        use rayon::prelude::*;
+        self.cell.clear();
+        self.cell.extend_from_slice(keys);
+        self.range.resize(keys.len().div_ceil(SORT_CHUNK), (0, 0));
+        self.range
+            .par_iter_mut()
+            .zip(keys.par_chunks(SORT_CHUNK))
+            .for_each(|(r, ks)| {
+                *r = ks
+                    .iter()
+                    .filter(|&&c| (c as usize) < nc)
+                    .fold((u32::MAX, 0), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+            });
+        counting_sort(
+            &self.cell,
+            nc,
+            &self.range,
+            SORT_CHUNK,
+            SORT_BLOCK,
+            &mut self.start,
+            &mut self.order,
+            (&mut self.fill, &mut self.block),
+        );
+    }
+
     /// The permutation of the last sort: the item that goes to each place.
     pub fn order(&self) -> &[u32] {
         &self.order
