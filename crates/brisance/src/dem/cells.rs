@@ -194,10 +194,14 @@ mod tests {
         let g = grid_over([0.0; 3], [100.0; 3], 1.0, 1000);
         assert!(g.cell_count() <= 1000 && g.h[0] >= 1.0);
         let cell = [3u32, 1, 3, 0, 1, 3];
-        let (mut s, mut it) = (vec![], vec![]);
-        counting_sort(&cell, 4, &mut s, &mut it);
-        assert_eq!(s, vec![0, 1, 3, 3, 6]);
-        assert_eq!(it, vec![3, 1, 4, 0, 2, 5]);
+        let mut sort = CellSort::default();
+        sort.sort_keys(&cell, 4);
+        assert_eq!(sort.start, vec![0, 1, 3, 3, 6]);
+        assert_eq!(sort.order(), &[3, 1, 4, 0, 2, 5]);
+        // keys beyond the count are left out
+        sort.sort_keys(&[2, 9, 0, 2], 3);
+        assert_eq!(sort.start, vec![0, 1, 1, 3]);
+        assert_eq!(sort.order(), &[2, 0, 3]);
     }
 
     #[test]
