@@ -26,10 +26,14 @@ __version__ = "0.1.0"
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+# The keys of a run's dict that are not the parts' history files.
+_RUN_KEYS = {"energy", "sensors", "front", "summary", "resolved_case", "dir"}
+
+
 class Result:
-    """One run's histories: energy, sensors, front and nodes (shell points; column name ->
-    1-D float64 array, time in s in "time_s"), the summary dict, and the resolved case
-    (TOML text)."""
+    """One run's histories: energy, sensors, front and the parts' files in `parts` by file
+    stem (`nodes`: shell points, also as `nodes`; column name -> 1-D float64 array, time in
+    s in "time_s"), the summary dict, and the resolved case (TOML text)."""
 
     def __init__(
         self,
@@ -40,8 +44,12 @@ class Result:
         resolved_case: Optional[str] = None,
         dir: Optional[str] = None,
         nodes: Optional[Dict[str, np.ndarray]] = None,
+        parts: Optional[Dict[str, Dict[str, np.ndarray]]] = None,
     ):
-        self.nodes = nodes or {}
+        self.parts = dict(parts or {})
+        if nodes is not None:
+            self.parts["nodes"] = nodes
+        self.nodes = self.parts.get("nodes", {})
         self.energy = energy
         self.sensors = sensors
         self.front = front
@@ -58,7 +66,7 @@ class Result:
             summary=dict(d["summary"]),
             resolved_case=d.get("resolved_case"),
             dir=d.get("dir"),
-            nodes=dict(d.get("nodes", {})),
+            parts={k: dict(v) for k, v in d.items() if k not in _RUN_KEYS},
         )
 
     @property
@@ -186,8 +194,9 @@ def _read_csv(path: Path) -> Dict[str, np.ndarray]:
 
 
 def read_results(dir: PathLike) -> Result:
-    """Load a results folder (energy.csv, sensors.csv, front.csv, nodes.csv, summary.json) with
-    numpy; the engine is not needed. Files not there come back empty."""
+    """Load a results folder (energy.csv, sensors.csv, front.csv, the parts' files such as
+    nodes.csv, summary.json) with numpy; the engine is not needed. Files not there come back
+    empty."""
     p = Path(dir)
     if not p.is_dir():
         raise FileNotFoundError(f"{p}: no such results folder")
@@ -205,4 +214,9 @@ def read_results(dir: PathLike) -> Result:
         resolved_case=resolved,
         dir=str(p),
         nodes=_read_csv(p / "nodes.csv"),
+        parts={
+            f.stem: _read_csv(f)
+            for f in sorted(p.glob("*.csv"))
+            if f.stem not in _RUN_KEYS
+        },
     )

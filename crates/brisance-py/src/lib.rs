@@ -20,7 +20,8 @@ struct Outcome {
     energy: (Vec<String>, Vec<Vec<f64>>),
     sensors: (Vec<String>, Vec<Vec<f64>>),
     front: Option<(Vec<String>, Vec<Vec<f64>>)>,
-    nodes: (Vec<String>, Vec<Vec<f64>>),
+    /// The parts' history files, by file stem (`nodes`), each written or not.
+    parts: Vec<(String, (Vec<String>, Vec<Vec<f64>>))>,
     summary: String,
     resolved_case: String,
     dir: Option<PathBuf>,
@@ -133,7 +134,14 @@ fn collect(d: &Driver, dir: Option<PathBuf>, complete: bool) -> Result<Outcome, 
             .front
             .as_ref()
             .map(|_| (output::front_columns(), s.front_rows.clone())),
-        nodes: (output::node_columns(&d.sim), s.node_rows.clone()),
+        parts: brisance::part::HISTORY_FILES
+            .iter()
+            .map(|f| {
+                let stem = f.trim_end_matches(".csv").to_string();
+                let rows = s.part_file_rows(f).to_vec();
+                (stem, (output::part_file_columns(&d.sim, f), rows))
+            })
+            .collect(),
         summary: serde_json::to_string(&output::summary(&d.sim, s, complete))
             .map_err(|e| Failure::Run(e.to_string()))?,
         resolved_case: output::resolved_toml(m).map_err(Failure::Run)?,
@@ -203,7 +211,9 @@ fn to_python(py: Python<'_>, o: Outcome) -> PyResult<PyObject> {
         Some(f) => d.set_item("front", columns(py, f)?)?,
         None => d.set_item("front", PyDict::new_bound(py))?,
     }
-    d.set_item("nodes", columns(py, o.nodes)?)?;
+    for (stem, table) in o.parts {
+        d.set_item(stem, columns(py, table)?)?;
+    }
     let summary = py
         .import_bound("json")?
         .call_method1("loads", (o.summary,))?;

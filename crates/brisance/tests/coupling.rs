@@ -259,7 +259,7 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
         "output.history_interval=0.1e-3",
     ];
     let mean_deflection = |d: &Driver| {
-        let rows: Vec<&Vec<f64>> = d.hist.node_rows.iter().filter(|r| r[0] >= 2e-3).collect();
+        let rows: Vec<&Vec<f64>> = d.hist.part_file_rows("nodes.csv").iter().filter(|r| r[0] >= 2e-3).collect();
         rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64
     };
     let on = run(&text, &common);

@@ -613,10 +613,10 @@ fn kirchhoff_period() -> f64 {
 
 /// (t, deflection) of the plate's centre point after the pulse (from 0.2 ms).
 fn centre_deflection(d: &Driver) -> Vec<(f64, f64)> {
-    let cols = brisance::output::node_columns(&d.sim);
+    let cols = brisance::output::part_file_columns(&d.sim, "nodes.csv");
     let c = cols.iter().position(|c| c == "plate_deflection_m").unwrap();
     d.hist
-        .node_rows
+        .part_file_rows("nodes.csv")
         .iter()
         .filter(|row| row[0] >= 2e-4)
         .map(|row| (row[0], row[c]))

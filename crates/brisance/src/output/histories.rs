@@ -1,9 +1,10 @@
-//! The histories of a run (`energy.csv`, `sensors.csv`, `front.csv`, `nodes.csv`) as rows
+//! The histories of a run (`energy.csv`, `sensors.csv`, `front.csv` and the parts' files,
+//! `part::HISTORY_FILES`) as rows
 //! kept in memory, with the counters that say which rows and snapshots are due: part of a
 //! checkpoint, so that a resumed run writes the same files as a straight one.
 
 use crate::part::ledger::Role;
-use crate::part::Columns;
+use crate::part::{Columns, HISTORY_FILES};
 use crate::sense::FrontReading;
 use crate::sim::Sim;
 use serde::{Deserialize, Serialize};
@@ -14,7 +15,8 @@ pub struct Histories {
     pub energy_rows: Vec<Vec<f64>>,
     pub sensor_rows: Vec<Vec<f64>>,
     pub front_rows: Vec<Vec<f64>>,
-    pub node_rows: Vec<Vec<f64>>,
+    /// Rows of each of the parts' history files, in the order of `HISTORY_FILES`.
+    pub part_rows: Vec<Vec<Vec<f64>>>,
     pub next_history: u64,
     pub next_snapshot: u64,
     pub snapshot_times_done: usize,
@@ -32,25 +34,36 @@ pub struct LedgerCheck {
     pub stored: f64,
 }
 
-/// The parts' columns of `nodes.csv`, names and values from the same calls.
-pub fn part_columns(sim: &Sim, named: bool) -> Columns {
+/// The parts' columns of the history file `file`, names and values from the same calls.
+pub fn part_columns(sim: &Sim, file: &str, named: bool) -> Columns {
     let mut c = if named {
         Columns::named()
     } else {
         Columns::default()
     };
-    for p in sim.parts() {
-        p.part().history(&mut c);
+    for p in sim.parts().map(|p| p.part()) {
+        if p.history_file() == file {
+            p.history(&mut c);
+        }
     }
     c
 }
 
 impl Histories {
+    /// The rows of the parts' history file `file` (e.g. `nodes.csv`).
+    pub fn part_file_rows(&self, file: &str) -> &[Vec<f64>] {
+        HISTORY_FILES
+            .iter()
+            .position(|f| *f == file)
+            .map_or(&[], |k| &self.part_rows[k])
+    }
+
     /// Histories of a run that starts now.
     pub fn new(sim: &Sim) -> Histories {
         Histories {
             energy_columns: sim.energy_terms().into_iter().map(|t| t.name).collect(),
             sensor_impulse_last: vec![0.0; sim.model.sensors.len()],
+            part_rows: vec![vec![]; HISTORY_FILES.len()],
             ..Default::default()
         }
     }
@@ -72,11 +85,13 @@ impl Histories {
         self.max_ledger_residual = self.max_ledger_residual.max(residual.abs());
         self.record_sensors(sim);
         self.record_front(sim);
-        let nodes = part_columns(sim, false).values;
-        if !nodes.is_empty() {
-            let mut nrow = vec![t];
-            nrow.extend(nodes);
-            self.node_rows.push(nrow);
+        for (file, rows) in HISTORY_FILES.iter().zip(&mut self.part_rows) {
+            let values = part_columns(sim, file, false).values;
+            if !values.is_empty() {
+                let mut row = vec![t];
+                row.extend(values);
+                rows.push(row);
+            }
         }
         LedgerCheck { residual, stored }
     }

@@ -1,5 +1,5 @@
-//! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv,
-//! summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
+//! The results folder: case.resolved.toml, energy.csv, sensors.csv, front.csv, the parts'
+//! history files (nodes.csv), summary.json, VTK PolyData snapshots (.vtp) with a .pvd series, checkpoint.bin.
 
 pub mod checkpoint;
 mod histories;
@@ -8,6 +8,7 @@ pub use histories::{part_columns, Histories, LedgerCheck};
 
 use crate::case::Case;
 use crate::model::Model;
+use crate::part::HISTORY_FILES;
 use crate::sim::{Sim, State};
 use serde::{Deserialize, Serialize};
 use std::fs::{self, File};
@@ -15,7 +16,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 pub const CHECKPOINT: &str = "checkpoint.bin";
-const CHECKPOINT_VERSION: u32 = 8;
+const CHECKPOINT_VERSION: u32 = 9;
 
 #[derive(Serialize, Deserialize)]
 pub struct Checkpoint {
@@ -37,20 +38,21 @@ struct CheckpointRef<'a> {
 
 pub struct Writer {
     pub dir: PathBuf,
-    written: [usize; 4],
+    /// Rows written of each history file, in the order `append_histories` lists them.
+    written: Vec<usize>,
 }
 
 fn io<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> String + '_ {
     move |e| format!("{}: {e}", path.display())
 }
 
-/// The files a run writes in its results folder, besides `snapshots/*.vtp`.
-const RUN_FILES: [&str; 9] = [
+/// The files a run writes in its results folder, besides the parts' history files and
+/// `snapshots/*.vtp`.
+const RUN_FILES: [&str; 8] = [
     "case.resolved.toml",
     "energy.csv",
     "sensors.csv",
     "front.csv",
-    "nodes.csv",
     "summary.json",
     "particles.pvd",
     CHECKPOINT,
@@ -59,7 +61,7 @@ const RUN_FILES: [&str; 9] = [
 
 /// Remove the files a run writes in `dir` (and the snapshots), nothing else.
 fn clear_run_files(dir: &Path) -> Result<(), String> {
-    for name in RUN_FILES {
+    for name in RUN_FILES.iter().chain(HISTORY_FILES) {
         let p = dir.join(name);
         if p.is_file() {
             fs::remove_file(&p).map_err(io(&p))?;
@@ -95,17 +97,17 @@ pub fn sensor_columns(model: &Model) -> Vec<String> {
     c
 }
 
-/// Columns of nodes.csv: the time, then every part's history columns (a shell's named
-/// points, deflection and impulses).
-pub fn node_columns(sim: &Sim) -> Vec<String> {
+/// Columns of the parts' history file `file`: the time, then the columns of every part
+/// that writes there (in nodes.csv a shell's named points, deflection and impulses).
+pub fn part_file_columns(sim: &Sim, file: &str) -> Vec<String> {
     let mut c = vec!["time_s".to_string()];
-    c.extend(part_columns(sim, true).names.unwrap_or_default());
+    c.extend(part_columns(sim, file, true).names.unwrap_or_default());
     c
 }
 
-/// Whether any part has history columns (then the run writes nodes.csv).
-fn has_node_columns(sim: &Sim) -> bool {
-    !part_columns(sim, false).values.is_empty()
+/// Whether any part has columns for the history file `file` (then the run writes it).
+pub fn writes_part_file(sim: &Sim, file: &str) -> bool {
+    !part_columns(sim, file, false).values.is_empty()
 }
 
 pub fn front_columns() -> Vec<String> {
@@ -183,7 +185,7 @@ impl Writer {
         fs::create_dir_all(dir.join("snapshots")).map_err(io(dir))?;
         let w = Writer {
             dir: dir.to_path_buf(),
-            written: [0; 4],
+            written: vec![],
         };
         let p = dir.join("case.resolved.toml");
         fs::write(&p, resolved_toml(&sim.model)?).map_err(io(&p))?;
@@ -195,7 +197,7 @@ impl Writer {
     pub fn reopen(dir: &Path, sim: &Sim, hist: &Histories) -> Result<Writer, String> {
         let mut w = Writer {
             dir: dir.to_path_buf(),
-            written: [0; 4],
+            written: vec![],
         };
         w.write_headers(sim, hist)?;
         w.append_histories(sim, hist)?;
@@ -211,8 +213,8 @@ impl Writer {
         if model.front.is_some() {
             files.push(("front.csv", front_columns()));
         }
-        if has_node_columns(sim) {
-            files.push(("nodes.csv", node_columns(sim)));
+        for file in HISTORY_FILES.iter().filter(|f| writes_part_file(sim, f)) {
+            files.push((file, part_file_columns(sim, file)));
         }
         for (name, cols) in files {
             let p = self.dir.join(name);
@@ -224,17 +226,20 @@ impl Writer {
     /// Append the history rows not yet written (and flush: a crash keeps them).
     pub fn append_histories(&mut self, sim: &Sim, hist: &Histories) -> Result<(), String> {
         let model = &sim.model;
-        let nodes = has_node_columns(sim);
-        let sets: [(&str, &Vec<Vec<f64>>); 4] = [
+        let mut sets: Vec<(&str, &Vec<Vec<f64>>)> = vec![
             ("energy.csv", &hist.energy_rows),
             ("sensors.csv", &hist.sensor_rows),
-            ("front.csv", &hist.front_rows),
-            ("nodes.csv", &hist.node_rows),
         ];
-        for (k, (name, rows)) in sets.iter().enumerate() {
-            if (k == 2 && model.front.is_none()) || (k == 3 && !nodes) {
-                continue;
+        if model.front.is_some() {
+            sets.push(("front.csv", &hist.front_rows));
+        }
+        for (file, rows) in HISTORY_FILES.iter().zip(&hist.part_rows) {
+            if writes_part_file(sim, file) {
+                sets.push((file, rows));
             }
+        }
+        self.written.resize(sets.len(), 0);
+        for (k, (name, rows)) in sets.iter().enumerate() {
             if rows.len() > self.written[k] {
                 let p = self.dir.join(name);
                 let mut f = fs::OpenOptions::new()

@@ -46,6 +46,10 @@ impl Columns {
     }
 }
 
+/// The history files of the parts, in the order they are written: a shell's points and
+/// impulses go to `nodes.csv`. A file is written when some part has columns for it.
+pub const HISTORY_FILES: &[&str] = &["nodes.csv"];
+
 /// What the run asks of every part.
 pub trait Part {
     /// The part's name in the outputs (a shell's own name; `gas`, `soil`).
@@ -84,7 +88,12 @@ pub trait Part {
     /// Relative ledger residual the part's integration is held to.
     fn ledger_tolerance(&self) -> f64;
 
-    /// The part's columns of `nodes.csv` (none by default).
+    /// The history file the part's columns go to (one of [`HISTORY_FILES`]).
+    fn history_file(&self) -> &'static str {
+        "nodes.csv"
+    }
+
+    /// The part's columns of its history file (none by default).
     fn history(&self, _columns: &mut Columns) {}
 
     /// The part's fields of `summary.json`, added to `doc`; `stage_seconds`: wall time
