@@ -128,7 +128,7 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     let written: Vec<([f64; 3], f64)> = order.iter().map(|&i| (p.x[i], p.radius[i])).collect();
     assert_eq!(back.spheres, written);
     let d = case.dem.as_ref().unwrap();
-    let volume = brisance::part::soil::soil_volume(&case, d);
+    let volume = brisance::sim::setup::soil::soil_volume(&case, d);
     let notes = check_against_case(&case, "packing.csv", &back, volume).unwrap();
     assert!(
         notes.notes.is_empty() && notes.warnings.is_empty(),
@@ -172,7 +172,7 @@ fn small_case(packing: &Path, soil_max_x: f64, seed: u64) -> Case {
 /// The small box filled with a cubic lattice of 500 touching 3 mm spheres (packing fraction
 /// pi/6 = 0.524), raised by `dz`, written with the header `case` gives (or none).
 fn lattice(case: &Case, file: &Path, dz: f64, header: bool) {
-    let mut body = DemBody::empty(case, &[], 2650.0).unwrap();
+    let mut body = brisance::sim::setup::soil::empty(case, &[], 2650.0).unwrap();
     for k in 0..500 {
         let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
         let x = [
@@ -199,7 +199,7 @@ fn lattice(case: &Case, file: &Path, dz: f64, header: bool) {
 }
 
 fn refused(case: &Case) -> String {
-    match DemBody::from_case(case, &[]) {
+    match brisance::sim::setup::soil::from_packing(case, &[]) {
         Ok(_) => panic!("the packing was not refused"),
         Err(e) => e,
     }
@@ -213,7 +213,7 @@ fn a_packing_with_its_header_loads_without_a_note() {
     let file = dir.join("sand.csv");
     let case = small_case(&file, 0.06, 1);
     lattice(&case, &file, 0.0, true);
-    let body = DemBody::from_case(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let body = brisance::sim::setup::soil::from_packing(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(body.part.len(), 500);
     let n = &body.packing_notes;
     assert!(n.notes.is_empty() && n.warnings.is_empty(), "{n:?}");
@@ -250,7 +250,7 @@ fn a_truncated_packing_is_refused() {
                 "{e}"
             );
         } else {
-            let body = DemBody::from_case(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let body = brisance::sim::setup::soil::from_packing(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
             let n = &body.packing_notes;
             assert!(
                 n.notes.iter().any(|m| m.contains("sand.csv has no header")),
@@ -312,7 +312,7 @@ fn a_packing_of_another_case_loads_with_a_warning() {
     let dir = scratch("fingerprint");
     let file = dir.join("sand.csv");
     lattice(&small_case(&file, 0.06, 1), &file, 0.0, true);
-    let body = DemBody::from_case(&small_case(&file, 0.06, 2), &[]).unwrap();
+    let body = brisance::sim::setup::soil::from_packing(&small_case(&file, 0.06, 2), &[]).unwrap();
     let n = &body.packing_notes;
     assert!(
         n.warnings.len() == 1

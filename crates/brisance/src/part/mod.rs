@@ -12,7 +12,9 @@ pub mod packing_file;
 pub mod shell;
 pub mod soil;
 
+use crate::dem::{ContactModel, Wall};
 use crate::gas::part::GasPart;
+use crate::geometry::Vec3;
 use crate::model::Model;
 use ledger::EnergyTerm;
 use serde::{Deserialize, Serialize};
@@ -121,6 +123,19 @@ pub trait Part {
     fn rung_down(&self, _fraction: f64) -> bool {
         true
     }
+}
+
+/// A part whose surface the soil meets as a moving triangle mesh, one of the soil's walls,
+/// and which takes the soil's contact impulses on the mesh's nodes (the shells).
+pub trait Structure {
+    /// The soil's wall for the structure where it is now, with the contact law `contact`.
+    fn soil_wall(&self, contact: ContactModel) -> Wall;
+
+    /// Where the nodes of the mesh are now.
+    fn surface_nodes(&self) -> &[Vec3];
+
+    /// Take the soil's contact impulses on the mesh's nodes over a step, N s.
+    fn take_soil_impulses(&mut self, impulses: &[Vec3]);
 }
 
 /// One part of any kind: the schedule's list holds these, and dispatches through them.

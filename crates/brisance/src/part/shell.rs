@@ -6,17 +6,16 @@
 //! rings the part down with mass-proportional damping, critical for its fundamental mode.
 
 use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
-use super::{Columns, Part};
-use crate::case::{Fixity, Shell};
+use super::{Columns, Part, Structure};
+use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
 use crate::couple::smoothing::LoadKernel;
 use crate::couple::FacetPart;
 use crate::geometry::{add, dot, scale, sub, Vec3};
 use crate::model::Model;
-use crate::shell::{self, Material, ShellPart};
+use crate::shell::{Material, ShellPart};
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::io::{self, Write};
-use std::path::Path;
 use std::sync::{Arc, OnceLock};
 
 /// Sampling interval of the reference displacement history used to measure the period.
@@ -74,83 +73,52 @@ pub struct ShellBody {
     kernel: OnceLock<Arc<LoadKernel>>,
 }
 
-/// The material of a case's shell, its preset filled in.
-pub fn material(m: &crate::case::MaterialInput) -> Result<Material, String> {
-    let get = |v: Option<f64>, k: &str| -> Result<f64, String> {
-        v.ok_or(format!(
-            "material.{k}: missing (needed by model = {:?})",
-            m.model
-        ))
-    };
-    match m.model.as_deref() {
-        Some("elastic") => Ok(Material::Elastic {
-            density: get(m.density, "density")?,
-            youngs_modulus: get(m.youngs_modulus, "youngs_modulus")?,
-            poisson_ratio: get(m.poisson_ratio, "poisson_ratio")?,
-        }),
-        Some("modified_johnson_cook") => Ok(Material::ModifiedJohnsonCook {
-            density: get(m.density, "density")?,
-            youngs_modulus: get(m.youngs_modulus, "youngs_modulus")?,
-            poisson_ratio: get(m.poisson_ratio, "poisson_ratio")?,
-            yield_stress: get(m.yield_stress, "yield_stress")?,
-            hardening_modulus: get(m.hardening_modulus, "hardening_modulus")?,
-            hardening_exponent: get(m.hardening_exponent, "hardening_exponent")?,
-            rate_coefficient: get(m.rate_coefficient, "rate_coefficient")?,
-            reference_strain_rate: get(m.reference_strain_rate, "reference_strain_rate")?,
-            thermal_exponent: get(m.thermal_exponent, "thermal_exponent")?,
-            room_temperature: get(m.room_temperature, "room_temperature")?,
-            melting_temperature: get(m.melting_temperature, "melting_temperature")?,
-            taylor_quinney: get(m.taylor_quinney, "taylor_quinney")?,
-            heat_capacity: get(m.heat_capacity, "heat_capacity")?,
-            adiabatic: m.adiabatic.unwrap_or(true),
-        }),
-        other => Err(format!(
-            "material.model: {other:?} is not allowed: \"elastic\" or \"modified_johnson_cook\""
-        )),
-    }
+/// What a shell part takes from its case besides its mesh: its name, its loads and its
+/// points.
+pub struct ShellSetup {
+    pub name: String,
+    /// Radius of the spatial smoothing of the gas loads, m (0: none).
+    pub smooth_radius: f64,
+    /// Time over which a gas impulse is released, s (0: within its step).
+    pub impulse_decay_time: f64,
+    /// Pressure on the dry face, Pa.
+    pub back_pressure: f64,
+    /// A prescribed pressure: its value, Pa, and its time curve.
+    pub pressure: Option<(f64, Vec<[f64; 2]>)>,
+    /// Named points and the nodes they are at.
+    pub points: Vec<(String, usize)>,
+    /// The node whose displacement is the part's deflection.
+    pub reference_node: usize,
 }
 
 impl ShellBody {
-    pub fn from_case(s: &Shell, base: &Path) -> Result<ShellBody, String> {
-        let (mesh, window_clamped) = case_mesh(s, base)?;
-        let tris = mesh
+    /// A shell part around its mesh as the case holds it (`part`: its nodes fixed and
+    /// their initial velocities given), with the case's loads and points.
+    pub fn new(part: ShellPart, setup: ShellSetup) -> ShellBody {
+        let tris = part
+            .mesh
             .quads
             .iter()
             .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
             .collect();
-        let mut part = ShellPart::new(
-            mesh,
-            material(&s.material)?,
-            s.integration_points as usize,
-            s.hourglass,
-        )?;
-        hold(&mut part, s, window_clamped.as_deref());
         let n = part.x.len();
-        for i in 0..n {
-            for k in 0..3 {
-                if !part.fixed[i][k] {
-                    part.v[i][k] = s.initial_velocity[k];
-                }
-            }
-        }
         let initial_energy = part.energies().kinetic;
-        let (points, reference_node) = named_points(&part, s);
         let normal = part_normal(&part);
-        Ok(ShellBody {
-            name: s.name.clone(),
+        ShellBody {
+            name: setup.name,
             pending_impulse: vec![[0.0; 3]; n],
-            smooth_radius: s.smooth_radius,
-            impulse_decay_time: s.impulse_decay_time,
+            smooth_radius: setup.smooth_radius,
+            impulse_decay_time: setup.impulse_decay_time,
             impulse: [0.0; 3],
             held_impulse: [0.0; 3],
             dem_impulse: [0.0; 3],
-            back_pressure: s.back_pressure,
-            pressure: s.pressure.as_ref().map(|p| (p.value, p.curve.clone())),
+            back_pressure: setup.back_pressure,
+            pressure: setup.pressure,
             prescribed_work: 0.0,
             initial_energy,
             peak_kinetic: initial_energy,
-            points,
-            reference_node,
+            points: setup.points,
+            reference_node: setup.reference_node,
             normal,
             max_deflection: 0.0,
             samples: vec![],
@@ -161,7 +129,7 @@ impl ShellBody {
             part,
             scratch: Default::default(),
             kernel: OnceLock::new(),
-        })
+        }
     }
 
     pub fn stable_dt(&self) -> f64 {
@@ -335,95 +303,52 @@ impl ShellBody {
     }
 }
 
-/// A case's shell mesh, generated or read from its keyword file, with the case's
-/// thickness; for a plate with a window, which of its nodes the clamped border holds.
-fn case_mesh(s: &Shell, base: &Path) -> Result<(shell::ShellMesh, Option<Vec<bool>>), String> {
-    let mut mesh = if let Some(p) = &s.plate {
-        let window = match (p.window_min, p.window_max) {
-            (Some(a), Some(b)) => Some((a, b)),
-            _ => None,
+impl Structure for ShellBody {
+    /// The mid-surface's triangles, with the nodes' inverse masses (0 where held) and the
+    /// material's elastic constants for the contact stiffness.
+    fn soil_wall(&self, contact: ContactModel) -> Wall {
+        let n = self.part.x.len();
+        let inverse_mass = self
+            .part
+            .mass
+            .iter()
+            .zip(&self.part.fixed)
+            .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
+            .collect();
+        let mesh = TriangleMesh {
+            x: self.part.x.clone(),
+            v: vec![[0.0; 3]; n],
+            tris: self.tris.clone(),
+            inverse_mass,
+            half_thickness: 0.5 * self.part.mesh.thickness.iter().cloned().fold(0.0, f64::max),
+            impulse: vec![[0.0; 3]; n],
         };
-        let t = s.thickness.unwrap_or(0.0);
-        shell::generate_plate_rect(
-            p.min,
-            p.max,
-            p.position,
-            p.normal.index(),
-            window,
-            p.elements,
-            t,
-        )?
-        .0
-    } else {
-        let file = s.mesh.as_ref().ok_or("a shell needs `plate` or `mesh`")?;
-        shell::read_keyword(&base.join(file))?
-    };
-    if let Some(t) = s.thickness {
-        mesh.thickness.iter_mut().for_each(|x| *x = t);
+        let mut w = Wall::rigid(&self.name, WallShape::Mesh(mesh), contact);
+        let (Material::Elastic {
+            youngs_modulus,
+            poisson_ratio,
+            ..
+        }
+        | Material::ModifiedJohnsonCook {
+            youngs_modulus,
+            poisson_ratio,
+            ..
+        }) = self.part.material;
+        w.youngs_modulus = youngs_modulus;
+        w.poisson_ratio = poisson_ratio;
+        w
     }
-    let window_clamped = match &s.plate {
-        Some(p) if p.window_min.is_some() => Some(
-            shell::generate_plate_rect(
-                p.min,
-                p.max,
-                p.position,
-                p.normal.index(),
-                Some((p.window_min.unwrap(), p.window_max.unwrap())),
-                p.elements,
-                mesh.thickness[0],
-            )?
-            .1,
-        ),
-        _ => None,
-    };
-    Ok((mesh, window_clamped))
-}
 
-/// The case's holding of the part: the window's clamped border, then each constraint on
-/// the nodes of its region (and on the region's surface).
-fn hold(part: &mut ShellPart, s: &Shell, window_clamped: Option<&[bool]>) {
-    if let Some(cl) = window_clamped {
-        for (i, c) in cl.iter().enumerate() {
-            if *c {
-                part.fix(i, Fixity::Clamped.dofs());
-            }
+    fn surface_nodes(&self) -> &[Vec3] {
+        &self.part.x
+    }
+
+    fn take_soil_impulses(&mut self, impulses: &[Vec3]) {
+        for (q, j) in self.pending_impulse.iter_mut().zip(impulses) {
+            *q = add(*q, *j);
+            self.dem_impulse = add(self.dem_impulse, *j);
         }
     }
-    for c in &s.constraints {
-        for i in part.nodes_where(|x| c.region.contains(x) || on_boundary(&c.region, x)) {
-            let mut f = part.fixed[i];
-            for (k, d) in c.fix.dofs().iter().enumerate() {
-                f[k] |= d;
-            }
-            part.fix(i, f);
-        }
-    }
-}
-
-/// The case's named points, each at the node nearest it, and the node whose displacement
-/// is the part's deflection: the first named point, else the node nearest the centroid.
-fn named_points(part: &ShellPart, s: &Shell) -> (Vec<(String, usize)>, usize) {
-    let n = part.x.len();
-    let nearest = |p: Vec3| {
-        (0..n)
-            .min_by(|&a, &b| {
-                let da = sub(part.mesh.nodes[a], p);
-                let db = sub(part.mesh.nodes[b], p);
-                dot(da, da).total_cmp(&dot(db, db))
-            })
-            .unwrap()
-    };
-    let points: Vec<(String, usize)> = s
-        .points
-        .iter()
-        .map(|p| (p.name.clone(), nearest(p.position)))
-        .collect();
-    let centroid = scale(
-        part.mesh.nodes.iter().fold([0.0; 3], |a, &b| add(a, b)),
-        1.0 / n as f64,
-    );
-    let reference_node = points.first().map_or_else(|| nearest(centroid), |p| p.1);
-    (points, reference_node)
 }
 
 impl Part for ShellBody {
@@ -637,21 +562,6 @@ pub fn period(w: &[(f64, f64)]) -> Option<f64> {
         }
     }
     best.1
-}
-
-/// Whether `x` lies on the surface of a region (a node set on a plane or box face).
-fn on_boundary(s: &crate::geometry::Shape, x: Vec3) -> bool {
-    use crate::geometry::Shape;
-    let tol = 1e-9;
-    match *s {
-        Shape::Box { min, max } => (0..3).all(|k| x[k] >= min[k] - tol && x[k] <= max[k] + tol),
-        Shape::Sphere { center, radius } => {
-            let d = sub(x, center);
-            dot(d, d).sqrt() <= radius * (1.0 + tol)
-        }
-        Shape::Plane { point, normal } => dot(sub(x, point), normal) <= tol,
-        Shape::Cylinder { .. } => s.contains(x),
-    }
 }
 
 /// Area-weighted mean unit normal of a part's elements (reference configuration).

@@ -5,19 +5,16 @@
 //! nodes wait for the shell's next step, as the gas impulses do. The gas then drifts against
 //! the spheres moving from where they were to where they are.
 
-use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereHit, SphereSet};
-use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
+use crate::dem::DemPart;
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
-use crate::part::packing_file::{check_against_case, PackingNotes};
+use crate::part::packing_file::PackingNotes;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::f64::consts::PI;
-use std::path::Path;
 
 use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
-use super::shell::ShellBody;
+use super::Structure;
 use super::Part;
 use crate::model::Model;
 use serde_json::{json, Map, Value};
@@ -26,8 +23,9 @@ use std::io::{self, Write};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DemBody {
     pub part: DemPart,
-    /// Per shell part: the index of its facets among the part's walls.
-    pub plate_walls: Vec<u32>,
+    /// Per structure (the shell parts in order): the index of its mesh among the part's
+    /// walls.
+    pub structure_walls: Vec<u32>,
     /// Impulse the gas has given the spheres so far, N s.
     pub gas_impulse: Vec3,
     /// Sphere density after the scaling to the soil mass, kg/m^3.
@@ -52,203 +50,7 @@ pub struct DemBody {
 
 pub use crate::part::packing_file::{fnv1a, read_packing, write_packing, PACKING_HEADER};
 
-/// Volume of the soil: its box less the charges' volume inside it (the cavity).
-pub fn soil_volume(case: &Case, d: &Dem) -> f64 {
-    let s = &d.soil;
-    let box_volume: f64 = (0..3).map(|k| s.max[k] - s.min[k]).product();
-    let cavity: f64 = case
-        .charges
-        .iter()
-        .filter(|c| {
-            let x = c.geometry.center();
-            (0..3).all(|k| x[k] > s.min[k] && x[k] < s.max[k])
-        })
-        .map(|c| c.geometry.volume())
-        .sum();
-    box_volume - cavity
-}
-
 impl DemBody {
-    /// An empty soil part with the case's material, laws, gravity and walls (the sand box
-    /// and one mesh per shell part), and a given sphere density.
-    pub fn empty(
-        case: &Case,
-        shells: &[ShellBody],
-        sphere_density: f64,
-    ) -> Result<DemBody, String> {
-        let d = case.dem.as_ref().ok_or("the case has no [dem] table")?;
-        let laws = soil_laws(d).map_err(|(k, m)| format!("{k}: {m}"))?;
-        let material = SphereMaterial {
-            density: sphere_density,
-            youngs_modulus: d.youngs_modulus.unwrap_or(70e9),
-            poisson_ratio: d.poisson_ratio.unwrap_or(0.2),
-        };
-        let mut part = DemPart::new(material, laws.contact, d.gravity)?;
-        let dom = &case.domain;
-        // every reflecting face of the domain that the sand box does not cover is a mirror
-        // for the spheres too: a frictionless plane
-        for f in 0..6 {
-            let k = f / 2;
-            let covered = d.box_walls
-                && f != 5
-                && if f % 2 == 0 {
-                    d.soil.min[k] == dom.min[k]
-                } else {
-                    d.soil.max[k] == dom.max[k]
-                };
-            if dom.faces.get(f).reflects() && !covered {
-                let mut normal = [0.0; 3];
-                normal[k] = if f % 2 == 0 { 1.0 } else { -1.0 };
-                part.add_wall(Wall::plane(
-                    &format!("domain_{}", crate::case::FACE_NAMES[f]),
-                    if f % 2 == 0 { dom.min } else { dom.max },
-                    normal,
-                    frictionless(&laws.box_contact),
-                ))?;
-            }
-        }
-        if d.box_walls {
-            // a box face on a symmetry face of the domain is a mirror: a frictionless
-            // plane there instead of the box's frictional face
-            let mut faces = [true, true, true, true, true, false];
-            for (f, open) in faces.iter_mut().enumerate() {
-                let k = f / 2;
-                let (at, bound) = if f % 2 == 0 {
-                    (d.soil.min[k], dom.min[k])
-                } else {
-                    (d.soil.max[k], dom.max[k])
-                };
-                if *open && at == bound && dom.faces.get(f) == FaceCondition::Symmetry {
-                    *open = false;
-                    let mut normal = [0.0; 3];
-                    normal[k] = if f % 2 == 0 { 1.0 } else { -1.0 };
-                    part.add_wall(Wall::plane(
-                        &format!("symmetry_{}", crate::case::FACE_NAMES[f]),
-                        if f % 2 == 0 { d.soil.min } else { d.soil.max },
-                        normal,
-                        frictionless(&laws.box_contact),
-                    ))?;
-                }
-            }
-            part.add_wall(Wall::rigid(
-                "soil_box",
-                WallShape::Box(BoxWall {
-                    min: d.soil.min,
-                    max: d.soil.max,
-                    faces,
-                }),
-                laws.box_contact,
-            ))?;
-        }
-        let mut plate_walls = vec![];
-        for b in shells {
-            let n = b.part.x.len();
-            let mesh = TriangleMesh {
-                x: b.part.x.clone(),
-                v: vec![[0.0; 3]; n],
-                tris: b.tris.clone(),
-                inverse_mass: inverse_masses(b),
-                half_thickness: 0.5 * b.part.mesh.thickness.iter().cloned().fold(0.0, f64::max),
-                impulse: vec![[0.0; 3]; n],
-            };
-            let mut w = Wall::rigid(&b.name, WallShape::Mesh(mesh), laws.plate_contact);
-            let (crate::shell::Material::Elastic {
-                youngs_modulus,
-                poisson_ratio,
-                ..
-            }
-            | crate::shell::Material::ModifiedJohnsonCook {
-                youngs_modulus,
-                poisson_ratio,
-                ..
-            }) = b.part.material;
-            w.youngs_modulus = youngs_modulus;
-            w.poisson_ratio = poisson_ratio;
-            plate_walls.push(part.add_wall(w)?);
-        }
-        Ok(DemBody {
-            part,
-            plate_walls,
-            gas_impulse: [0.0; 3],
-            sphere_density,
-            initial_energy: 0.0,
-            frozen: false,
-            gas_contact_margin: d.gas_contact_margin,
-            packing_fnv1a: 0,
-            packing: None,
-            substeps: 0,
-            packing_notes: PackingNotes::default(),
-        })
-    }
-
-    /// The case's soil before its packing is made: its box, walls and laws without a
-    /// sphere, for checking the rest of the case (`brisance validate`).
-    pub fn awaiting_packing(
-        case: &Case,
-        shells: &[ShellBody],
-        sphere_density: f64,
-    ) -> Result<DemBody, String> {
-        let d = case.dem.as_ref().ok_or("the case has no [dem] table")?;
-        let mut body = DemBody::empty(case, shells, sphere_density)?;
-        body.packing.clone_from(&d.packing);
-        Ok(body)
-    }
-
-    /// The case's soil from its packing file, the sphere density scaled so that the
-    /// spheres' mass is the bulk density times the soil volume.
-    pub fn from_case(case: &Case, shells: &[ShellBody]) -> Result<DemBody, String> {
-        let d = case.dem.as_ref().ok_or("the case has no [dem] table")?;
-        let file = d
-            .packing
-            .as_ref()
-            .ok_or("dem.packing: missing: `brisance pack CASE` writes a packing to load")?;
-        let path = Path::new(file);
-        if !path.is_file() {
-            return Err(format!(
-                "dem.packing: packing file {file} not found (`brisance pack` writes it)"
-            ));
-        }
-        let packing = read_packing(path)?;
-        let spheres = &packing.spheres;
-        if spheres.is_empty() {
-            return Err(format!("dem.packing: {file} holds no sphere"));
-        }
-        // the charge sits in a cavity: no sphere may start in it (more than half its radius
-        // in, so that the facets of the packing's obstacle, inside the true surface by a
-        // fraction of a millimetre, do not count)
-        for (n, (x, r)) in spheres.iter().enumerate() {
-            for c in &case.charges {
-                let deep = c.geometry.contains(*x)
-                    || (0..6).any(|q| {
-                        let mut p = *x;
-                        p[q / 2] += if q % 2 == 0 { 0.5 * r } else { -0.5 * r };
-                        c.geometry.contains(p)
-                    });
-                if deep {
-                    return Err(format!(
-                        "dem.packing: {file}:{}: the sphere at ({:.4}, {:.4}, {:.4}) m lies in \
-                         charge `{}`; a packing must leave the charges' cavity open (`brisance \
-                         pack` on this case makes one that does)",
-                        packing.lines[n], x[0], x[1], x[2], c.name
-                    ));
-                }
-            }
-        }
-        // then the checks against the case (count, box, radii: decision D47)
-        let notes = check_against_case(case, file, &packing, soil_volume(case, d))?;
-        let sphere_volume: f64 = spheres.iter().map(|s| 4.0 / 3.0 * PI * s.1.powi(3)).sum();
-        let density = d.bulk_density.unwrap_or(1620.0) * soil_volume(case, d) / sphere_volume;
-        let mut body = DemBody::empty(case, shells, density)?;
-        body.packing_fnv1a = packing.fnv1a;
-        body.packing = Some(file.clone());
-        body.packing_notes = notes;
-        for &(x, r) in spheres {
-            body.part.add_sphere(x, [0.0; 3], r);
-        }
-        body.set_initial_energy();
-        Ok(body)
-    }
-
     /// Take the energy the spheres hold now as their initial energy (for the ledger).
     pub fn set_initial_energy(&mut self) {
         self.part.refresh_forces();
@@ -267,22 +69,20 @@ impl DemBody {
         out
     }
 
-    /// Advance over a gas step of length `dt`, the shells' facets moving linearly from
-    /// `shell_x0` (their nodes at the start) to where the shells now are; the spheres'
-    /// reactions on each shell's nodes go to its pending impulses, and are added to
-    /// `dem_impulse` of the shell. Returns the sub-steps taken, or the diagnosis of a
-    /// sphere that blew up (see [`check_finite`]).
+    /// Advance over a gas step of length `dt`, the structures' surfaces (their meshes among
+    /// the soil's walls, `structure_walls`) moving linearly from `x0` (their nodes at the
+    /// start) to where the structures now are; the structures take the contact impulses.
     pub fn advance(
         &mut self,
         dt: f64,
-        shells: &mut [&mut ShellBody],
-        shell_x0: &[Vec<Vec3>],
+        structures: &mut [&mut dyn Structure],
+        x0: &[Vec<Vec3>],
     ) -> Result<u64, String> {
-        for (s, b) in shells.iter().enumerate() {
-            let w = self.plate_walls[s] as usize;
-            let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
-            let x0 = &shell_x0[s];
-            for (i, x1) in b.part.x.iter().enumerate() {
+        for (s, b) in structures.iter().enumerate() {
+            let w = self.structure_walls[s] as usize;
+            let m = self.part.mesh_mut(w).expect("a structure's wall is a mesh");
+            let x0 = &x0[s];
+            for (i, x1) in b.surface_nodes().iter().enumerate() {
                 m.x[i] = x0[i];
                 m.v[i] = scale(sub(*x1, x0[i]), 1.0 / dt);
             }
@@ -291,17 +91,14 @@ impl DemBody {
         let n = self.part.advance(dt, max_sub);
         self.substeps += n;
         check_finite(&self.part)?;
-        for (s, b) in shells.iter_mut().enumerate() {
-            let w = self.plate_walls[s] as usize;
-            let m = self.part.mesh_mut(w).expect("a shell's wall is a mesh");
-            for (i, j) in m.impulse.iter_mut().enumerate() {
-                let q = &mut b.pending_impulse[i];
-                *q = add(*q, *j);
-                b.dem_impulse = add(b.dem_impulse, *j);
-                *j = [0.0; 3];
-            }
-            // the mesh ends where the shell is (not where its velocity took it, to round-off)
-            m.x.clone_from(&b.part.x);
+        for (s, b) in structures.iter_mut().enumerate() {
+            let w = self.structure_walls[s] as usize;
+            let m = self.part.mesh_mut(w).expect("a structure's wall is a mesh");
+            b.take_soil_impulses(&m.impulse);
+            m.impulse.iter_mut().for_each(|j| *j = [0.0; 3]);
+            // the mesh ends where the structure is (not where its velocity took it, to
+            // round-off)
+            m.x.clone_from_slice(b.surface_nodes());
         }
         Ok(n)
     }
@@ -451,25 +248,6 @@ pub fn check_finite(part: &DemPart) -> Result<(), String> {
         }
     }
     Ok(())
-}
-
-fn frictionless(c: &crate::dem::ContactModel) -> crate::dem::ContactModel {
-    let mut t = c.keywords();
-    t.insert("tangential".into(), "none".into());
-    for k in ["sheark", "frics", "fricd", "dc", "fricr"] {
-        t.remove(k);
-    }
-    t.insert("rolling".into(), "none".into());
-    crate::dem::ContactModel::from_keywords(&t).unwrap_or(*c)
-}
-
-fn inverse_masses(b: &ShellBody) -> Vec<f64> {
-    b.part
-        .mass
-        .iter()
-        .zip(&b.part.fixed)
-        .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
-        .collect()
 }
 
 /// Steps of its present motion a sphere's listing box reaches ahead.

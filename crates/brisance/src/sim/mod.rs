@@ -18,7 +18,7 @@ use crate::model::Model;
 use crate::part::ledger::{residual, EnergyTerm};
 use crate::part::shell::ShellBody;
 use crate::part::soil::{DemBody, SphereLists};
-use crate::part::AnyPart;
+use crate::part::{AnyPart, Structure};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -452,7 +452,12 @@ impl Sim {
         };
         let clock = Instant::now();
         let sphere_x0 = if gas { d.positions_by_id() } else { vec![] };
-        d.advance(dt, &mut parts.shells, shell_x0)
+        let mut structures: Vec<&mut dyn Structure> = parts
+            .shells
+            .iter_mut()
+            .map(|b| &mut **b as &mut dyn Structure)
+            .collect();
+        d.advance(dt, &mut structures, shell_x0)
             .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
         if gas {
             d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);

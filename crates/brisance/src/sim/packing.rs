@@ -193,13 +193,13 @@ pub fn pack(
 ) -> Result<(DemBody, PackingReport), String> {
     let d: &Dem = case.dem.as_ref().ok_or("the case has no [dem] table")?;
     let soil = &d.soil;
-    let volume = crate::part::soil::soil_volume(case, d);
+    let volume = super::setup::soil::soil_volume(case, d);
     let (r, s) = (d.radius, d.radius_spread);
     let mean_r3 = r.powi(3) * (1.0 + s * s); // mean of R^3 for R uniform in r (1 +- s)
     let count = (FILL_PACKING_FRACTION * volume / (4.0 / 3.0 * PI * mean_r3)).round() as usize;
     // the spheres' own density first: the scaled one is set once the packing is known
     let grain = d.bulk_density.unwrap_or(1620.0) / TARGET_PACKING_FRACTION;
-    let mut body = DemBody::empty(case, &[], grain)?;
+    let mut body = super::setup::soil::empty(case, &[], grain)?;
     // deposition: low friction between spheres, charges as obstacles, side walls raised
     let sphere_law = body.part.contact;
     body.part.contact = with_friction(&sphere_law, d.packing_friction);
@@ -404,7 +404,7 @@ impl Settling {
 
 /// The charges as rigid triangulated obstacles with the spheres' present law, so that their
 /// cavity stays open through the deposition and the settling (a run starts with no sphere
-/// in a charge; `DemBody::from_case` refuses a packing that has one).
+/// in a charge; `setup::soil::from_packing` refuses a packing that has one).
 fn add_cavities(case: &Case, body: &mut DemBody) -> Result<(), String> {
     let law = body.part.contact;
     for (i, c) in case.charges.iter().enumerate() {
@@ -422,7 +422,7 @@ fn add_cavities(case: &Case, body: &mut DemBody) -> Result<(), String> {
 /// A fresh soil part (the case's walls and laws, the charges as obstacles) holding the
 /// spheres `keep` of `old`, at rest.
 fn rebuilt(case: &Case, old: &DemBody, keep: &[u32], law: ContactModel) -> Result<DemBody, String> {
-    let mut b = DemBody::empty(case, &[], old.sphere_density)?;
+    let mut b = super::setup::soil::empty(case, &[], old.sphere_density)?;
     b.part.contact = law;
     add_cavities(case, &mut b)?;
     for &i in keep {

@@ -1,5 +1,9 @@
 //! From a validated case to the model: species, particles, walls, sensors, grid.
 
+
+pub mod shell;
+pub mod soil;
+
 use crate::case::{
     fraction_in_domain, Auto, Case, Count, CpmFrame, ExchangeModel, FaceCondition, FACE_NAMES,
 };
@@ -13,7 +17,7 @@ use crate::grid::Grid;
 use crate::model::{Derived, Model};
 use crate::part::shell::ShellBody;
 use crate::part::soil::{DemBody, SphereLookup};
-use crate::part::AnyPart;
+use crate::part::{AnyPart, Structure};
 use crate::sense::{FrontTracker, SensorDef, SensorTarget};
 
 /// The exchange rule a case's `gas.model`, `gas.cpm_frame` and `gas.relaxation_number`
@@ -50,7 +54,7 @@ pub fn build_for_check(case: &Case) -> Result<(Model, Option<String>), String> {
                 .as_ref()
                 .map_or(1620.0, |d| d.bulk_density.unwrap_or(1620.0));
             let density = d / super::packing::TARGET_PACKING_FRACTION;
-            let dem = DemBody::awaiting_packing(case, &shells, density)?;
+            let dem = soil::awaiting_packing(case, &as_structures(&shells), density)?;
             assemble(case, shells, Some(dem))?
         }
     };
@@ -61,10 +65,15 @@ pub fn build_for_check(case: &Case) -> Result<(Model, Option<String>), String> {
 pub fn structures(case: &Case) -> Result<(Vec<ShellBody>, Option<DemBody>), String> {
     let shells = shells(case)?;
     let dem = match &case.dem {
-        Some(_) => Some(DemBody::from_case(case, &shells)?),
+        Some(_) => Some(soil::from_packing(case, &as_structures(&shells))?),
         None => None,
     };
     Ok((shells, dem))
+}
+
+/// The structures the soil meets: the shell parts.
+fn as_structures(shells: &[ShellBody]) -> Vec<&dyn Structure> {
+    shells.iter().map(|b| b as &dyn Structure).collect()
 }
 
 /// The shell parts of a case, from their plates or meshes.
@@ -75,7 +84,7 @@ fn shells(case: &Case) -> Result<Vec<ShellBody>, String> {
         .map(|(i, s)| {
             // (a mesh file's own errors name its file and line)
             let key = if s.mesh.is_some() { "mesh" } else { "plate" };
-            ShellBody::from_case(s, std::path::Path::new(""))
+            shell::shell_body(s, std::path::Path::new(""))
                 .map_err(|e| format!("shells.{i}.{key}: shell `{}`: {e}", s.name))
         })
         .collect()
