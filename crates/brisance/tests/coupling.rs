@@ -2,7 +2,10 @@
 //! balance, and a plate in still air with the ambient balance on. Each test states its
 //! reference value and tolerance.
 
-use brisance::couple::{CellLists, DriftTally, FacetPart, SphereSet, Surfaces};
+use brisance::couple::{
+    CellLists, DomainFaces, DriftTally, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces,
+    WallSet,
+};
 use brisance::grid::Grid;
 use brisance::{load_str, Driver, Overrides};
 
@@ -39,20 +42,34 @@ fn hit_the_triangle(rigid: bool, inv_mass: Vec<f64>) -> (DriftTally, [f64; 3]) {
     let parts = vec![part];
     let faces = [brisance::case::FaceCondition::Reflect; 6];
     let no_walls = CellLists::default();
+    let no_spheres = SphereSet::default();
     let surfaces = Surfaces {
         grid: &grid,
-        lo: [0.0; 3],
-        hi: [1.0; 3],
-        faces: &faces,
-        walls: &[],
-        wall_lists: &no_walls,
-        parts: &parts,
-        facet_lists: &lists,
-        facet_ids: &ids,
-        facet_boxes: &boxes,
-        spheres: &SphereSet::default(),
-        sphere_lists: &CellLists::default(),
-        dt: 1.0,
+        faces: DomainFaces {
+            lo: [0.0; 3],
+            hi: [1.0; 3],
+            faces: &faces,
+            sensors: &[],
+        },
+        walls: WallSet {
+            walls: &[],
+            lists: &no_walls,
+            sensors: &[],
+        },
+        facets: FacetSet {
+            grid: &grid,
+            parts: &parts,
+            lists: &lists,
+            ids: &ids,
+            boxes: &boxes,
+            sensors: &[],
+        },
+        spheres: SphereSurface {
+            grid: &grid,
+            set: &no_spheres,
+            lists: &no_walls,
+            dt: 1.0,
+        },
         sensors: &[],
     };
     let mut x = PARTICLE_START;
@@ -535,18 +552,31 @@ fn move_among_spheres(
     let none = CellLists::default();
     let surfaces = Surfaces {
         grid: &grid,
-        lo: [0.0; 3],
-        hi: [1.0; 3],
-        faces: &faces,
-        walls: &[],
-        wall_lists: &none,
-        parts: &[],
-        facet_lists: &none,
-        facet_ids: &[],
-        facet_boxes: &[],
-        spheres,
-        sphere_lists: &lists,
-        dt,
+        faces: DomainFaces {
+            lo: [0.0; 3],
+            hi: [1.0; 3],
+            faces: &faces,
+            sensors: &[],
+        },
+        walls: WallSet {
+            walls: &[],
+            lists: &none,
+            sensors: &[],
+        },
+        facets: FacetSet {
+            grid: &grid,
+            parts: &[],
+            lists: &none,
+            ids: &[],
+            boxes: &[],
+            sensors: &[],
+        },
+        spheres: SphereSurface {
+            grid: &grid,
+            set: spheres,
+            lists: &lists,
+            dt,
+        },
         sensors: &[],
     };
     let mut tally = DriftTally::default();

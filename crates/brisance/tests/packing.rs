@@ -4,7 +4,6 @@
 use brisance::part::packing_file::{
     check_against_case, read_packing, write_packing, PackingHeader,
 };
-use brisance::part::soil::DemBody;
 use brisance::{load_str, Case, Overrides};
 use std::path::{Path, PathBuf};
 
