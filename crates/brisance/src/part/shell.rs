@@ -10,7 +10,7 @@ use super::{Columns, Part, Structure};
 use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
 use crate::couple::smoothing::LoadKernel;
 use crate::couple::FacetPart;
-use crate::geometry::{add, dot, scale, sub, Vec3};
+use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use crate::model::Model;
 use crate::shell::{Material, ShellPart};
 use serde::{Deserialize, Serialize};
@@ -64,6 +64,12 @@ pub struct ShellBody {
     pub substeps: u64,
     /// Whether DEM spheres touch the part: their impulse is then a column of its history.
     pub sand_contact: bool,
+    /// Nodes held by rigid bodies.
+    pub ties: Vec<Tie>,
+    /// Whether each node is tied to a rigid body.
+    pub tied: Vec<bool>,
+    /// Work the rigid bodies' holding did on the part through its tied nodes, J.
+    pub tie_work: f64,
     /// Scratch of `advance`: prescribed, gas and total nodal forces.
     #[serde(skip)]
     scratch: [Vec<Vec3>; 3],
@@ -71,6 +77,20 @@ pub struct ShellBody {
     /// resumed run rebuilds the same one).
     #[serde(skip)]
     kernel: OnceLock<Arc<LoadKernel>>,
+}
+
+/// Nodes of a shell part held by a rigid body, as LS-DYNA's `*CONSTRAINED_EXTRA_NODES`
+/// holds them: all six degrees of freedom follow the body, whose mass includes theirs, and
+/// the body takes the forces the rest of the part and the loads put on them.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Tie {
+    /// The rigid body, by its index among the rigid bodies.
+    pub body: u32,
+    pub nodes: Vec<u32>,
+    /// Per node: the impulse the node passed to the body over the last advance, N s, and
+    /// the moment impulse of its rotations, N m s.
+    pub reaction: Vec<Vec3>,
+    pub reaction_moment: Vec<Vec3>,
 }
 
 /// What a shell part takes from its case besides its mesh: its name, its loads and its
@@ -126,6 +146,9 @@ impl ShellBody {
             tris,
             substeps: 0,
             sand_contact: false,
+            ties: vec![],
+            tied: vec![false; n],
+            tie_work: 0.0,
             part,
             scratch: Default::default(),
             kernel: OnceLock::new(),
@@ -134,6 +157,61 @@ impl ShellBody {
 
     pub fn stable_dt(&self) -> f64 {
         self.part.stable_dt()
+    }
+
+    /// Tie `nodes` to rigid body `body`: they are held in all six degrees of freedom and
+    /// move as the body drives them ([`ShellBody::drive_ties`]).
+    pub fn tie(&mut self, body: u32, nodes: Vec<u32>) {
+        for &i in &nodes {
+            self.part.fix(i as usize, [true; 6]);
+            self.tied[i as usize] = true;
+        }
+        let n = nodes.len();
+        self.ties.push(Tie {
+            body,
+            nodes,
+            reaction: vec![[0.0; 3]; n],
+            reaction_moment: vec![[0.0; 3]; n],
+        });
+    }
+
+    /// Give the nodes tied to `body` its motion at the start of a step: the velocity
+    /// `v + omega x (x - com)` of the body's point where each node is, and its spin.
+    pub fn drive_ties(&mut self, body: u32, v: Vec3, omega: Vec3, com: Vec3) {
+        for t in self.ties.iter().filter(|t| t.body == body) {
+            for &i in &t.nodes {
+                let i = i as usize;
+                let r = sub(self.part.x[i], com);
+                self.part.v[i] = add(v, cross(omega, r));
+                self.part.omega[i] = omega;
+            }
+        }
+    }
+
+    /// After a sub-step of length `h` (internal forces over `hv`) under the nodal forces
+    /// `f`: what each tied node, held at its velocity, passed to the body, `h f - hv f_int`,
+    /// and the work the holding did on the part, the opposite of that on the nodes' motion.
+    fn collect_tie_reactions(&mut self, h: f64, hv: f64, f: &[Vec3]) {
+        let part = &self.part;
+        let mut work = 0.0;
+        for t in &mut self.ties {
+            for (k, &i) in t.nodes.iter().enumerate() {
+                let i = i as usize;
+                let fi = part.nodal_force(i);
+                let j = sub(scale(f[i], h), scale([fi[0], fi[1], fi[2]], hv));
+                let l = scale([fi[3], fi[4], fi[5]], -hv);
+                t.reaction[k] = add(t.reaction[k], j);
+                t.reaction_moment[k] = add(t.reaction_moment[k], l);
+                work -= dot(j, part.v[i]) + dot(l, part.omega[i]);
+            }
+        }
+        self.tie_work += work;
+    }
+
+    /// Whether element `e` is held by its support (all its nodes fixed, none of them tied
+    /// to a rigid body): its load then goes to the support, not to the part.
+    pub fn is_held(&self, e: usize) -> bool {
+        self.part.is_rigid(e) && !self.part.mesh.quads[e].iter().any(|&i| self.tied[i as usize])
     }
 
     /// The impulse of the gas and the spheres on the part, along its normal (magnitude), N s.
@@ -184,8 +262,11 @@ impl ShellBody {
                 };
                 f[i] = add(gas[i], prescribed[i]);
             }
+            // the internal forces act over the mean of the last and this sub-step
+            let hv = self.part.last_dt.map_or(h, |d| 0.5 * (d + h));
             self.part.step(h, &f);
             self.prescribed_work += self.part.work_of(&prescribed);
+            self.collect_tie_reactions(h, hv, &f);
         }
         self.scratch = [prescribed, gas, f];
         if tau == 0.0 {
@@ -226,9 +307,7 @@ impl ShellBody {
             .collect();
         FacetPart {
             tris: self.tris.clone(),
-            rigid: (0..self.tris.len())
-                .map(|k| self.part.is_rigid(k / 2))
-                .collect(),
+            rigid: (0..self.tris.len()).map(|k| self.is_held(k / 2)).collect(),
             x0,
             x1,
             vel,

@@ -340,6 +340,12 @@ impl ShellPart {
         (0..self.x.len()).map(|a| self.gather(a)).collect()
     }
 
+    /// The internal force and moment [fx fy fz mx my mz] on node `a` that the last step
+    /// applied (from the configuration at its start).
+    pub fn nodal_force(&self, a: usize) -> [f64; 6] {
+        self.gather(a)
+    }
+
     #[inline]
     fn gather(&self, a: usize) -> [f64; 6] {
         gather(&self.forces, &self.adj_start, &self.adj, a)
