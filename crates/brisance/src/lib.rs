@@ -13,6 +13,7 @@ pub mod model;
 pub mod output;
 pub mod part;
 pub mod repose;
+pub mod rigid;
 pub mod rng;
 pub mod sense;
 pub mod shell;
