@@ -1,6 +1,8 @@
 //! Reading, overriding and validating case files. A bad case is reported with the file,
 //! line, key, the value given and what is allowed, and nothing runs.
 
+mod bodies;
+mod body_schema;
 mod dem;
 mod dem_schema;
 pub mod memory;
@@ -16,6 +18,7 @@ use source::{apply_set, key_on_line, line_map, line_of};
 pub use source::{locate, locate_message};
 pub use validate::validate;
 
+pub use bodies::{read_rigid_mesh, rigid_geometry, rigid_gravity, rigid_model};
 pub use dem::{soil_laws, SoilLaws};
 pub use dem_schema::*;
 pub use schema::*;
@@ -85,6 +88,15 @@ pub fn load_file(path: &Path, ov: &Overrides) -> Result<Case, CaseError> {
             }
             *m = p.display().to_string();
         }
+    }
+    // a rigid body's mesh is read here: its mass and extent are checked with the case
+    if let Err((key, message)) = bodies::load_rigid_meshes(&mut case, base) {
+        return Err(CaseError {
+            file: file.clone(),
+            line: locate(&text, &key),
+            key,
+            message,
+        });
     }
     if let Some(d) = case.dem.as_mut() {
         if let Some(f) = d.packing.as_mut() {
@@ -236,6 +248,9 @@ fn fill_defaults(case: &mut Case) {
     }
     for sh in &mut case.shells {
         fill_material(&mut sh.material);
+    }
+    for b in &mut case.rigid_bodies {
+        bodies::fill_rigid(b);
     }
     if let Some(d) = case.dem.as_mut() {
         dem::fill_dem(d);

@@ -1,6 +1,7 @@
 //! The case file: what a blast engineer describes. Every field has a default or is
 //! required; `case.resolved.toml` is this structure serialised after defaults are filled.
 
+pub use super::body_schema::*;
 pub use super::shell_schema::*;
 use super::Dem;
 pub use crate::couple::faces::FaceCondition;
@@ -24,6 +25,10 @@ pub struct Case {
     pub walls: Vec<Wall>,
     #[serde(default)]
     pub shells: Vec<Shell>,
+    /// Rigid bodies (docs/rigid-bodies.md); left out of the resolved case when there are
+    /// none, so that the cases written before them read and fingerprint as they did.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rigid_bodies: Vec<RigidBodyInput>,
     /// The soil as discrete element spheres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dem: Option<Dem>,

@@ -18,6 +18,8 @@ pub fn validate(case: &Case) -> Result<(), Invalid> {
     validate_air(case)?;
     let names = validate_walls(case)?;
     let part_names = validate_shells(case, &names)?;
+    let taken: Vec<&str> = names.iter().chain(&part_names).copied().collect();
+    super::bodies::validate_rigid_bodies(case, &taken, &part_names)?;
     if let Some(dm) = &case.dem {
         super::dem::validate_dem(dm, &case.domain)?;
     }
