@@ -242,6 +242,10 @@ fn locked_motions_stay_at_zero_and_the_free_rotation_uses_the_reduced_inertia() 
     assert!((b.inertia_world()[2][2] / izz - 1.0).abs() < 1e-13);
     let wz = (lz0 + hz) / izz;
     assert!((b.angular_velocity()[2] / wz - 1.0).abs() < 1e-12);
+    // which differs from the whole tensor's inverse: (I^-1)_zz I_zz is 1.61 here
+    let inv_zz =
+        super::math::solve_free(&b.inertia_world(), [true; 3], [0.0, 0.0, 1.0]).unwrap()[2];
+    assert!((inv_zz * izz - 1.0).abs() > 0.05);
     assert!(b.energy_residual().abs() < 1e-12 * b.kinetic_energy().max(1.0));
 
     // everything fixed: the body takes its hits and does not move
