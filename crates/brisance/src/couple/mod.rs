@@ -1,9 +1,10 @@
 //! Everything a gas particle can hit, behind one interface: the domain faces, rigid walls,
-//! shell facets and DEM spheres. Each surface has a velocity and an impulse sink; walls,
+//! shell facets, DEM spheres and rigid bodies. Each surface has a velocity and an impulse sink; walls,
 //! facets and spheres are found through the cell grid (each cell lists the surfaces that
 //! cross it), not by a loop over all of them. Hits are swept along the whole path of a
 //! step, so no step length lets a particle pass through a surface however thin.
 
+pub mod bodies;
 pub mod faces;
 pub mod facets;
 pub mod sensors;
@@ -14,6 +15,7 @@ pub mod walls;
 
 use crate::geometry::{add, Vec3};
 use crate::grid::{CellSort, Grid};
+pub use bodies::{BodyFacets, BodySet, RigidHit};
 pub use faces::{DomainFaces, FaceCondition};
 pub use facets::{FacetHit, FacetPart, FacetSet};
 use sensors::SensorDef;
@@ -157,6 +159,8 @@ pub struct DriftTally {
     pub work_on_spheres: f64,
     /// Hits on DEM spheres, in the order they happened (see [`spheres::replay_hits`]).
     pub sphere_hits: Vec<SphereHit>,
+    /// Hits on rigid bodies: (body, point, impulse), in the order they happened.
+    pub rigid_hits: Vec<RigidHit>,
     /// Scratch: the nodes and weights of one smoothed hit.
     pub weights: Vec<(u32, f64)>,
 }
@@ -174,6 +178,7 @@ impl DriftTally {
         self.held_impulses.extend_from_slice(&t.held_impulses);
         self.work_on_spheres += t.work_on_spheres;
         self.sphere_hits.extend_from_slice(&t.sphere_hits);
+        self.rigid_hits.extend_from_slice(&t.rigid_hits);
     }
 }
 
@@ -186,6 +191,7 @@ pub struct Surfaces<'a> {
     pub walls: WallSet<'a>,
     pub facets: FacetSet<'a>,
     pub spheres: SphereSurface<'a>,
+    pub rigid: &'a BodySet,
     pub sensors: &'a [SensorDef],
 }
 
@@ -195,6 +201,7 @@ enum Struck {
     Wall(Contact),
     Facet(Contact),
     Sphere(Contact),
+    Rigid(Contact),
 }
 
 impl Surfaces<'_> {
@@ -211,9 +218,11 @@ impl Surfaces<'_> {
         !self.faces.blocks(x) && !self.walls.blocks(x) && !self.spheres.blocks(x)
     }
 
-    /// Whether the straight move `from -> to` (within one instant) crosses a shell facet.
+    /// Whether the straight move `from -> to` (within one instant) crosses a shell facet or
+    /// a rigid body's triangle.
     pub fn crosses_facet(&self, from: Vec3, to: Vec3, scratch: &mut Vec<u32>) -> bool {
         self.facets.crosses(from, to, scratch)
+            || self.rigid.crosses_now(self.grid, from, to, scratch)
     }
 
     /// Whether any surface is listed by cell (else the cells of a path need not be found).
@@ -221,6 +230,7 @@ impl Surfaces<'_> {
         self.walls.lists().is_some()
             || self.facets.lists().is_some()
             || self.spheres.lists().is_some()
+            || self.rigid.lists().is_some()
     }
 
     /// The surface the path meets first, if any.
@@ -246,7 +256,11 @@ impl Surfaces<'_> {
             best = Some(Struck::Facet(c));
         }
         if let Some(c) = self.spheres.first_hit(self.grid, cells, path, scratch, best_s) {
+            best_s = c.s;
             best = Some(Struck::Sphere(c));
+        }
+        if let Some(c) = self.rigid.first_hit(self.grid, cells, path, scratch, best_s) {
+            best = Some(Struck::Rigid(c));
         }
         best
     }
@@ -282,7 +296,11 @@ impl Surfaces<'_> {
                 return true;
             };
             let c = match &struck {
-                Struck::Face(c) | Struck::Wall(c) | Struck::Facet(c) | Struck::Sphere(c) => *c,
+                Struck::Face(c)
+                | Struck::Wall(c)
+                | Struck::Facet(c)
+                | Struck::Sphere(c)
+                | Struck::Rigid(c) => *c,
             };
             *x = [x[0] + c.s * d[0], x[1] + c.s * d[1], x[2] + c.s * d[2]];
             tau *= 1.0 - c.s;
@@ -291,6 +309,7 @@ impl Surfaces<'_> {
                 Struck::Wall(c) => rebound(&self.walls, &c, x, v, m, tally, path_start),
                 Struck::Facet(c) => rebound(&self.facets, &c, x, v, m, tally, path_start),
                 Struck::Sphere(c) => rebound(&self.spheres, &c, x, v, m, tally, path_start),
+                Struck::Rigid(c) => rebound(self.rigid, &c, x, v, m, tally, path_start),
             };
             if !stays {
                 return false;

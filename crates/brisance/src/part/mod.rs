@@ -9,6 +9,7 @@
 pub mod gas;
 pub mod ledger;
 pub mod packing_file;
+pub mod rigid;
 pub mod shell;
 pub mod soil;
 
@@ -18,6 +19,7 @@ use crate::geometry::Vec3;
 use crate::model::Model;
 use ledger::EnergyTerm;
 use serde::{Deserialize, Serialize};
+use rigid::RigidPart;
 use shell::ShellBody;
 use soil::DemBody;
 use std::io::{self, Write};
@@ -49,8 +51,9 @@ impl Columns {
 }
 
 /// The history files of the parts, in the order they are written: a shell's points and
-/// impulses go to `nodes.csv`. A file is written when some part has columns for it.
-pub const HISTORY_FILES: &[&str] = &["nodes.csv"];
+/// impulses go to `nodes.csv`, a rigid body's motion to `rigid.csv`. A file is written when
+/// some part has columns for it.
+pub const HISTORY_FILES: &[&str] = &["nodes.csv", "rigid.csv"];
 
 /// What the run asks of every part.
 pub trait Part {
@@ -126,7 +129,8 @@ pub trait Part {
 }
 
 /// A part whose surface the soil meets as a moving triangle mesh, one of the soil's walls,
-/// and which takes the soil's contact impulses on the mesh's nodes (the shells).
+/// and which takes the soil's contact impulses on the mesh's nodes (the shells, the rigid
+/// bodies).
 pub trait Structure {
     /// The soil's wall for the structure where it is now, with the contact law `contact`.
     fn soil_wall(&self, contact: ContactModel) -> Wall;
@@ -146,6 +150,7 @@ pub enum AnyPart {
     Gas(GasPart),
     Soil(DemBody),
     Shell(ShellBody),
+    Rigid(RigidPart),
 }
 
 impl AnyPart {
@@ -154,6 +159,7 @@ impl AnyPart {
             AnyPart::Gas(p) => p,
             AnyPart::Soil(p) => p,
             AnyPart::Shell(p) => p,
+            AnyPart::Rigid(p) => p,
         }
     }
 
@@ -162,6 +168,7 @@ impl AnyPart {
             AnyPart::Gas(p) => p,
             AnyPart::Soil(p) => p,
             AnyPart::Shell(p) => p,
+            AnyPart::Rigid(p) => p,
         }
     }
 }

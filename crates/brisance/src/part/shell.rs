@@ -208,6 +208,18 @@ impl ShellBody {
         self.tie_work += work;
     }
 
+    /// Hand each tied node's reaction since the last call to `take` (body, node position,
+    /// impulse, moment impulse), and start the next from zero.
+    pub fn pass_tie_reactions(&mut self, mut take: impl FnMut(u32, Vec3, Vec3, Vec3)) {
+        for t in &mut self.ties {
+            for (k, &i) in t.nodes.iter().enumerate() {
+                take(t.body, self.part.x[i as usize], t.reaction[k], t.reaction_moment[k]);
+                t.reaction[k] = [0.0; 3];
+                t.reaction_moment[k] = [0.0; 3];
+            }
+        }
+    }
+
     /// Whether element `e` is held by its support (all its nodes fixed, none of them tied
     /// to a rigid body): its load then goes to the support, not to the part.
     pub fn is_held(&self, e: usize) -> bool {

@@ -184,6 +184,35 @@ impl MassProperties {
         }
     }
 
+    /// The body with point masses `(mass, position)` added (the shell nodes it holds, as
+    /// LS-DYNA adds a part's extra nodes to it): the centre of mass moves to the combined
+    /// one, and each inertia moves there by the parallel-axis rule.
+    pub fn with_point_masses(&self, points: &[(f64, Vec3)]) -> MassProperties {
+        let mass = points.iter().fold(self.mass, |a, p| a + p.0);
+        let center = scale(
+            points
+                .iter()
+                .fold(scale(self.center, self.mass), |a, &(m, x)| add(a, scale(x, m))),
+            1.0 / mass,
+        );
+        // the inertia about a point at offset r from the centre of a mass m: m (|r|^2 1 - r r^T)
+        let shifted = |m: f64, r: Vec3| {
+            mat_add(
+                &mat_scale(&IDENTITY, m * dot(r, r)),
+                &mat_scale(&outer(r, r), -m),
+            )
+        };
+        let mut inertia = mat_add(&self.inertia, &shifted(self.mass, sub(self.center, center)));
+        for &(m, x) in points {
+            inertia = mat_add(&inertia, &shifted(m, sub(x, center)));
+        }
+        MassProperties {
+            mass,
+            center,
+            inertia,
+        }
+    }
+
     /// The principal moments (ascending) and axes (columns).
     pub fn principal(&self) -> (Vec3, Mat3) {
         symmetric_eigen(&self.inertia)

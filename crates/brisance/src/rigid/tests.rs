@@ -327,3 +327,23 @@ fn a_velocity_on_a_fixed_dof_is_refused() {
     let e = RigidBody::new(&p, dofs, [0.2, 0.0, 1.0], [0.0; 3]).unwrap_err();
     assert!(e.contains("x is fixed"), "{e}");
 }
+
+#[test]
+fn point_masses_join_by_the_parallel_axis_rule() {
+    // a 2 kg box 1 x 1 x 1 at the origin and two 1 kg points at x = +-1 on its axis:
+    // the centre stays, Ixx gains nothing, Iyy and Izz gain 2 x 1 kg x 1 m^2
+    let b = MassProperties::solid_box(2.0, [-0.5; 3], [0.5; 3]);
+    let p = b.with_point_masses(&[(1.0, [1.0, 0.0, 0.0]), (1.0, [-1.0, 0.0, 0.0])]);
+    assert_eq!(p.mass, 4.0);
+    assert!(p.center.iter().all(|c| c.abs() < 1e-15));
+    let i0 = 2.0 / 6.0;
+    assert!((p.inertia[0][0] - i0).abs() < 1e-12);
+    assert!((p.inertia[1][1] - (i0 + 2.0)).abs() < 1e-12);
+    assert!((p.inertia[2][2] - (i0 + 2.0)).abs() < 1e-12);
+    // one point off centre: the centre moves to the mass-weighted mean
+    let q = b.with_point_masses(&[(2.0, [0.0, 0.0, 1.0])]);
+    assert!((q.center[2] - 0.5).abs() < 1e-15);
+    // Ixx about the new centre: box i0 + 2 kg (0.5 m)^2, point 2 kg (0.5 m)^2
+    assert!((q.inertia[0][0] - (i0 + 0.5 + 0.5)).abs() < 1e-12);
+    q.check().unwrap();
+}

@@ -9,13 +9,15 @@ pub mod packing;
 pub mod setup;
 
 use crate::couple::{
-    CellLists, DomainFaces, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces, WallSet,
+    BodySet, CellLists, DomainFaces, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces,
+    WallSet,
 };
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::GasPart;
 use crate::geometry::{add, Vec3};
 use crate::model::Model;
 use crate::part::ledger::{residual, EnergyTerm};
+use crate::part::rigid::RigidPart;
 use crate::part::shell::ShellBody;
 use crate::part::soil::{DemBody, SphereLists};
 use crate::part::{AnyPart, Structure};
@@ -143,23 +145,37 @@ struct ByKind<'a> {
     gas: &'a mut GasPart,
     soil: Option<&'a mut DemBody>,
     shells: Vec<&'a mut ShellBody>,
+    rigid: Vec<&'a mut RigidPart>,
 }
 
 fn by_kind(parts: &mut [AnyPart]) -> ByKind<'_> {
     let mut gas = None;
     let mut soil = None;
     let mut shells = vec![];
+    let mut rigid = vec![];
     for p in parts {
         match p {
             AnyPart::Gas(g) => gas = Some(g),
             AnyPart::Soil(d) => soil = Some(d),
             AnyPart::Shell(b) => shells.push(b),
+            AnyPart::Rigid(r) => rigid.push(r),
         }
     }
     ByKind {
         gas: gas.expect("a model has a gas part"),
         soil,
         shells,
+        rigid,
+    }
+}
+
+impl ByKind<'_> {
+    /// What the soil meets: the shells, then the rigid bodies (the order of the soil's
+    /// structure walls).
+    fn structures(&mut self) -> Vec<&mut dyn Structure> {
+        let shells = self.shells.iter_mut().map(|b| &mut **b as &mut dyn Structure);
+        let rigid = self.rigid.iter_mut().map(|b| &mut **b as &mut dyn Structure);
+        shells.chain(rigid).collect()
     }
 }
 
@@ -169,6 +185,7 @@ pub struct Sim {
     pub state: State,
     facets: FacetScratch,
     spheres: SphereScratch,
+    bodies: BodySet,
 }
 
 impl Sim {
@@ -194,6 +211,7 @@ impl Sim {
             model,
             facets: FacetScratch::default(),
             spheres: SphereScratch::default(),
+            bodies: BodySet::default(),
         };
         let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
         let gas = sim.gas_mut();
@@ -207,21 +225,22 @@ impl Sim {
     /// the straight run sorts only after the next drift, and the order of particles within
     /// a cell decides which pairs collide.
     pub fn resume(case: &crate::Case, state: State) -> Result<Sim, RunError> {
-        let mut shells = vec![];
-        let mut soil = None;
+        let mut s = setup::Structures::default();
         for p in &state.parts {
             match p {
-                AnyPart::Shell(b) => shells.push(b.clone()),
-                AnyPart::Soil(d) => soil = Some(d.clone()),
+                AnyPart::Shell(b) => s.shells.push(b.clone()),
+                AnyPart::Rigid(b) => s.rigid.push(b.clone()),
+                AnyPart::Soil(d) => s.soil = Some(d.clone()),
                 AnyPart::Gas(_) => {}
             }
         }
-        let (model, _) = setup::assemble(case, shells, soil).map_err(RunError::Setup)?;
+        let (model, _) = setup::assemble(case, s).map_err(RunError::Setup)?;
         Ok(Sim {
             model,
             state,
             facets: FacetScratch::default(),
             spheres: SphereScratch::default(),
+            bodies: BodySet::default(),
         })
     }
 
@@ -260,6 +279,13 @@ impl Sim {
     pub fn shells(&self) -> impl Iterator<Item = &ShellBody> {
         self.parts().filter_map(|p| match p {
             AnyPart::Shell(b) => Some(b),
+            _ => None,
+        })
+    }
+
+    pub fn rigid_bodies(&self) -> impl Iterator<Item = &RigidPart> {
+        self.parts().filter_map(|p| match p {
+            AnyPart::Rigid(b) => Some(b),
             _ => None,
         })
     }
@@ -407,34 +433,65 @@ impl Sim {
         Ok(())
     }
 
-    /// The structures first: their facets then move from where they were to where they
-    /// are. Returns their nodes at the start of the step, which the soil and the gas see
+    /// The structures first: the rigid bodies take the impulses of the last step and move,
+    /// and drive the shell nodes tied to them; then the shells advance, and their tied
+    /// nodes pass on what they took. Returns the surface nodes of every structure at the
+    /// start of the step (the shells', then the bodies'), which the soil and the gas see
     /// them move from.
     fn advance_structures(&mut self, t0: f64, dt: f64, gas: bool) -> Vec<Vec<Vec3>> {
-        let clock = Instant::now();
         let max_sub = self.aligned_substep();
         let parts = by_kind(&mut self.state.parts);
         let moves_against = gas || parts.soil.is_some();
         self.facets.parts.clear();
-        let mut shell_x0 = vec![];
-        if parts.shells.is_empty() {
-            return shell_x0;
+        self.bodies.bodies.clear();
+        let mut x0 = vec![];
+        if parts.shells.is_empty() && parts.rigid.is_empty() {
+            return x0;
         }
-        for b in parts.shells {
-            let x0 = moves_against.then(|| b.part.x.clone());
-            b.advance(t0, dt, max_sub);
-            if let Some(x0) = x0 {
-                if gas {
-                    self.facets.parts.push(b.facets(x0.clone(), dt));
-                }
-                shell_x0.push(x0);
+        let (mut shells, mut rigid) = (parts.shells, parts.rigid);
+        let stages = &mut self.state.clock.stages;
+        let clock = Instant::now();
+        let body_x0: Vec<Vec<Vec3>> = rigid
+            .iter_mut()
+            .map(|r| {
+                let x0 = r.vertices.clone();
+                r.advance(dt);
+                x0
+            })
+            .collect();
+        for b in shells.iter_mut().filter(|b| !b.ties.is_empty()) {
+            for (k, r) in rigid.iter().enumerate() {
+                let body = &r.body;
+                b.drive_ties(k as u32, body.velocity(), body.angular_velocity(), body.position());
             }
         }
-        self.state
-            .clock
-            .stages
-            .add("shells", clock.elapsed().as_secs_f64());
-        shell_x0
+        if !rigid.is_empty() {
+            stages.add("rigid bodies", clock.elapsed().as_secs_f64());
+        }
+        let clock = Instant::now();
+        for b in shells.iter_mut() {
+            let start = moves_against.then(|| b.part.x.clone());
+            b.advance(t0, dt, max_sub);
+            b.pass_tie_reactions(|k, x, j, h| rigid[k as usize].take_tie_impulse(x, j, h));
+            if let Some(start) = start {
+                if gas {
+                    self.facets.parts.push(b.facets(start.clone(), dt));
+                }
+                x0.push(start);
+            }
+        }
+        if !shells.is_empty() {
+            stages.add("shells", clock.elapsed().as_secs_f64());
+        }
+        for (r, start) in rigid.iter().zip(body_x0) {
+            if gas {
+                self.bodies.bodies.push(r.gas_facets(start.clone(), dt));
+            }
+            if moves_against {
+                x0.push(start);
+            }
+        }
+        x0
     }
 
     /// Then the soil, against the shells' facets moving over the step; the gas will see the
@@ -447,16 +504,12 @@ impl Sim {
         shell_x0: &[Vec<Vec3>],
     ) -> Result<(), RunError> {
         let mut parts = by_kind(&mut self.state.parts);
-        let Some(d) = parts.soil.filter(|d| !d.frozen) else {
+        let Some(d) = parts.soil.take().filter(|d| !d.frozen) else {
             return Ok(());
         };
         let clock = Instant::now();
         let sphere_x0 = if gas { d.positions_by_id() } else { vec![] };
-        let mut structures: Vec<&mut dyn Structure> = parts
-            .shells
-            .iter_mut()
-            .map(|b| &mut **b as &mut dyn Structure)
-            .collect();
+        let mut structures = parts.structures();
         d.advance(dt, &mut structures, shell_x0)
             .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
         if gas {
@@ -507,6 +560,7 @@ impl Sim {
     fn gas_step(&mut self, t0: f64, t1: f64) -> Result<(), RunError> {
         let dt = t1 - t0;
         self.list_facets();
+        self.bodies.list(&self.model.grid);
         let seed = self.model.case.run.seed;
         let step = self.step();
         let model = &self.model;
@@ -546,6 +600,7 @@ impl Sim {
                 lists: &self.spheres.lists.cells,
                 dt,
             },
+            rigid: &self.bodies,
             sensors: &model.sensors,
         };
         let mut tally = gas.drift(&model.species, &surfaces, dt, first_new);
@@ -578,6 +633,10 @@ impl Sim {
             let b = &mut shells[p as usize];
             b.impulse = add(b.impulse, j);
             b.held_impulse = add(b.held_impulse, j);
+        }
+        let mut rigid = parts.rigid;
+        for h in &tally.rigid_hits {
+            rigid[h.body as usize].take_gas_hit(h);
         }
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);

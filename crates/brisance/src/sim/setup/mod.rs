@@ -1,6 +1,7 @@
 //! From a validated case to the model: species, particles, walls, sensors, grid.
 
 
+pub mod rigid;
 pub mod shell;
 pub mod soil;
 
@@ -15,6 +16,7 @@ use crate::gas::{Particles, Pending, Species};
 use crate::geometry::{on_gas_side, Shape, Vec3};
 use crate::grid::Grid;
 use crate::model::{Derived, Model};
+use crate::part::rigid::RigidPart;
 use crate::part::shell::ShellBody;
 use crate::part::soil::{DemBody, SphereLookup};
 use crate::part::{AnyPart, Structure};
@@ -30,11 +32,19 @@ fn exchange(model: ExchangeModel, frame: CpmFrame, z: f64) -> Exchange {
     }
 }
 
+/// The parts of a case besides the gas: the shells, the rigid bodies and the soil.
+#[derive(Default)]
+pub struct Structures {
+    pub shells: Vec<ShellBody>,
+    pub rigid: Vec<RigidPart>,
+    pub soil: Option<DemBody>,
+}
+
 /// The model of a case and its parts at the start: the gas, the soil if the case has one,
-/// then the shells.
+/// then the shells and the rigid bodies.
 pub fn build(case: &Case) -> Result<(Model, Vec<AnyPart>), String> {
-    let (shells, dem) = structures(case)?;
-    assemble(case, shells, dem)
+    let s = structures(case)?;
+    assemble(case, s)
 }
 
 /// The model of a case whose packing file may not be made yet (`brisance validate`): the
@@ -48,32 +58,45 @@ pub fn build_for_check(case: &Case) -> Result<(Model, Option<String>), String> {
     let (model, _) = match &waiting {
         None => build(case)?,
         Some(_) => {
-            let shells = shells(case)?;
+            let mut shells = shells(case)?;
+            let rigid = rigid::rigid_parts(case, &mut shells)?;
             let d = case
                 .dem
                 .as_ref()
                 .map_or(1620.0, |d| d.bulk_density.unwrap_or(1620.0));
             let density = d / super::packing::TARGET_PACKING_FRACTION;
-            let dem = soil::awaiting_packing(case, &as_structures(&shells), density)?;
-            assemble(case, shells, Some(dem))?
+            let soil = soil::awaiting_packing(case, &as_structures(&shells, &rigid), density)?;
+            let s = Structures {
+                shells,
+                rigid,
+                soil: Some(soil),
+            };
+            assemble(case, s)?
         }
     };
     Ok((model, waiting))
 }
 
-/// The shells and the soil of a case, from their meshes and packing files.
-pub fn structures(case: &Case) -> Result<(Vec<ShellBody>, Option<DemBody>), String> {
-    let shells = shells(case)?;
-    let dem = match &case.dem {
-        Some(_) => Some(soil::from_packing(case, &as_structures(&shells))?),
+/// The shells, rigid bodies and soil of a case, from their meshes and packing files.
+pub fn structures(case: &Case) -> Result<Structures, String> {
+    let mut shells = shells(case)?;
+    let rigid = rigid::rigid_parts(case, &mut shells)?;
+    let soil = match &case.dem {
+        Some(_) => Some(soil::from_packing(case, &as_structures(&shells, &rigid))?),
         None => None,
     };
-    Ok((shells, dem))
+    Ok(Structures {
+        shells,
+        rigid,
+        soil,
+    })
 }
 
-/// The structures the soil meets: the shell parts.
-fn as_structures(shells: &[ShellBody]) -> Vec<&dyn Structure> {
-    shells.iter().map(|b| b as &dyn Structure).collect()
+/// The structures the soil meets: the shell parts, then the rigid bodies (the order of
+/// the soil's structure walls, and of the schedule's).
+fn as_structures<'a>(shells: &'a [ShellBody], rigid: &'a [RigidPart]) -> Vec<&'a dyn Structure> {
+    let shells = shells.iter().map(|b| b as &dyn Structure);
+    shells.chain(rigid.iter().map(|b| b as &dyn Structure)).collect()
 }
 
 /// The shell parts of a case, from their plates or meshes.
@@ -102,12 +125,14 @@ struct Seeded {
     next_id: u64,
 }
 
-/// The model of a case around its shells and soil, and its parts with the gas seeded.
-pub fn assemble(
-    case: &Case,
-    shells: Vec<ShellBody>,
-    dem: Option<DemBody>,
-) -> Result<(Model, Vec<AnyPart>), String> {
+/// The model of a case around its shells, rigid bodies and soil, and its parts with the
+/// gas seeded.
+pub fn assemble(case: &Case, s: Structures) -> Result<(Model, Vec<AnyPart>), String> {
+    let Structures {
+        shells,
+        rigid,
+        soil: dem,
+    } = s;
     let d = &case.domain;
     let faces = [
         d.faces.x_min,
@@ -157,6 +182,7 @@ pub fn assemble(
         gas.air_energy,
         gas.next_id,
         shells,
+        rigid,
         dem,
     );
     let model = Model {
@@ -177,7 +203,9 @@ pub fn assemble(
     Ok((model, parts))
 }
 
-/// The list of parts: the gas with its particles, the soil, then the shells.
+/// The list of parts: the gas with its particles, the soil, the shells, then the rigid
+/// bodies.
+#[allow(clippy::too_many_arguments)]
 fn parts(
     case: &Case,
     particles: Particles,
@@ -185,6 +213,7 @@ fn parts(
     air_energy: f64,
     next_id: u64,
     shells: Vec<ShellBody>,
+    rigid: Vec<RigidPart>,
     dem: Option<DemBody>,
 ) -> Vec<AnyPart> {
     let run = &case.run;
@@ -211,6 +240,7 @@ fn parts(
         b.sand_contact = sand;
         AnyPart::Shell(b)
     }));
+    parts.extend(rigid.into_iter().map(AnyPart::Rigid));
     parts
 }
 
@@ -248,7 +278,10 @@ fn seed_gas(
             walls,
             faces,
         };
-        seed_air_region(case, a, &place, particle_mass, &mut gas, derived)?;
+        // no air inside the rigid bodies
+        let mut air = a.clone();
+        air.exclude.extend(rigid::body_volumes(case));
+        seed_air_region(case, &air, &place, particle_mass, &mut gas, derived)?;
     }
     if faces.contains(&FaceCondition::Ambient) && gas.inflows.is_empty() {
         return Err(
