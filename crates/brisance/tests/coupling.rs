@@ -3,8 +3,8 @@
 //! reference value and tolerance.
 
 use brisance::couple::{
-    CellLists, DomainFaces, DriftTally, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces,
-    WallSet,
+    BodySet, CellLists, DomainFaces, DriftTally, FacetPart, FacetSet, SphereSet, SphereSurface,
+    Surfaces, WallSet,
 };
 use brisance::grid::Grid;
 use brisance::{load_str, Driver, Overrides};
@@ -70,6 +70,7 @@ fn hit_the_triangle(rigid: bool, inv_mass: Vec<f64>) -> (DriftTally, [f64; 3]) {
             lists: &no_walls,
             dt: 1.0,
         },
+        rigid: &BodySet::default(),
         sensors: &[],
     };
     let mut x = PARTICLE_START;
@@ -276,7 +277,12 @@ fn plate_in_still_air_stays_at_rest_with_the_ambient_balance() {
         "output.history_interval=0.1e-3",
     ];
     let mean_deflection = |d: &Driver| {
-        let rows: Vec<&Vec<f64>> = d.hist.part_file_rows("nodes.csv").iter().filter(|r| r[0] >= 2e-3).collect();
+        let rows: Vec<&Vec<f64>> = d
+            .hist
+            .part_file_rows("nodes.csv")
+            .iter()
+            .filter(|r| r[0] >= 2e-3)
+            .collect();
         rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64
     };
     let on = run(&text, &common);
@@ -577,6 +583,7 @@ fn move_among_spheres(
             lists: &lists,
             dt,
         },
+        rigid: &BodySet::default(),
         sensors: &[],
     };
     let mut tally = DriftTally::default();

@@ -212,7 +212,8 @@ fn a_packing_with_its_header_loads_without_a_note() {
     let file = dir.join("sand.csv");
     let case = small_case(&file, 0.06, 1);
     lattice(&case, &file, 0.0, true);
-    let body = brisance::sim::setup::soil::from_packing(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let body =
+        brisance::sim::setup::soil::from_packing(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(body.part.len(), 500);
     let n = &body.packing_notes;
     assert!(n.notes.is_empty() && n.warnings.is_empty(), "{n:?}");
@@ -249,7 +250,8 @@ fn a_truncated_packing_is_refused() {
                 "{e}"
             );
         } else {
-            let body = brisance::sim::setup::soil::from_packing(&case, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let body = brisance::sim::setup::soil::from_packing(&case, &[])
+                .unwrap_or_else(|e| panic!("{e}"));
             let n = &body.packing_notes;
             assert!(
                 n.notes.iter().any(|m| m.contains("sand.csv has no header")),

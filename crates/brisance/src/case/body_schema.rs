@@ -130,6 +130,11 @@ pub struct Tie {
     /// The name of a `[[shells]]` part.
     pub shell: String,
     pub region: Region,
+    /// Only the region's nodes inside this shape too (or on its surface), as a shell
+    /// constraint's region takes them: e.g. a half-space plane cutting a holder's corner
+    /// triangle out of the box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub within: Option<crate::geometry::Shape>,
 }
 
 fn zero3() -> Vec3 {

@@ -11,10 +11,10 @@
 use super::facets::{swept_triangle_hit, STANDOFF};
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
 use super::{segment_box, CellLists, DriftTally};
-use crate::rigid::math::solve_free;
-use crate::rigid::{Mat3, RigidBody};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use crate::grid::Grid;
+use crate::rigid::math::solve_free;
+use crate::rigid::{Mat3, RigidBody};
 
 /// One body over a gas step.
 #[derive(Debug, Clone, Default)]
@@ -80,8 +80,8 @@ impl BodyFacets {
     fn inverse_mass_along(&self, p: Vec3, n: Vec3) -> f64 {
         let translation: f64 = (0..3).map(|k| n[k] * n[k] * self.inv_mass[k]).sum();
         let rn = cross(sub(p, self.center), n);
-        let rotation = solve_free(&self.inertia, self.free_rotations, rn)
-            .map_or(0.0, |w| dot(rn, w));
+        let rotation =
+            solve_free(&self.inertia, self.free_rotations, rn).map_or(0.0, |w| dot(rn, w));
         translation + rotation
     }
 }
@@ -124,8 +124,7 @@ impl BodySet {
                 self.boxes.push(body.swept_box(k));
             }
         }
-        self.lists
-            .build_filled(grid, self.boxes.iter().copied());
+        self.lists.build_filled(grid, self.boxes.iter().copied());
     }
 }
 

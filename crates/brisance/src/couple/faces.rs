@@ -106,7 +106,11 @@ impl Surface for DomainFaces<'_> {
         }
         // land exactly on the face
         let k = f / 2;
-        x[k] = if f.is_multiple_of(2) { self.lo[k] } else { self.hi[k] };
+        x[k] = if f.is_multiple_of(2) {
+            self.lo[k]
+        } else {
+            self.hi[k]
+        };
         Arrival::Rebound
     }
 
@@ -117,7 +121,13 @@ impl Surface for DomainFaces<'_> {
 
     #[inline]
     fn book(&self, c: &Contact, x: Vec3, _m: f64, e: &Exchange, tally: &mut DriftTally) {
-        book_sensors(self.sensors, SensorTarget::Face(c.item as usize), x, e, tally);
+        book_sensors(
+            self.sensors,
+            SensorTarget::Face(c.item as usize),
+            x,
+            e,
+            tally,
+        );
     }
 
     /// Outside the domain's box.

@@ -6,8 +6,8 @@ use super::sensors::{book_sensors, SensorDef, SensorTarget};
 use super::smoothing::LoadKernel;
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
 use super::{segment_box, CellLists, DriftTally};
-use crate::grid::Grid;
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
+use crate::grid::Grid;
 use std::sync::Arc;
 
 /// The triangles of one shell part over one gas step.
@@ -355,4 +355,3 @@ mod tests {
             .is_none());
     }
 }
-

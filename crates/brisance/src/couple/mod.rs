@@ -239,7 +239,10 @@ impl Surfaces<'_> {
         let no_cells = ([0; 3], [0; 3]);
         let mut best = None;
         let mut best_s = f64::INFINITY;
-        if let Some(c) = self.faces.first_hit(self.grid, no_cells, path, scratch, best_s) {
+        if let Some(c) = self
+            .faces
+            .first_hit(self.grid, no_cells, path, scratch, best_s)
+        {
             best_s = c.s;
             best = Some(Struck::Face(c));
         }
@@ -247,19 +250,31 @@ impl Surfaces<'_> {
             return best;
         }
         let cells = self.grid.cell_range(path.lo, path.hi);
-        if let Some(c) = self.walls.first_hit(self.grid, cells, path, scratch, best_s) {
+        if let Some(c) = self
+            .walls
+            .first_hit(self.grid, cells, path, scratch, best_s)
+        {
             best_s = c.s;
             best = Some(Struck::Wall(c));
         }
-        if let Some(c) = self.facets.first_hit(self.grid, cells, path, scratch, best_s) {
+        if let Some(c) = self
+            .facets
+            .first_hit(self.grid, cells, path, scratch, best_s)
+        {
             best_s = c.s;
             best = Some(Struck::Facet(c));
         }
-        if let Some(c) = self.spheres.first_hit(self.grid, cells, path, scratch, best_s) {
+        if let Some(c) = self
+            .spheres
+            .first_hit(self.grid, cells, path, scratch, best_s)
+        {
             best_s = c.s;
             best = Some(Struck::Sphere(c));
         }
-        if let Some(c) = self.rigid.first_hit(self.grid, cells, path, scratch, best_s) {
+        if let Some(c) = self
+            .rigid
+            .first_hit(self.grid, cells, path, scratch, best_s)
+        {
             best = Some(Struck::Rigid(c));
         }
         best

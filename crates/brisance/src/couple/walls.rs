@@ -93,7 +93,13 @@ impl Surface for WallSet<'_> {
 
     #[inline]
     fn book(&self, c: &Contact, x: Vec3, _m: f64, e: &Exchange, tally: &mut DriftTally) {
-        book_sensors(self.sensors, SensorTarget::Wall(c.item as usize), x, e, tally);
+        book_sensors(
+            self.sensors,
+            SensorTarget::Wall(c.item as usize),
+            x,
+            e,
+            tally,
+        );
     }
 
     /// On the solid side of some wall. Every wall is asked: a point deep inside a wall's

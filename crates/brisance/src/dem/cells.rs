@@ -152,7 +152,8 @@ impl Cells {
         }
         // stable: within a cell, in (wall, triangle) order
         self.tri_keys.clear();
-        self.tri_keys.extend(self.tri_cells.iter().map(|&(c, _, _)| c));
+        self.tri_keys
+            .extend(self.tri_cells.iter().map(|&(c, _, _)| c));
         self.sort.sort_keys(&self.tri_keys, nc);
         self.tri_start.clear();
         self.tri_start.extend_from_slice(&self.sort.start);

@@ -7,9 +7,9 @@
 
 use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
 use super::{Columns, Part, Structure};
-use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
 use crate::couple::smoothing::LoadKernel;
 use crate::couple::FacetPart;
+use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use crate::model::Model;
 use crate::shell::{Material, ShellPart};
@@ -186,6 +186,8 @@ impl ShellBody {
                 self.part.omega[i] = omega;
             }
         }
+        // the ring-down damping acts relative to the holder
+        self.part.frame_velocity = v;
     }
 
     /// After a sub-step of length `h` (internal forces over `hv`) under the nodal forces
@@ -213,7 +215,12 @@ impl ShellBody {
     pub fn pass_tie_reactions(&mut self, mut take: impl FnMut(u32, Vec3, Vec3, Vec3)) {
         for t in &mut self.ties {
             for (k, &i) in t.nodes.iter().enumerate() {
-                take(t.body, self.part.x[i as usize], t.reaction[k], t.reaction_moment[k]);
+                take(
+                    t.body,
+                    self.part.x[i as usize],
+                    t.reaction[k],
+                    t.reaction_moment[k],
+                );
                 t.reaction[k] = [0.0; 3];
                 t.reaction_moment[k] = [0.0; 3];
             }
@@ -223,7 +230,10 @@ impl ShellBody {
     /// Whether element `e` is held by its support (all its nodes fixed, none of them tied
     /// to a rigid body): its load then goes to the support, not to the part.
     pub fn is_held(&self, e: usize) -> bool {
-        self.part.is_rigid(e) && !self.part.mesh.quads[e].iter().any(|&i| self.tied[i as usize])
+        self.part.is_rigid(e)
+            && !self.part.mesh.quads[e]
+                .iter()
+                .any(|&i| self.tied[i as usize])
     }
 
     /// The impulse of the gas and the spheres on the part, along its normal (magnitude), N s.
@@ -231,10 +241,28 @@ impl ShellBody {
         dot(add(self.impulse, self.dem_impulse), self.normal).abs()
     }
 
-    /// Displacement of the reference node along the part's normal, m.
+    /// Displacement of the reference node along the part's normal, m: relative to the
+    /// holder (the mean displacement of the tied nodes) where the part is tied to a body.
     pub fn deflection(&self) -> f64 {
         let i = self.reference_node;
-        dot(sub(self.part.x[i], self.part.mesh.nodes[i]), self.normal)
+        dot(sub(self.part.x[i], self.part.mesh.nodes[i]), self.normal) - self.holder_displacement()
+    }
+
+    /// The mean displacement of the tied nodes along the part's normal, m (0 untied).
+    fn holder_displacement(&self) -> f64 {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for t in &self.ties {
+            for &i in &t.nodes {
+                let i = i as usize;
+                sum += dot(sub(self.part.x[i], self.part.mesh.nodes[i]), self.normal);
+                n += 1;
+            }
+        }
+        if n == 0 {
+            0.0
+        } else {
+            sum / n as f64
+        }
     }
 
     /// Advance over `[t0, t0 + dt]` in equal sub-steps no longer than `max_sub`, with the

@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 use super::ledger::{term, EnergyTerm, Role, COUPLED_LEDGER_TOLERANCE};
-use super::Structure;
 use super::Part;
+use super::Structure;
 use crate::model::Model;
 use serde_json::{json, Map, Value};
 use std::io::{self, Write};

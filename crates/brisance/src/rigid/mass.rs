@@ -192,7 +192,9 @@ impl MassProperties {
         let center = scale(
             points
                 .iter()
-                .fold(scale(self.center, self.mass), |a, &(m, x)| add(a, scale(x, m))),
+                .fold(scale(self.center, self.mass), |a, &(m, x)| {
+                    add(a, scale(x, m))
+                }),
             1.0 / mass,
         );
         // the inertia about a point at offset r from the centre of a mass m: m (|r|^2 1 - r r^T)

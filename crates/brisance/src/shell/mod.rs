@@ -73,9 +73,13 @@ pub struct ShellPart {
     /// Per node: ux uy uz rx ry rz fixed. A fixed degree of freedom keeps its velocity (zero
     /// unless the caller sets one: that prescribes a motion).
     pub fixed: Vec<[bool; 6]>,
-    /// Mass-proportional damping coefficient, 1/s (0 = off): f = -damping * M v, on the
-    /// translations and the rotations.
+    /// Mass-proportional damping coefficient, 1/s (0 = off): f = -damping * M (v - u), on
+    /// the translations (relative to `frame_velocity` u) and the rotations.
     pub damping: f64,
+    /// Velocity of the frame the damping acts in, m/s: the holder's, for a part held by a
+    /// moving body (zero for a part held by the ground).
+    #[serde(default)]
+    pub frame_velocity: Vec3,
     pub material: Material,
     /// Through-thickness Gauss points and weights on [-1, 1].
     pub zeta: Vec<f64>,
@@ -202,6 +206,7 @@ impl ShellPart {
             inertia,
             fixed,
             damping: 0.0,
+            frame_velocity: [0.0; 3],
             material,
             zeta,
             weight,
@@ -384,6 +389,7 @@ impl ShellPart {
         let c = 0.5 * self.damping * hv;
         let (d1, d2) = ((1.0 - c) / (1.0 + c), 1.0 / (1.0 + c));
         let damping = self.damping;
+        let frame = self.frame_velocity;
         self.x_mid.resize(nn, [0.0; 3]);
         self.node_work.resize(nn, [0.0; 2]);
         self.work_disp.resize(nn, [0.0; 3]);
@@ -410,9 +416,11 @@ impl ShellPart {
                     for i in 0..3 {
                         if !fx[i] {
                             let v0 = vn[i];
-                            vn[i] = d1 * v0 + d2 * (dt * fe[i] - hv * f[i]) / m;
+                            let u = frame[i];
+                            vn[i] = u + d1 * (v0 - u) + d2 * (dt * fe[i] - hv * f[i]) / m;
                             let va = 0.5 * (v0 + vn[i]);
-                            ed += damping * m * va * va * hv;
+                            // the work of the damping force -c m (v - u) on the node
+                            ed += damping * m * (va - u) * va * hv;
                             wd[i] = va * dt;
                         } else {
                             wd[i] = vn[i] * dt;

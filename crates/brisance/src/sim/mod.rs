@@ -173,8 +173,14 @@ impl ByKind<'_> {
     /// What the soil meets: the shells, then the rigid bodies (the order of the soil's
     /// structure walls).
     fn structures(&mut self) -> Vec<&mut dyn Structure> {
-        let shells = self.shells.iter_mut().map(|b| &mut **b as &mut dyn Structure);
-        let rigid = self.rigid.iter_mut().map(|b| &mut **b as &mut dyn Structure);
+        let shells = self
+            .shells
+            .iter_mut()
+            .map(|b| &mut **b as &mut dyn Structure);
+        let rigid = self
+            .rigid
+            .iter_mut()
+            .map(|b| &mut **b as &mut dyn Structure);
         shells.chain(rigid).collect()
     }
 }
@@ -462,7 +468,12 @@ impl Sim {
         for b in shells.iter_mut().filter(|b| !b.ties.is_empty()) {
             for (k, r) in rigid.iter().enumerate() {
                 let body = &r.body;
-                b.drive_ties(k as u32, body.velocity(), body.angular_velocity(), body.position());
+                b.drive_ties(
+                    k as u32,
+                    body.velocity(),
+                    body.angular_velocity(),
+                    body.position(),
+                );
             }
         }
         if !rigid.is_empty() {

@@ -1,6 +1,5 @@
 //! From a validated case to the model: species, particles, walls, sensors, grid.
 
-
 pub mod rigid;
 pub mod shell;
 pub mod soil;
@@ -96,7 +95,9 @@ pub fn structures(case: &Case) -> Result<Structures, String> {
 /// the soil's structure walls, and of the schedule's).
 fn as_structures<'a>(shells: &'a [ShellBody], rigid: &'a [RigidPart]) -> Vec<&'a dyn Structure> {
     let shells = shells.iter().map(|b| b as &dyn Structure);
-    shells.chain(rigid.iter().map(|b| b as &dyn Structure)).collect()
+    shells
+        .chain(rigid.iter().map(|b| b as &dyn Structure))
+        .collect()
 }
 
 /// The shell parts of a case, from their plates or meshes.
@@ -277,11 +278,9 @@ fn seed_gas(
             charge_volumes: &charge_volumes,
             walls,
             faces,
+            bodies: &rigid::body_volumes(case),
         };
-        // no air inside the rigid bodies
-        let mut air = a.clone();
-        air.exclude.extend(rigid::body_volumes(case));
-        seed_air_region(case, &air, &place, particle_mass, &mut gas, derived)?;
+        seed_air_region(case, a, &place, particle_mass, &mut gas, derived)?;
     }
     if faces.contains(&FaceCondition::Ambient) && gas.inflows.is_empty() {
         return Err(
@@ -367,6 +366,8 @@ struct AirPlace<'a> {
     charge_volumes: &'a [f64],
     walls: &'a [RigidWall],
     faces: &'a [FaceCondition; 6],
+    /// The rigid bodies' volumes.
+    bodies: &'a [Shape],
 }
 
 /// The air of the case in its region, at its ambient state, and the inflow of ambient air
@@ -392,6 +393,9 @@ fn seed_air_region(
     }
     for e in &a.exclude {
         vol -= e.volume() * fraction_in_domain(e, d).unwrap_or(1.0);
+    }
+    for b in place.bodies {
+        vol -= rigid::volume_in(b, &region, d.min, d.max);
     }
     if !place.walls.is_empty() {
         vol *= gas_side_fraction(&region, d.min, d.max, place.walls);
@@ -424,6 +428,7 @@ fn seed_air_region(
             && (place.in_gas)(x)
             && !charges.iter().any(|c| c.contains(x))
             && !a.exclude.iter().any(|e| e.contains(x))
+            && !place.bodies.iter().any(|b| b.contains(x))
             && !place.spheres.is_some_and(|l| l.inside(x))
     };
     let (lo, hi) = clip_box(region.bounding_box(), d.min, d.max);

@@ -24,8 +24,7 @@ fn rigid_part(
     gravity: Vec3,
     shells: &mut [ShellBody],
 ) -> Result<RigidPart, String> {
-    let mesh =
-        read_rigid_mesh(b).map_err(|m| format!("rigid_bodies.{i}.geometry.file: {m}"))?;
+    let mesh = read_rigid_mesh(b).map_err(|m| format!("rigid_bodies.{i}.geometry.file: {m}"))?;
     let model = rigid_model(i, b, mesh.as_ref())?;
     let tied = tie_nodes(i, b, shells)?;
     let props = model.mass_properties.with_point_masses(&tied);
@@ -47,7 +46,10 @@ fn rigid_part(
             .collect(),
         triangles: model.surface.triangles.clone(),
     };
-    let offsets = tied.iter().map(|&(m, x)| (m, sub(x, props.center))).collect();
+    let offsets = tied
+        .iter()
+        .map(|&(m, x)| (m, sub(x, props.center)))
+        .collect();
     for s in shells.iter_mut() {
         s.drive_ties(
             i as u32,
@@ -72,7 +74,10 @@ fn tie_nodes(
             .iter_mut()
             .find(|s| s.name == t.shell)
             .ok_or_else(|| format!("rigid_bodies.{i}.ties.{k}.shell: no shell `{}`", t.shell))?;
-        let nodes = nodes_in_region(&s.part.x, &t.region);
+        let mut nodes = nodes_in_region(&s.part.x, &t.region);
+        if let Some(w) = &t.within {
+            nodes.retain(|&n| super::shell::in_region(w, s.part.x[n]));
+        }
         if nodes.is_empty() {
             return Err(format!(
                 "rigid_bodies.{i}.ties.{k}.region: holds no node of shell `{}` (min {:?}, max \
@@ -112,4 +117,30 @@ pub fn body_volumes(case: &Case) -> Vec<Shape> {
             RigidGeometry::Mesh { .. } => None,
         })
         .collect()
+}
+
+/// The volume of `body` inside `region` and the domain `lo..hi`, m^3: counted on a grid of
+/// 128^3 points over the body's box (exact for a box in a box region along the grid).
+pub fn volume_in(body: &Shape, region: &Shape, lo: Vec3, hi: Vec3) -> f64 {
+    const N: usize = 128;
+    let (a, b) = body.bounding_box();
+    let (a, b) = (
+        [0, 1, 2].map(|k| a[k].max(lo[k])),
+        [0, 1, 2].map(|k| b[k].min(hi[k])),
+    );
+    if (0..3).any(|k| b[k] <= a[k]) {
+        return 0.0;
+    }
+    let at = |k: usize, i: usize| a[k] + (i as f64 + 0.5) / N as f64 * (b[k] - a[k]);
+    let mut n = 0u64;
+    for k in 0..N {
+        for j in 0..N {
+            for i in 0..N {
+                let x = [at(0, i), at(1, j), at(2, k)];
+                n += (body.contains(x) && region.contains(x)) as u64;
+            }
+        }
+    }
+    let box_volume: f64 = (0..3).map(|k| b[k] - a[k]).product();
+    box_volume * n as f64 / (N * N * N) as f64
 }

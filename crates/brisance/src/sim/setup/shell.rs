@@ -128,7 +128,7 @@ fn hold(part: &mut ShellPart, s: &Shell, window_clamped: Option<&[bool]>) {
         }
     }
     for c in &s.constraints {
-        for i in part.nodes_where(|x| c.region.contains(x) || on_boundary(&c.region, x)) {
+        for i in part.nodes_where(|x| in_region(&c.region, x)) {
             let mut f = part.fixed[i];
             for (k, d) in c.fix.dofs().iter().enumerate() {
                 f[k] |= d;
@@ -164,6 +164,12 @@ fn named_points(part: &ShellPart, s: &Shell) -> (Vec<(String, usize)>, usize) {
     (points, reference_node)
 }
 
+/// Whether `x` lies in a region or on its surface: the nodes a constraint (or a tie's
+/// `within`) takes.
+pub fn in_region(region: &crate::geometry::Shape, x: Vec3) -> bool {
+    region.contains(x) || on_boundary(region, x)
+}
+
 /// Whether `x` lies on the surface of a region (a node set on a plane or box face).
 fn on_boundary(s: &crate::geometry::Shape, x: Vec3) -> bool {
     use crate::geometry::Shape;
@@ -178,4 +184,3 @@ fn on_boundary(s: &crate::geometry::Shape, x: Vec3) -> bool {
         Shape::Cylinder { .. } => s.contains(x),
     }
 }
-
