@@ -6,6 +6,7 @@ pub mod case;
 pub mod couple;
 pub mod dem;
 pub mod driver;
+pub mod fixed;
 pub mod gas;
 pub mod geometry;
 pub mod grid;
