@@ -45,7 +45,7 @@ impl Fixed {
     /// `x` rounded to the nearest multiple of the quantum (ties to even); invalid if `x` is
     /// not finite or `|x| >= LIMIT`.
     pub fn from_f64(x: f64) -> Fixed {
-        if !(x.abs() < LIMIT) {
+        if !x.is_finite() || x.abs() >= LIMIT {
             return Fixed(INVALID);
         }
         let bits = x.to_bits();
