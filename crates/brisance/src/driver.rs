@@ -86,7 +86,23 @@ impl Driver {
     /// A run of `case` into the results folder `out` (refused if not empty, unless
     /// `force`, which first removes the files brisance writes there).
     pub fn open(case: &Case, out: &Path, force: bool) -> Result<Driver, RunError> {
-        let mut d = Driver::new(case)?;
+        Driver::open_sim(Sim::new(case)?, out, force)
+    }
+
+    /// [`Driver::open`] with the particles and spheres stored in a random order (`seed`)
+    /// before the first sort (see [`Sim::new_shuffled`]).
+    #[doc(hidden)]
+    pub fn open_shuffled(
+        case: &Case,
+        out: &Path,
+        force: bool,
+        seed: u64,
+    ) -> Result<Driver, RunError> {
+        Driver::open_sim(Sim::new_shuffled(case, seed)?, out, force)
+    }
+
+    fn open_sim(sim: Sim, out: &Path, force: bool) -> Result<Driver, RunError> {
+        let mut d = Driver::of(sim, None);
         d.writer = Some(Writer::create(out, &d.sim, &d.hist, force).map_err(RunError::Io)?);
         Ok(d)
     }

@@ -33,3 +33,15 @@ pub fn stream(seed: u64, purpose: Stream, a: u64, b: u64) -> Rng {
     let k = splitmix(seed ^ splitmix(purpose as u64 ^ splitmix(a ^ splitmix(b))));
     Rng::seed_from_u64(k)
 }
+
+/// A random permutation of `0..n` from `seed` (Fisher-Yates): `order[k]` is the item that
+/// goes to place `k`. For tests that put the particles in another storage order.
+pub fn permutation(n: usize, seed: u64) -> Vec<u32> {
+    use rand::Rng as _;
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut rng = Rng::seed_from_u64(seed);
+    for i in (1..n).rev() {
+        order.swap(i, rng.gen_range(0..=i));
+    }
+    order
+}

@@ -152,10 +152,38 @@ impl GasPart {
         dt
     }
 
+    /// Put the particles in cell order. The sort is stable, so within a cell they keep the
+    /// order they had: by their cell before the sort, then their place in it, the particles
+    /// detonated or let in since then last, in the order they came. That order decides
+    /// which pairs collide, and it is a function of the state, not of how the particles
+    /// were stored, once the first sort has started it from the ids (`sort_canonical`).
     pub fn sort(&mut self, grid: &Grid) {
         let p = &mut self.state.particles;
         self.sort.sort(grid, &p.pos, &p.species, REMOVED);
         p.permute(self.sort.order(), &mut self.spare);
+    }
+
+    /// The first sort of a run: into cell order with each cell's particles in id order
+    /// (a stable sort of the particles in id order), whatever order they are stored in.
+    /// Seeding stores them in id order, so this is then the plain sort.
+    pub fn sort_canonical(&mut self, grid: &Grid) {
+        let p = &mut self.state.particles;
+        if !p.id.windows(2).all(|w| w[0] < w[1]) {
+            let mut order: Vec<u32> = (0..p.len() as u32).collect();
+            // (ids are unique: an unstable sort is the one order)
+            order.sort_unstable_by_key(|&i| p.id[i as usize]);
+            p.permute(&order, &mut self.spare);
+        }
+        self.sort(grid);
+    }
+
+    /// Store the particles in a random order (`seed`): for the tests that the results do
+    /// not depend on the storage order.
+    #[doc(hidden)]
+    pub fn shuffle_storage(&mut self, seed: u64) {
+        let p = &mut self.state.particles;
+        let order = crate::rng::permutation(p.len(), seed);
+        p.permute(&order, &mut self.spare);
     }
 
     /// Activate the antiparallel pairs whose later member the burn has reached by `t1`.

@@ -326,6 +326,14 @@ impl DemBody {
         }
     }
 
+    /// Store the spheres in a random order (`seed`): for the tests that the results do
+    /// not depend on the storage order.
+    #[doc(hidden)]
+    pub fn shuffle_storage(&mut self, seed: u64) {
+        let order = crate::rng::permutation(self.part.len(), seed);
+        self.part.permute(&order);
+    }
+
     /// Give the spheres the impulses of a drift's hits.
     pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
         for h in hits {

@@ -171,7 +171,28 @@ pub struct Sim {
 
 impl Sim {
     pub fn new(case: &crate::Case) -> Result<Sim, RunError> {
-        let (model, parts) = setup::build(case).map_err(RunError::Setup)?;
+        Sim::build(case, None)
+    }
+
+    /// The run of `case` with the gas particles and the spheres stored in a random order
+    /// (`seed`) after setup, before the first sort: for the tests that the results do not
+    /// depend on the storage order.
+    #[doc(hidden)]
+    pub fn new_shuffled(case: &crate::Case, seed: u64) -> Result<Sim, RunError> {
+        Sim::build(case, Some(seed))
+    }
+
+    fn build(case: &crate::Case, shuffle: Option<u64>) -> Result<Sim, RunError> {
+        let (model, mut parts) = setup::build(case).map_err(RunError::Setup)?;
+        if let Some(seed) = shuffle {
+            for p in &mut parts {
+                match p {
+                    AnyPart::Gas(g) => g.shuffle_storage(seed),
+                    AnyPart::Soil(d) => d.shuffle_storage(seed.wrapping_add(1)),
+                    AnyPart::Shell(_) => {}
+                }
+            }
+        }
         let mut clock = Clock::default();
         for s in [DETONATE, DRIFT, SORT, COLLIDE] {
             clock.stages.declare(s);
@@ -196,7 +217,7 @@ impl Sim {
         let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
         let gas = sim.gas_mut();
         gas.initial_v_max(&species);
-        gas.sort(&grid);
+        gas.sort_canonical(&grid);
         Ok(sim)
     }
 
