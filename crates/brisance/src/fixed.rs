@@ -64,7 +64,11 @@ impl Fixed {
         } else {
             round_shift(m, (-shift) as u32) as i128
         };
-        Fixed(if bits >> 63 == 1 { -magnitude } else { magnitude })
+        Fixed(if bits >> 63 == 1 {
+            -magnitude
+        } else {
+            magnitude
+        })
     }
 
     /// The total, rounded to the nearest `f64`; NaN if the accumulator is invalid.
@@ -375,17 +379,31 @@ mod tests {
         let (mut sum, mut c) = (0.0f64, 0.0f64);
         for &x in &v {
             let t = sum + x;
-            c += if sum.abs() >= x.abs() { (sum - t) + x } else { (x - t) + sum };
+            c += if sum.abs() >= x.abs() {
+                (sum - t) + x
+            } else {
+                (x - t) + sum
+            };
             sum = t;
         }
         let exact = sum + c;
         let err = (whole.to_f64() - exact).abs();
-        assert!(err <= 0.5 * v.len() as f64 * QUANTUM + 4.0 * f64::EPSILON * exact.abs(), "{err:e}");
+        assert!(
+            err <= 0.5 * v.len() as f64 * QUANTUM + 4.0 * f64::EPSILON * exact.abs(),
+            "{err:e}"
+        );
     }
 
     #[test]
     fn out_of_range_and_non_finite_terms_make_it_invalid() {
-        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, LIMIT, -LIMIT, 1e300] {
+        for x in [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            LIMIT,
+            -LIMIT,
+            1e300,
+        ] {
             let mut s = Fixed::from_f64(1.0);
             s += x;
             assert!(!s.is_valid(), "{x}");

@@ -3,6 +3,7 @@
 //! the surfaces, `couple::sensors`).
 
 pub use crate::couple::sensors::{SensorDef, SensorTarget};
+use crate::fixed::Fixed;
 use crate::gas::{Particles, Pending, Species};
 use crate::geometry::{dot, sub, Vec3};
 use serde::{Deserialize, Serialize};
@@ -123,11 +124,12 @@ impl FrontTracker {
         removed_he_mass: f64,
     ) -> FrontReading {
         let ns = self.shell_volume.len();
-        let mut mass = vec![0.0; ns];
-        let mut mom_r = vec![0.0; ns];
-        let mut sum_v2 = vec![0.0; ns];
+        // the shells' sums in fixed point: the same for any storage order of the particles
+        let mut mass = vec![Fixed::ZERO; ns];
+        let mut mom_r = vec![Fixed::ZERO; ns];
+        let mut sum_v2 = vec![Fixed::ZERO; ns];
         let mut he: Vec<(f64, f64)> = Vec::with_capacity(pending.len() + p.len() / 4);
-        let mut he_total = removed_he_mass;
+        let mut he_total = Fixed::from_f64(removed_he_mass);
         for i in 0..p.len() {
             let s = p.species[i];
             if s as usize >= species.len() {
@@ -156,6 +158,8 @@ impl FrontTracker {
             he.push((dot(d, d).sqrt(), m));
             he_total += m;
         }
+        let [mass, mom_r, sum_v2] =
+            [mass, mom_r, sum_v2].map(|v| v.into_iter().map(Fixed::to_f64).collect::<Vec<_>>());
         // pressure relative to the mean radial velocity: sum m|v|^2 - M u_r^2 with u_r = P/M
         let mut reading = FrontReading::default();
         let mut front_bin = None;
@@ -180,14 +184,15 @@ impl FrontTracker {
                 reading.peak_air_pressure = reading.peak_air_pressure.max(pressure[b]);
             }
         }
-        // radius holding 99% of the explosive mass (mass that left the domain counts outside)
+        // radius holding 99% of the explosive mass (mass that left the domain counts
+        // outside); the order of equal radii does not matter: the masses are added exactly
         he.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let target = 0.99 * he_total;
-        let mut acc = 0.0;
+        let target = 0.99 * he_total.to_f64();
+        let mut acc = Fixed::ZERO;
         reading.he_99_radius = f64::INFINITY;
         for (r, m) in he {
             acc += m;
-            if acc >= target {
+            if acc.to_f64() >= target {
                 reading.he_99_radius = r;
                 break;
             }

@@ -6,6 +6,8 @@
 //! spheres' energies, the front tracker's) are the same bit for bit over any storage
 //! order of the same state.
 
+use brisance::gas::part::GasPart;
+use brisance::sense::FrontTracker;
 use brisance::{load_file, load_str, Case, Driver, Overrides};
 use std::path::{Path, PathBuf};
 
@@ -63,7 +65,10 @@ fn assert_storage_order_free(name: &str, case: &Case, files: &[&str]) -> Driver 
             let a = std::fs::read(dir.0.join("straight").join(f)).unwrap();
             let b = std::fs::read(out.join(f)).unwrap();
             assert!(a.len() > 200, "{name}: {f} is nearly empty");
-            assert!(a == b, "{name}: {f} differs with the storage shuffled (seed {seed})");
+            assert!(
+                a == b,
+                "{name}: {f} differs with the storage shuffled (seed {seed})"
+            );
         }
     }
     straight
@@ -115,7 +120,10 @@ fn air_blast_is_independent_of_storage_order() {
     );
     let g = &d.sim.gas().state;
     assert!(g.removed > 0, "no particle left the domain");
-    assert!(d.sim.shell(0).impulse[2].abs() > 0.0, "the plate took no load");
+    assert!(
+        d.sim.shell(0).impulse[2].abs() > 0.0,
+        "the plate took no load"
+    );
 }
 
 /// 64 spheres on a free plate (as the command line's sand test), in air in a closed box, a
@@ -181,5 +189,75 @@ fn sand_case_is_independent_of_storage_order() {
     let case = sand_case(&dir.0);
     let d = assert_storage_order_free("sand", &case, &["energy.csv", "sensors.csv", "nodes.csv"]);
     let soil = d.sim.soil().unwrap();
-    assert!(soil.gas_impulse[2] < 0.0, "the gas did not push the sand down");
+    assert!(
+        soil.gas_impulse[2] < 0.0,
+        "the gas did not push the sand down"
+    );
+}
+
+/// The energies of the gas and the spheres and the front tracker's reading, over the
+/// state of a run part-way and over the same state stored in another order: the same bits.
+#[test]
+fn sums_over_particles_do_not_depend_on_their_order() {
+    let dir = scratch("sums");
+    let case = sand_case(&dir.0);
+    let mut d = Driver::new(&case).unwrap();
+    d.start().unwrap();
+    while d.sim.t() < 0.1e-3 {
+        d.step().unwrap();
+    }
+    let species = d.sim.model.species.clone();
+    let gas = d.sim.gas().clone();
+    let soil = d.sim.soil().unwrap().clone();
+    assert!(
+        gas.state.particles.len() > 8192,
+        "a single chunk of particles: {}",
+        gas.state.particles.len()
+    );
+    let bits = |(t, s): (Vec<f64>, Vec<f64>)| -> Vec<u64> {
+        t.iter().chain(&s).map(|x| x.to_bits()).collect()
+    };
+    let want = bits(gas.energies(&species));
+    let dem_want = soil.part.energies();
+    let m = &d.sim.model;
+    let air = species.iter().position(|s| s.is_air).unwrap() as u8;
+    let volume: f64 = (0..3).map(|k| m.domain_hi[k] - m.domain_lo[k]).product();
+    let front = FrontTracker::new(
+        [0.0, 0.0, 0.07],
+        2e-3,
+        1.5,
+        1e5,
+        air,
+        12_000.0 / volume,
+        m.domain_lo,
+        m.domain_hi,
+        [false; 6],
+    );
+    let read = |g: &GasPart| {
+        let r = front.measure(&g.state.particles, &[], &species, 1e-5);
+        [
+            r.radius,
+            r.peak_air_density,
+            r.peak_air_density_radius,
+            r.peak_air_pressure,
+            r.he_99_radius,
+        ]
+        .map(f64::to_bits)
+    };
+    let front_want = read(&gas);
+    assert!(f64::from_bits(front_want[0]) > 0.0, "no front");
+    for seed in [3, 4] {
+        let mut g = gas.clone();
+        g.shuffle_storage(seed);
+        assert_ne!(g.state.particles.id, gas.state.particles.id);
+        assert_eq!(
+            bits(g.energies(&species)),
+            want,
+            "gas energies, seed {seed}"
+        );
+        assert_eq!(read(&g), front_want, "front tracker, seed {seed}");
+        let mut s = soil.clone();
+        s.shuffle_storage(seed);
+        assert_eq!(s.part.energies(), dem_want, "sphere energies, seed {seed}");
+    }
 }

@@ -17,8 +17,9 @@
 //!
 //! Determinism: a sphere pair is evaluated once, by the sphere of smaller id, the partner
 //! getting exactly the negative of its own evaluation; each sphere sums its contacts in the
-//! order of the partners' keys, totals in sphere-id order. Results are therefore bitwise
-//! the same for any thread count and any order of the spheres in memory.
+//! order of the partners' keys, the mesh reactions are summed in (wall, triangle, sphere
+//! id) order, totals in fixed point. Results are therefore bitwise the same for any thread
+//! count and any order of the spheres in memory.
 
 pub mod cells;
 pub mod contact;
@@ -46,6 +47,7 @@ pub use history::{Entry, History};
 pub use presets::{preset, sand_dry, sand_wet, SoilPreset};
 pub use walls::{BoxWall, Plane, TriangleMesh, Wall, WallShape};
 
+use crate::fixed::Fixed;
 use crate::geometry::{dot, norm, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -357,7 +359,8 @@ impl DemPart {
         let m = &self.material;
         let k_bulk = m.youngs_modulus / (3.0 * (1.0 - 2.0 * m.poisson_ratio));
         let e_grain = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
-        // extremes over the spheres: smallest mass and radius, largest radius
+        // extremes over the spheres: smallest mass and radius, largest radius (exact, so
+        // the same for any order of the spheres)
         let (m_min, r_min, r_max) = (0..self.len())
             .into_par_iter()
             .with_min_len(4096)
@@ -413,7 +416,9 @@ impl DemPart {
         dt
     }
 
-    /// Largest `|v| + |J|/M` over the spheres.
+    /// Largest `|v| + |J|/M` over the spheres: the same for any order of the spheres and
+    /// any split of the reduction (a maximum is exact; `f64::max` passes over a NaN wherever
+    /// it comes, and `part::soil::check_finite` stops a run on a sphere that is not finite).
     fn speed_bound(&self) -> f64 {
         (0..self.len())
             .into_par_iter()
@@ -478,30 +483,49 @@ impl DemPart {
         self.substep(h);
     }
 
-    /// Energy account, summed in sphere-id order (the same for any sphere order).
+    /// Energy account, summed in fixed point (`crate::fixed`): the same bits for any order
+    /// of the spheres in memory, and partial sums of any subsets add up to it exactly.
     pub fn energies(&self) -> DemEnergies {
-        let mut order: Vec<usize> = (0..self.len()).collect();
-        order.sort_unstable_by_key(|&i| self.id[i]);
-        let mut e = DemEnergies::default();
-        for i in order {
-            let (v, w) = (self.v[i], self.omega[i]);
-            e.translational += 0.5 * self.mass[i] * dot(v, v);
-            e.rotational += 0.5 * self.inertia[i] * dot(w, w);
-            e.gravity_potential -= self.mass[i] * dot(self.gravity, self.x[i]);
+        let mut s = [Fixed::ZERO; 13];
+        for i in 0..self.len() {
+            let (v, w, m) = (self.v[i], self.omega[i], self.mass[i]);
             let t = &self.tally[i];
-            e.verlet += self.verlet_term(i, self.last_step) - t.verlet_shift;
-            e.spring += t.stored;
-            e.damping += t.damping;
-            e.friction += t.friction;
-            e.rolling += t.rolling;
-            e.cohesion += t.cohesion;
-            e.stiffness_change += t.stiffness_change;
-            e.surface_work += t.surface_work;
-            e.external_work += t.external_work;
             let j = self.impulse[i];
-            e.pending_kick += dot(j, v) + 0.5 * dot(j, j) / self.mass[i];
+            let terms = [
+                0.5 * m * dot(v, v),
+                0.5 * self.inertia[i] * dot(w, w),
+                -(m * dot(self.gravity, self.x[i])),
+                self.verlet_term(i, self.last_step) - t.verlet_shift,
+                t.stored,
+                t.damping,
+                t.friction,
+                t.rolling,
+                t.cohesion,
+                t.stiffness_change,
+                t.surface_work,
+                t.external_work,
+                dot(j, v) + 0.5 * dot(j, j) / m,
+            ];
+            for (a, x) in s.iter_mut().zip(terms) {
+                *a += x;
+            }
         }
-        e
+        let e = s.map(Fixed::to_f64);
+        DemEnergies {
+            translational: e[0],
+            rotational: e[1],
+            gravity_potential: e[2],
+            verlet: e[3],
+            spring: e[4],
+            damping: e[5],
+            friction: e[6],
+            rolling: e[7],
+            cohesion: e[8],
+            stiffness_change: e[9],
+            surface_work: e[10],
+            external_work: e[11],
+            pending_kick: e[12],
+        }
     }
 
     /// `h^2 |a|^2 M / 8 + h^2 |alpha|^2 I / 8` of sphere `i`.

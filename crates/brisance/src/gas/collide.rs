@@ -6,6 +6,7 @@
 //! Why this design and what it was measured against: docs/gas-model.md.
 
 use super::Species;
+use crate::fixed::Fixed;
 use crate::geometry::Vec3;
 use crate::rng::Rng;
 use rand::Rng as _;
@@ -90,12 +91,17 @@ pub struct CellTally {
     pub saturated: u64,
     /// Sum over co-volume particles in groups of four or more of their collision frequency
     /// (1/s), and their count: the mean sets the collision limit of the step. A mean, not the
-    /// largest group's value, which Poisson-noisy small groups would dominate.
+    /// largest group's value, which Poisson-noisy small groups would dominate. A float sum
+    /// in a fixed order of the cells, not fixed point: it sets the step, and rounded
+    /// otherwise it would change every run's step in its last bits (decision D52). The
+    /// order is the grid's: each cell's groups, the cells of a block in cell order, the
+    /// blocks in cell order, where a block's cells follow from the cells' particle counts;
+    /// none of it depends on the storage order or the thread count.
     pub dense_collision_sum: f64,
     pub dense_particles: u64,
     /// Sum over collisions of the momentum moved times the distance it moved (J): the
     /// collisional part of `3 p V` per unit time when divided by the step.
-    pub virial: f64,
+    pub virial: Fixed,
 }
 
 impl CellTally {

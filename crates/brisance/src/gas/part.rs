@@ -7,6 +7,7 @@ use super::collide::{
 };
 use super::{Particles, Pending, Species, MAX_EXCLUDED_FRACTION, REMOVED};
 use crate::couple::{DriftTally, Surfaces};
+use crate::fixed::Fixed;
 use crate::geometry::{dot, Vec3};
 use crate::grid::{CellSort, Grid};
 use crate::rng::{stream, Stream};
@@ -120,7 +121,9 @@ impl GasPart {
     }
 
     /// The fastest speed the next step has to resolve: the particles', or the activation
-    /// speed of explosive still waiting for the burn.
+    /// speed of explosive still waiting for the burn. (A maximum is exact and the same in
+    /// any order; `f64::max` passes over a NaN wherever it comes, and `update_v_max` catches
+    /// one after the first step.)
     pub fn initial_v_max(&mut self, species: &[Species]) {
         let vmax_air = self
             .state
@@ -232,7 +235,8 @@ impl GasPart {
     ) -> DriftTally {
         let taus = &self.taus;
         let p = &mut self.state.particles;
-        let tallies: Vec<DriftTally> = p
+        // (the outflow in fixed point, per chunk: its sum does not depend on the chunking)
+        let tallies: Vec<(DriftTally, Fixed, Fixed)> = p
             .pos
             .par_chunks_mut(CHUNK)
             .zip(p.vel.par_chunks_mut(CHUNK))
@@ -241,6 +245,7 @@ impl GasPart {
             .enumerate()
             .map(|(c, (((pos, vel), spec), spin))| {
                 let mut t = surfaces.tally();
+                let (mut out_energy, mut out_mass) = (Fixed::ZERO, Fixed::ZERO);
                 let mut scratch = vec![];
                 for i in 0..pos.len() {
                     let gi = c * CHUNK + i;
@@ -274,21 +279,26 @@ impl GasPart {
                     }
                     if !moved {
                         let v = vel[i];
-                        t.outflow_energy += 0.5 * m * dot(v, v) + spin[i];
+                        out_energy += 0.5 * m * dot(v, v) + spin[i];
                         if !species[s].is_air {
-                            t.outflow_explosive_mass += m;
+                            out_mass += m;
                         }
                         t.removed += 1;
                         spec[i] = REMOVED;
                     }
                 }
-                t
+                (t, out_energy, out_mass)
             })
             .collect();
         let mut total = surfaces.tally();
-        for t in &tallies {
+        let (mut out_energy, mut out_mass) = (Fixed::ZERO, Fixed::ZERO);
+        for (t, e, m) in &tallies {
             total.add(t);
+            out_energy += *e;
+            out_mass += *m;
         }
+        total.outflow_energy = out_energy.to_f64();
+        total.outflow_explosive_mass = out_mass.to_f64();
         let s = &mut self.state;
         s.outflow_energy += total.outflow_energy;
         s.outflow_explosive_mass += total.outflow_explosive_mass;
@@ -474,7 +484,7 @@ impl GasPart {
         let s = &mut self.state;
         s.collisions += total.collisions;
         s.candidates += total.candidates;
-        s.collision_virial += total.virial;
+        s.collision_virial += total.virial.to_f64();
         s.saturated += total.saturated;
         s.dense_collision_frequency = if total.dense_particles > 0 {
             total.dense_collision_sum / total.dense_particles as f64
@@ -485,7 +495,9 @@ impl GasPart {
     }
 
     /// The fastest speed after the step (it sets the next step); false if some velocity
-    /// is not finite.
+    /// is not finite. The reduction is the same for any order and any grouping of the
+    /// particles: the maximum of finite squares is exact, and a non-finite one anywhere
+    /// gives NaN whatever it is combined with.
     pub fn update_v_max(&mut self, species: &[Species]) -> bool {
         let s = &mut self.state;
         s.v_max = s
@@ -517,35 +529,34 @@ impl GasPart {
         true
     }
 
-    /// Per-species laboratory translational and spin energy, in a fixed reduction order.
+    /// Per-species laboratory translational and spin energy, summed in fixed point: the
+    /// same bits for any storage order of the particles and any chunking.
     pub fn energies(&self, species: &[Species]) -> (Vec<f64>, Vec<f64>) {
         let ns = species.len();
         let p = &self.state.particles;
-        let parts: Vec<(Vec<f64>, Vec<f64>)> = p
+        let add = |mut a: Vec<(Fixed, Fixed)>, b: Vec<(Fixed, Fixed)>| {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.0 += y.0;
+                x.1 += y.1;
+            }
+            a
+        };
+        let sums = p
             .vel
             .par_chunks(CHUNK)
             .zip(p.spin.par_chunks(CHUNK))
             .zip(p.species.par_chunks(CHUNK))
             .map(|((v, s), k)| {
-                let mut et = vec![0.0; ns];
-                let mut es = vec![0.0; ns];
+                let mut e = vec![(Fixed::ZERO, Fixed::ZERO); ns];
                 for i in 0..v.len() {
                     let sp = k[i] as usize;
-                    et[sp] += 0.5 * species[sp].mass * dot(v[i], v[i]);
-                    es[sp] += s[i];
+                    e[sp].0 += 0.5 * species[sp].mass * dot(v[i], v[i]);
+                    e[sp].1 += s[i];
                 }
-                (et, es)
+                e
             })
-            .collect();
-        let mut et = vec![0.0; ns];
-        let mut es = vec![0.0; ns];
-        for (a, b) in parts {
-            for k in 0..ns {
-                et[k] += a[k];
-                es[k] += b[k];
-            }
-        }
-        (et, es)
+            .reduce(|| vec![(Fixed::ZERO, Fixed::ZERO); ns], add);
+        sums.iter().map(|e| (e.0.to_f64(), e.1.to_f64())).unzip()
     }
 
     /// Remove every particle and the explosive still waiting (the end of the blast phase).

@@ -8,6 +8,7 @@
 use crate::case::{soil_laws, Case, Dem, FaceCondition};
 use crate::couple::{CellLists, SphereHit, SphereSet};
 use crate::dem::{BoxWall, DemPart, SphereMaterial, TriangleMesh, Wall, WallShape};
+use crate::fixed::Fixed3;
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
 use crate::part::packing_file::{check_against_case, PackingNotes};
@@ -334,12 +335,19 @@ impl DemBody {
         self.part.permute(&order);
     }
 
-    /// Give the spheres the impulses of a drift's hits.
+    /// Give the spheres the impulses of a drift's hits. Each sphere sums its own in the
+    /// order of the hits, which is the particles' order within the sphere's sequence of
+    /// hits (the order `couple::spheres::replay_hits` redoes them in, so a sphere's hits
+    /// must come to it in that order anyway), not in fixed point: rounding them would change
+    /// the spheres' motion in its last bits (decision D52). The total over all spheres, a
+    /// diagnostic, is in fixed point.
     pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
+        let mut total = Fixed3::ZERO;
         for h in hits {
             self.part.add_impulse(h.sphere as usize, h.impulse);
-            self.gas_impulse = add(self.gas_impulse, h.impulse);
+            total += h.impulse;
         }
+        self.gas_impulse = add(self.gas_impulse, total.to_vec3());
     }
 }
 
