@@ -212,9 +212,11 @@ fn bad_sand_input_is_refused() {
 }
 
 /// Sand on a plate: 64 spheres in a touching 4 x 4 x 4 block fall onto a free plate (gravity
-/// 100 g) and pile on it, blown down by a small charge above them. The histories are the same
-/// bit for bit with one and two threads, and after a stop in mid-contact and a resume (the
-/// contacts' tangential springs travel in the checkpoint).
+/// 100 g) and pile on it, blown down by a small charge above them, in 17,000 air particles
+/// (with the charge's 2,000, three chunks of the gas drift at first, whose hits on the
+/// spheres and the plate come from every chunk). The histories are the same bit for bit
+/// with one and two threads, and after a stop in mid-contact and a resume (the contacts'
+/// tangential springs travel in the checkpoint).
 #[test]
 fn sand_run_identical_with_any_thread_count_and_after_resume() {
     let base = tmp("sand-case");
@@ -223,10 +225,11 @@ fn sand_run_identical_with_any_thread_count_and_after_resume() {
     let case = base.join("sand.toml");
     std::fs::write(&case, SAND_CASE).unwrap();
     let (a, b, split) = (tmp("sand1"), tmp("sand2"), tmp("sand-split"));
+    let air = ["--quiet", "--set", "air.n_particles=17000"];
     for (dir, n) in [(&a, "1"), (&b, "2")] {
-        run_case(&case, dir, &[&["--quiet", "--threads", n]]);
+        run_case(&case, dir, &[&air, &["--threads", n]]);
     }
-    run_case(&case, &split, &[&["--quiet", "--stop-at", "3.2e-3"]]);
+    run_case(&case, &split, &[&air, &["--stop-at", "3.2e-3"]]);
     run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
     let files = &["energy.csv", "nodes.csv"];
     assert_same_files(&a, &b, files, "1 and 2 threads differ");

@@ -129,7 +129,6 @@ impl FrontTracker {
         let mut mom_r = vec![Fixed::ZERO; ns];
         let mut sum_v2 = vec![Fixed::ZERO; ns];
         let mut he: Vec<(f64, f64)> = Vec::with_capacity(pending.len() + p.len() / 4);
-        let mut he_total = Fixed::from_f64(removed_he_mass);
         for i in 0..p.len() {
             let s = p.species[i];
             if s as usize >= species.len() {
@@ -149,14 +148,12 @@ impl FrontTracker {
                 }
             } else {
                 he.push((r, m));
-                he_total += m;
             }
         }
         for q in pending {
             let d = sub(q.pos, self.center);
             let m = species[q.species as usize].mass;
             he.push((dot(d, d).sqrt(), m));
-            he_total += m;
         }
         let [mass, mom_r, sum_v2] =
             [mass, mom_r, sum_v2].map(|v| v.into_iter().map(Fixed::to_f64).collect::<Vec<_>>());
@@ -185,14 +182,17 @@ impl FrontTracker {
             }
         }
         // radius holding 99% of the explosive mass (mass that left the domain counts
-        // outside); the order of equal radii does not matter: the masses are added exactly
-        he.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let target = 0.99 * he_total.to_f64();
-        let mut acc = Fixed::ZERO;
+        // outside). Float sums over the (radius, mass) pairs in sorted order: an order of
+        // the particles themselves, not of their storage. Not fixed point: where the float
+        // sums' rounding decided which particle crosses 99% (equal masses, a count a
+        // multiple of 100), exact sums would move the reading by one particle.
+        he.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let target = 0.99 * he.iter().fold(removed_he_mass, |a, &(_, m)| a + m);
+        let mut acc = 0.0;
         reading.he_99_radius = f64::INFINITY;
         for (r, m) in he {
             acc += m;
-            if acc.to_f64() >= target {
+            if acc >= target {
                 reading.he_99_radius = r;
                 break;
             }
