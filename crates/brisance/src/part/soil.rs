@@ -335,12 +335,11 @@ impl DemBody {
         self.part.permute(&order);
     }
 
-    /// Give the spheres the impulses of a drift's hits. Each sphere sums its own in the
-    /// order of the hits, which is the particles' order within the sphere's sequence of
-    /// hits (the order `couple::spheres::replay_hits` redoes them in, so a sphere's hits
-    /// must come to it in that order anyway), not in fixed point: rounding them would change
-    /// the spheres' motion in its last bits (decision D52). The total over all spheres, a
-    /// diagnostic, is in fixed point.
+    /// Give the spheres the impulses of a drift's hits. Each sphere sums its own as floats
+    /// in the order of the hits, the particles' order, in which `couple::spheres::replay_hits`
+    /// redoes them (so a rank must hand a sphere its hits in that order anyway); fixed point
+    /// would change the spheres' motion in its last bits (decision D52). The total over all
+    /// spheres, a diagnostic, is in fixed point.
     pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
         let mut total = Fixed3::ZERO;
         for h in hits {
