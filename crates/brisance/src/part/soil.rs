@@ -7,6 +7,7 @@
 
 use crate::couple::{CellLists, SphereHit, SphereSet};
 use crate::dem::DemPart;
+use crate::fixed::Fixed3;
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
 use crate::part::packing_file::PackingNotes;
@@ -123,12 +124,26 @@ impl DemBody {
         }
     }
 
-    /// Give the spheres the impulses of a drift's hits.
+    /// Store the spheres in a random order (`seed`): for the tests that the results do
+    /// not depend on the storage order.
+    #[doc(hidden)]
+    pub fn shuffle_storage(&mut self, seed: u64) {
+        let order = crate::rng::permutation(self.part.len(), seed);
+        self.part.permute(&order);
+    }
+
+    /// Give the spheres the impulses of a drift's hits. Each sphere sums its own as floats
+    /// in the order of the hits, the particles' order, in which `couple::spheres::replay_hits`
+    /// redoes them (so a rank must hand a sphere its hits in that order anyway); fixed point
+    /// would change the spheres' motion in its last bits (decision D52). The total over all
+    /// spheres, a diagnostic, is in fixed point.
     pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
+        let mut total = Fixed3::ZERO;
         for h in hits {
             self.part.add_impulse(h.sphere as usize, h.impulse);
-            self.gas_impulse = add(self.gas_impulse, h.impulse);
+            total += h.impulse;
         }
+        self.gas_impulse = add(self.gas_impulse, total.to_vec3());
     }
 }
 
