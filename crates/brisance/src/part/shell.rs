@@ -324,7 +324,7 @@ impl ShellBody {
         {
             self.samples.push((t1, w));
         }
-        let ke = self.part.energies().kinetic;
+        let ke = self.kinetic_energy();
         self.peak_kinetic = self.peak_kinetic.max(ke);
         self.substeps += n_sub;
         n_sub
@@ -417,8 +417,22 @@ impl ShellBody {
         e
     }
 
+    /// The kinetic energy of the part's motion, J: relative to its holder's translation
+    /// where it is tied to a moving body (the ring-down ends when the plate is at rest on
+    /// its holder, not when the holder stops).
     pub fn kinetic_energy(&self) -> f64 {
-        self.part.energies().kinetic
+        if self.ties.is_empty() {
+            return self.part.energies().kinetic;
+        }
+        let p = &self.part;
+        let u = p.frame_velocity;
+        let translation: f64 = (0..p.x.len())
+            .map(|i| 0.5 * p.mass[i] * dot(sub(p.v[i], u), sub(p.v[i], u)))
+            .sum();
+        let rotation: f64 = (0..p.x.len())
+            .map(|i| 0.5 * p.inertia[i] * dot(p.omega[i], p.omega[i]))
+            .sum();
+        translation + rotation
     }
 }
 
