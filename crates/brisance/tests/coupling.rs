@@ -168,7 +168,7 @@ fn one_particle_on_a_facet_splits_its_impulse_by_the_shape_functions() {
         (e_particle - e_nodes).abs() < 1e-12 * e_particle.abs().max(1e-30),
         "energy: particle lost {e_particle}, nodes gained {e_nodes}"
     );
-    assert!((tally.work_on_shells - e_particle).abs() < 1e-12 * e_particle.abs());
+    assert!((tally.work_on_shells.to_f64() - e_particle).abs() < 1e-12 * e_particle.abs());
 }
 
 /// One particle on a rigid triangle (all its nodes fixed): a specular rebound, no load on
@@ -186,7 +186,7 @@ fn a_hit_on_a_held_facet_is_booked_as_the_parts_held_impulse() {
     assert_particle_momentum_change(j, v);
     // specular: the speed is kept and the impulse is along the normal
     assert!((dot(v, v) / dot(v0, v0) - 1.0).abs() < 1e-12);
-    assert!(dot(j, j) > 0.0 && tally.work_on_shells == 0.0);
+    assert!(dot(j, j) > 0.0 && tally.work_on_shells.to_f64() == 0.0);
 }
 
 /// A free plate closing a box of still air, vacuum behind it. Over 40 us (the plate moves
@@ -482,7 +482,7 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
         "energy lost {} against gained {gain}",
         e(v0) - e(v)
     );
-    assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
+    assert!((tally.work_on_spheres.to_f64() - gain).abs() <= 1e-12 * e(v0));
     println!("sphere hit: impulse {j:?}, particle {v0:?} -> {v:?}");
 }
 
@@ -535,7 +535,7 @@ fn a_particle_rattling_against_one_sphere_makes_no_energy() {
         (lost - gain).abs() <= 1e-12 * e(v0),
         "energy lost {lost} against gained {gain}"
     );
-    assert!((tally.work_on_spheres - gain).abs() <= 1e-12 * e(v0));
+    assert!((tally.work_on_spheres.to_f64() - gain).abs() <= 1e-12 * e(v0));
 }
 
 /// Move one particle of mass `m` for a step `dt` in the unit box with reflecting faces,

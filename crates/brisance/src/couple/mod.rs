@@ -13,6 +13,7 @@ pub mod spheres;
 pub mod surface;
 pub mod walls;
 
+use crate::fixed::Fixed;
 use crate::geometry::{add, Vec3};
 use crate::grid::{CellSort, Grid};
 pub use bodies::{BodyFacets, BodySet, RigidHit};
@@ -140,23 +141,26 @@ impl CellLists {
     }
 }
 
-/// What a drift chunk tallies at the surfaces.
+/// What a drift chunk tallies at the surfaces. The sums that only reach outputs (sensors,
+/// work given) are in fixed point, the same in any order of the hits; the impulses that move
+/// a part are kept per hit, in the order of the particles (which is canonical, D52), and
+/// summed in that order where they are applied.
 #[derive(Debug, Clone, Default)]
 pub struct DriftTally {
     /// Normal impulse per sensor, N s.
-    pub sensor: Vec<f64>,
+    pub sensor: Vec<Fixed>,
     pub outflow_energy: f64,
     pub outflow_explosive_mass: f64,
     pub removed: u64,
     /// Energy given to shell facets, J.
-    pub work_on_shells: f64,
+    pub work_on_shells: Fixed,
     /// Impulses on shell nodes: (part, node, impulse), in the order the hits happened.
     pub node_impulses: Vec<(u32, u32, Vec3)>,
     /// Impulses on the held (rigid) elements of shell parts: (part, impulse), in the order
     /// the hits happened. They move nothing; the support takes them.
     pub held_impulses: Vec<(u32, Vec3)>,
     /// Energy given to DEM spheres, J.
-    pub work_on_spheres: f64,
+    pub work_on_spheres: Fixed,
     /// Hits on DEM spheres, in the order they happened (see [`spheres::replay_hits`]).
     pub sphere_hits: Vec<SphereHit>,
     /// Hits on rigid bodies: (body, point, impulse), in the order they happened.
@@ -168,7 +172,7 @@ pub struct DriftTally {
 impl DriftTally {
     pub fn add(&mut self, t: &DriftTally) {
         for (a, b) in self.sensor.iter_mut().zip(&t.sensor) {
-            *a += b;
+            *a += *b;
         }
         self.outflow_energy += t.outflow_energy;
         self.outflow_explosive_mass += t.outflow_explosive_mass;
@@ -207,7 +211,7 @@ enum Struck {
 impl Surfaces<'_> {
     pub fn tally(&self) -> DriftTally {
         DriftTally {
-            sensor: vec![0.0; self.sensors.len()],
+            sensor: vec![Fixed::ZERO; self.sensors.len()],
             ..Default::default()
         }
     }

@@ -8,6 +8,7 @@
 use super::facets::STANDOFF;
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
 use super::{CellLists, DriftTally};
+use crate::fixed::Fixed;
 use crate::geometry::{add, dot, scale, sub, Vec3};
 use crate::grid::Grid;
 
@@ -192,12 +193,14 @@ pub struct SphereHit {
 /// the gas gives the spheres, J.
 pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) -> f64 {
     // (sphere, hit) sorted by sphere; stable, so each sphere's hits stay in hit order
-    // (deterministic: the particle order)
+    // (deterministic: the particle order). The spheres go in the set's order, which is the
+    // soil's storage order: a particle cooled by two spheres' cross terms in one step
+    // (`balance_cross_terms`) depends on it (D52 lists it as still to make storage-free).
     let mut order: Vec<(u32, u32)> = (0..hits.len() as u32)
         .map(|k| (hits[k as usize].sphere, k))
         .collect();
     order.sort_by_key(|&(s, _)| s);
-    let mut de = 0.0;
+    let mut de = Fixed::ZERO;
     let several = || order.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1);
     for group in several() {
         let s = group[0].0 as usize;
@@ -242,7 +245,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
         let inv_big_m = set.inv_mass[group[0].0 as usize];
         de += balance_cross_terms(group, hits, inv_big_m, vel, &mut scratch);
     }
-    de
+    de.to_f64()
 }
 
 /// Take from the gas what the cross terms of a sphere's hits that could not be replayed

@@ -303,8 +303,8 @@ impl GasPart {
         s.outflow_energy += total.outflow_energy;
         s.outflow_explosive_mass += total.outflow_explosive_mass;
         s.removed += total.removed;
-        s.work_on_shells += total.work_on_shells;
-        s.work_on_spheres += total.work_on_spheres;
+        s.work_on_shells += total.work_on_shells.to_f64();
+        s.work_on_spheres += total.work_on_spheres.to_f64();
         total
     }
 

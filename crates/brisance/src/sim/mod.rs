@@ -645,7 +645,7 @@ impl Sim {
             gas.state.work_on_spheres += de;
         }
         for (acc, d) in self.state.sensor_impulse.iter_mut().zip(&tally.sensor) {
-            *acc += d;
+            *acc += d.to_f64();
         }
         if let Some(d) = parts.soil {
             d.take_gas_impulses(&tally.sphere_hits);
