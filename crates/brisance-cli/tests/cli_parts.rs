@@ -247,6 +247,44 @@ fn sand_run_identical_with_any_thread_count_and_after_resume() {
     );
 }
 
+/// The sand case with the plate's corners tied to a module below it, free to move
+/// vertically: the histories, `rigid.csv` included, are the same bit for bit with one and
+/// two threads and after a stop and a resume (the body and its ties travel in the
+/// checkpoint).
+#[test]
+fn module_run_identical_with_any_thread_count_and_after_resume() {
+    let base = tmp("module-case");
+    std::fs::create_dir_all(&base).unwrap();
+    write_sand_pile(&base);
+    let case = base.join("module.toml");
+    std::fs::write(&case, format!("{SAND_CASE}{MODULE}")).unwrap();
+    let (a, b, split) = (tmp("module1"), tmp("module2"), tmp("module-split"));
+    let quiet = ["--quiet"];
+    for (dir, n) in [(&a, "1"), (&b, "2")] {
+        run_case(&case, dir, &[&quiet, &["--threads", n]]);
+    }
+    run_case(&case, &split, &[&quiet, &["--stop-at", "1.7e-3"]]);
+    run_ok(&["resume", split.to_str().unwrap(), "--quiet"]);
+    let files = &["energy.csv", "nodes.csv", "rigid.csv"];
+    assert_same_files(&a, &b, files, "1 and 2 threads differ");
+    assert_same_files(&a, &split, files, "differs after resume");
+    let s: serde_json::Value = serde_json::from_slice(&read(&a.join("summary.json"))).unwrap();
+    let v = s["rigid_bodies"][0]["velocity_m_s"][2].as_f64().unwrap();
+    assert!(v < 0.0, "the module moves down: {s}");
+}
+
+const MODULE: &str = r#"
+[[rigid_bodies]]
+name = "module"
+geometry = { shape = "box", min = [-0.045, -0.045, -0.045], max = [0.045, 0.045, -0.02] }
+mass = 5
+fixed = ["x", "y", "rx", "ry", "rz"]
+ties = [
+  { shell = "plate", region = { min = [-0.041, -0.041, -0.001], max = [-0.029, -0.029, 0.001] } },
+  { shell = "plate", region = { min = [0.029, 0.029, -0.001], max = [0.041, 0.041, 0.001] } },
+]
+"#;
+
 /// `brisance repose` refuses options that cannot make a pile or a measurement, before
 /// pouring anything: exit code 2 and a message naming the option.
 #[test]

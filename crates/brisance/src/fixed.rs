@@ -44,6 +44,7 @@ impl Fixed {
 
     /// `x` rounded to the nearest multiple of the quantum (ties to even); invalid if `x` is
     /// not finite or `|x| >= LIMIT`.
+    #[inline]
     pub fn from_f64(x: f64) -> Fixed {
         if !x.is_finite() || x.abs() >= LIMIT {
             return Fixed(INVALID);
@@ -72,6 +73,7 @@ impl Fixed {
     }
 
     /// The total, rounded to the nearest `f64`; NaN if the accumulator is invalid.
+    #[inline]
     pub fn to_f64(self) -> f64 {
         if self.0 == INVALID {
             f64::NAN
@@ -114,6 +116,7 @@ fn round_shift(m: u64, k: u32) -> u64 {
 }
 
 impl From<f64> for Fixed {
+    #[inline]
     fn from(x: f64) -> Fixed {
         Fixed::from_f64(x)
     }

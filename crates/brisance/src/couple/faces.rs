@@ -68,7 +68,7 @@ impl Surface for DomainFaces<'_> {
 
     /// The face the path leaves the domain through first (a path can pass beyond one face
     /// of each axis at most).
-    #[inline]
+    #[inline(always)]
     fn first_hit(
         &self,
         _grid: &Grid,
@@ -77,25 +77,34 @@ impl Surface for DomainFaces<'_> {
         _scratch: &mut Vec<u32>,
         best_s: f64,
     ) -> Option<Contact> {
-        let mut best: Option<Contact> = None;
+        let (x, d) = (path.x, path.d);
+        let mut best: Option<(usize, f64)> = None;
         let mut best_s = best_s;
         for k in 0..3 {
-            let e = path.x[k] + path.d[k];
-            let f = if e < self.lo[k] {
-                2 * k
+            let e = x[k] + d[k];
+            let (f, plane) = if e < self.lo[k] {
+                (2 * k, self.lo[k])
             } else if e > self.hi[k] {
-                2 * k + 1
+                (2 * k + 1, self.hi[k])
             } else {
                 continue;
             };
-            if let Some(c) = self.hit(f as u32, path) {
-                if c.s < best_s {
-                    best_s = c.s;
-                    best = Some(c);
-                }
+            let s = ((plane - x[k]) / d[k]).clamp(0.0, 1.0);
+            if s < best_s {
+                best_s = s;
+                best = Some((f, s));
             }
         }
-        best
+        best.map(|(f, s)| {
+            let mut normal = [0.0; 3];
+            normal[f / 2] = if f.is_multiple_of(2) { 1.0 } else { -1.0 };
+            Contact {
+                s,
+                item: f as u32,
+                normal,
+                weights: [0.0; 3],
+            }
+        })
     }
 
     #[inline]

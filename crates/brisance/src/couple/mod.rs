@@ -237,49 +237,57 @@ impl Surfaces<'_> {
             || self.rigid.lists().is_some()
     }
 
-    /// The surface the path meets first, if any.
-    #[inline]
-    fn first_contact(&self, path: &Path, scratch: &mut Vec<u32>) -> Option<Struck> {
+    /// The surface the path meets first, if any; `listed`: whether any surface is listed
+    /// by cell (else the path's box and cells are not needed). (Inlined: the drift calls it
+    /// for every particle, most of which hit nothing.)
+    #[inline(always)]
+    fn first_contact(
+        &self,
+        mut path: Path,
+        listed: bool,
+        scratch: &mut Vec<u32>,
+    ) -> Option<Struck> {
         let no_cells = ([0; 3], [0; 3]);
         let mut best = None;
         let mut best_s = f64::INFINITY;
         if let Some(c) = self
             .faces
-            .first_hit(self.grid, no_cells, path, scratch, best_s)
+            .first_hit(self.grid, no_cells, &path, scratch, best_s)
         {
             best_s = c.s;
             best = Some(Struck::Face(c));
         }
-        if !self.any_listed() {
-            return best;
-        }
-        let cells = self.grid.cell_range(path.lo, path.hi);
-        if let Some(c) = self
-            .walls
-            .first_hit(self.grid, cells, path, scratch, best_s)
-        {
-            best_s = c.s;
-            best = Some(Struck::Wall(c));
-        }
-        if let Some(c) = self
-            .facets
-            .first_hit(self.grid, cells, path, scratch, best_s)
-        {
-            best_s = c.s;
-            best = Some(Struck::Facet(c));
-        }
-        if let Some(c) = self
-            .spheres
-            .first_hit(self.grid, cells, path, scratch, best_s)
-        {
-            best_s = c.s;
-            best = Some(Struck::Sphere(c));
-        }
-        if let Some(c) = self
-            .rigid
-            .first_hit(self.grid, cells, path, scratch, best_s)
-        {
-            best = Some(Struck::Rigid(c));
+        if listed {
+            let (lo, hi) = segment_box(path.x, add(path.x, path.d));
+            (path.lo, path.hi) = (lo, hi);
+            let cells = self.grid.cell_range(lo, hi);
+            if let Some(c) = self
+                .walls
+                .first_hit(self.grid, cells, &path, scratch, best_s)
+            {
+                best_s = c.s;
+                best = Some(Struck::Wall(c));
+            }
+            if let Some(c) = self
+                .facets
+                .first_hit(self.grid, cells, &path, scratch, best_s)
+            {
+                best_s = c.s;
+                best = Some(Struck::Facet(c));
+            }
+            if let Some(c) = self
+                .spheres
+                .first_hit(self.grid, cells, &path, scratch, best_s)
+            {
+                best_s = c.s;
+                best = Some(Struck::Sphere(c));
+            }
+            if let Some(c) = self
+                .rigid
+                .first_hit(self.grid, cells, &path, scratch, best_s)
+            {
+                best = Some(Struck::Rigid(c));
+            }
         }
         best
     }
@@ -299,18 +307,24 @@ impl Surfaces<'_> {
         scratch: &mut Vec<u32>,
     ) -> bool {
         let path_start = tally.sphere_hits.len();
+        let listed = self.any_listed();
         for _ in 0..32 {
             let d = [v[0] * tau, v[1] * tau, v[2] * tau];
-            let (lo, hi) = segment_box(*x, add(*x, d));
+            // the common case, first: nothing listed and the path inside the domain
+            let (lo, hi) = (self.faces.lo, self.faces.hi);
+            if !listed && (0..3).all(|k| x[k] + d[k] >= lo[k] && x[k] + d[k] <= hi[k]) {
+                *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];
+                return true;
+            }
             let path = Path {
                 x: *x,
                 d,
                 theta0: dt - tau,
                 tau,
-                lo,
-                hi,
+                lo: *x,
+                hi: *x,
             };
-            let Some(struck) = self.first_contact(&path, scratch) else {
+            let Some(struck) = self.first_contact(path, listed, scratch) else {
                 *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];
                 return true;
             };

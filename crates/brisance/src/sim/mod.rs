@@ -9,8 +9,8 @@ pub mod packing;
 pub mod setup;
 
 use crate::couple::{
-    BodySet, CellLists, DomainFaces, FacetPart, FacetSet, SphereSet, SphereSurface, Surfaces,
-    WallSet,
+    BodySet, CellLists, DomainFaces, DriftTally, FacetPart, FacetSet, SphereSet, SphereSurface,
+    Surfaces, WallSet,
 };
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::GasPart;
@@ -605,71 +605,20 @@ impl Sim {
         stages.add(DETONATE, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
-        let surfaces = Surfaces {
-            grid: &model.grid,
-            faces: DomainFaces {
-                lo: model.domain_lo,
-                hi: model.domain_hi,
-                faces: &model.faces,
-                sensors: &model.sensors,
-            },
-            walls: WallSet {
-                walls: &model.walls,
-                lists: &model.wall_lists,
-                sensors: &model.sensors,
-            },
-            facets: FacetSet {
-                grid: &model.grid,
-                parts: &self.facets.parts,
-                lists: &self.facets.lists,
-                ids: &self.facets.ids,
-                boxes: &self.facets.boxes,
-                sensors: &model.sensors,
-            },
-            spheres: SphereSurface {
-                grid: &model.grid,
-                set: &self.spheres.set,
-                lists: &self.spheres.lists.cells,
-                dt,
-            },
-            rigid: &self.bodies,
-            sensors: &model.sensors,
-        };
+        let surfaces = surfaces(model, &self.facets, &self.spheres, &self.bodies, dt);
         let mut tally = gas.drift(&model.species, &surfaces, dt, first_new);
-        if !tally.sphere_hits.is_empty() {
-            let de = crate::couple::spheres::replay_hits(
-                &mut tally.sphere_hits,
-                &self.spheres.set,
-                &mut gas.state.particles.vel,
-            );
-            gas.state.work_on_spheres += de;
-        }
-        for (acc, d) in self.state.sensor_impulse.iter_mut().zip(&tally.sensor) {
-            *acc += d.to_f64();
-        }
-        if let Some(d) = parts.soil {
-            d.take_gas_impulses(&tally.sphere_hits);
-        }
-        let mut shells = parts.shells;
-        for &(p, i, j) in &tally.node_impulses {
-            let b = &mut shells[p as usize];
-            let q = &mut b.pending_impulse[i as usize];
-            *q = [q[0] + j[0], q[1] + j[1], q[2] + j[2]];
-            b.impulse = [
-                b.impulse[0] + j[0],
-                b.impulse[1] + j[1],
-                b.impulse[2] + j[2],
-            ];
-        }
-        for &(p, j) in &tally.held_impulses {
-            let b = &mut shells[p as usize];
-            b.impulse = add(b.impulse, j);
-            b.held_impulse = add(b.held_impulse, j);
-        }
-        let mut rigid = parts.rigid;
-        for h in &tally.rigid_hits {
-            rigid[h.body as usize].take_gas_hit(h);
-        }
+        let loaded = Loaded {
+            soil: parts.soil,
+            shells: parts.shells,
+            rigid: parts.rigid,
+        };
+        book_hits(
+            &mut tally,
+            gas,
+            loaded,
+            &self.spheres.set,
+            &mut self.state.sensor_impulse,
+        );
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);
             gas.inject(
@@ -710,6 +659,100 @@ impl Sim {
             )));
         }
         Ok(())
+    }
+}
+
+/// Every surface of a gas step of length `dt`: the model's fixed ones, and the facets,
+/// spheres and bodies where the structures and the soil move over the step.
+fn surfaces<'a>(
+    model: &'a Model,
+    facets: &'a FacetScratch,
+    spheres: &'a SphereScratch,
+    bodies: &'a BodySet,
+    dt: f64,
+) -> Surfaces<'a> {
+    Surfaces {
+        grid: &model.grid,
+        faces: DomainFaces {
+            lo: model.domain_lo,
+            hi: model.domain_hi,
+            faces: &model.faces,
+            sensors: &model.sensors,
+        },
+        walls: WallSet {
+            walls: &model.walls,
+            lists: &model.wall_lists,
+            sensors: &model.sensors,
+        },
+        facets: FacetSet {
+            grid: &model.grid,
+            parts: &facets.parts,
+            lists: &facets.lists,
+            ids: &facets.ids,
+            boxes: &facets.boxes,
+            sensors: &model.sensors,
+        },
+        spheres: SphereSurface {
+            grid: &model.grid,
+            set: &spheres.set,
+            lists: &spheres.lists.cells,
+            dt,
+        },
+        rigid: bodies,
+        sensors: &model.sensors,
+    }
+}
+
+/// The parts the gas loads besides itself.
+struct Loaded<'a> {
+    soil: Option<&'a mut DemBody>,
+    shells: Vec<&'a mut ShellBody>,
+    rigid: Vec<&'a mut RigidPart>,
+}
+
+/// Book a drift's hits for what they load, in a fixed order: the spheres' hits replayed
+/// (which sets their particles' final velocities), the sensors, the spheres, the shells'
+/// nodes and held elements, the rigid bodies.
+fn book_hits(
+    tally: &mut DriftTally,
+    gas: &mut GasPart,
+    parts: Loaded,
+    set: &SphereSet,
+    sensor_impulse: &mut [f64],
+) {
+    if !tally.sphere_hits.is_empty() {
+        let de = crate::couple::spheres::replay_hits(
+            &mut tally.sphere_hits,
+            set,
+            &mut gas.state.particles.vel,
+        );
+        gas.state.work_on_spheres += de;
+    }
+    for (acc, d) in sensor_impulse.iter_mut().zip(&tally.sensor) {
+        *acc += d.to_f64();
+    }
+    if let Some(d) = parts.soil {
+        d.take_gas_impulses(&tally.sphere_hits);
+    }
+    let mut shells = parts.shells;
+    for &(p, i, j) in &tally.node_impulses {
+        let b = &mut shells[p as usize];
+        let q = &mut b.pending_impulse[i as usize];
+        *q = [q[0] + j[0], q[1] + j[1], q[2] + j[2]];
+        b.impulse = [
+            b.impulse[0] + j[0],
+            b.impulse[1] + j[1],
+            b.impulse[2] + j[2],
+        ];
+    }
+    for &(p, j) in &tally.held_impulses {
+        let b = &mut shells[p as usize];
+        b.impulse = add(b.impulse, j);
+        b.held_impulse = add(b.held_impulse, j);
+    }
+    let mut rigid = parts.rigid;
+    for h in &tally.rigid_hits {
+        rigid[h.body as usize].take_gas_hit(h);
     }
 }
 
