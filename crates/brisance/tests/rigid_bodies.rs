@@ -2,6 +2,7 @@
 //! still gas, a plate carried by its module, and the momentum and energy of a module under
 //! a charge. Each test states its reference value and tolerance.
 
+mod sand_support;
 use brisance::couple::{
     BodyFacets, BodySet, CellLists, DomainFaces, DriftTally, FacetSet, SphereSet, SphereSurface,
     Surfaces, WallSet,
@@ -11,6 +12,7 @@ use brisance::grid::Grid;
 use brisance::part::rigid::RigidPart;
 use brisance::rigid::{build, Dofs, Geometry, MassInput};
 use brisance::{load_str, Driver, Overrides};
+use sand_support::write_sand_pile;
 
 fn run(text: &str, set: &[&str]) -> Driver {
     let ov = Overrides {
@@ -362,22 +364,6 @@ fn the_module_and_its_plate_take_the_impulse_they_receive() {
         d.hist.max_ledger_residual
     );
     std::fs::remove_dir_all(&dir).ok();
-}
-
-/// The 4 x 4 x 4 block of touching 4 mm spheres that `SAND_MODULE` loads, as `dir/pile.csv`.
-fn write_sand_pile(dir: &std::path::Path) {
-    let r = 4e-3;
-    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
-    for k in 0..64 {
-        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
-        let x = [
-            -0.0123 + 2.05 * r * i as f64,
-            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
-            0.001 + 0.002 + r + 2.05 * r * l as f64,
-        ];
-        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
-    }
-    std::fs::write(dir.join("pile.csv"), packing).unwrap();
 }
 
 const SAND_MODULE: &str = r#"

@@ -6,9 +6,11 @@
 //! spheres' energies, the front tracker's) are the same bit for bit over any storage
 //! order of the same state.
 
+mod sand_support;
 use brisance::gas::part::GasPart;
 use brisance::sense::FrontTracker;
 use brisance::{load_file, load_str, Case, Driver, Overrides};
+use sand_support::write_sand_pile;
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -157,25 +159,6 @@ gravity = [0, 0, -981]
 history_interval = "0.01 ms"
 vtk = false
 "#;
-
-/// The 4 x 4 x 4 block of touching 4 mm spheres of `SAND_CASE`, as `dir/pile.csv`.
-fn write_sand_pile(dir: &Path) -> PathBuf {
-    let r = 4e-3;
-    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
-    for k in 0..64 {
-        let (i, j, l) = (k % 4, (k / 4) % 4, k / 16);
-        let x = [
-            -0.0123 + 2.05 * r * i as f64,
-            -0.0123 + 2.05 * r * j as f64 + 1e-4 * l as f64,
-            0.001 + 0.002 + r + 2.05 * r * l as f64,
-        ];
-        packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
-    }
-    std::fs::create_dir_all(dir).unwrap();
-    let file = dir.join("pile.csv");
-    std::fs::write(&file, packing).unwrap();
-    file
-}
 
 fn sand_case(dir: &Path) -> Case {
     let pile = write_sand_pile(dir);

@@ -8,9 +8,9 @@
 //! kick at its next advance. Momentum and angular momentum of particle and body are then
 //! conserved exactly, and so is energy for one hit per body and step.
 
-use super::facets::{swept_triangle_hit, STANDOFF};
+use super::facets::{segment_crosses, swept_triangle_hit, STANDOFF};
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
-use super::{segment_box, CellLists, DriftTally};
+use super::{CellLists, DriftTally};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
 use crate::grid::Grid;
 use crate::rigid::math::solve_free;
@@ -194,17 +194,10 @@ impl BodySet {
     /// Whether the straight move `from -> to`, within one instant, crosses a body's
     /// triangle where it is at the end of the step.
     pub fn crosses_now(&self, grid: &Grid, from: Vec3, to: Vec3, scratch: &mut Vec<u32>) -> bool {
-        if self.lists.is_empty() {
-            return false;
-        }
-        let (lo, hi) = segment_box(from, to);
-        self.lists.gather(grid, lo, hi, scratch);
-        let d = sub(to, from);
-        scratch.iter().any(|&f| {
+        segment_crosses(grid, &self.lists, from, to, scratch, |f| {
             let (b, k) = self.ids[f as usize];
             let body = &self.bodies[b as usize];
-            let t = body.tris[k as usize].map(|i| body.x1[i as usize]);
-            swept_triangle_hit(t, [[0.0; 3]; 3], from, d).is_some()
+            body.tris[k as usize].map(|i| body.x1[i as usize])
         })
     }
 

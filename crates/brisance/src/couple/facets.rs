@@ -193,6 +193,27 @@ fn inside(
     })
 }
 
+/// Whether the straight move `from -> to`, within one instant, crosses one of the triangles
+/// listed in `lists` (item `f`'s corners `corners(f)`, where they are now).
+pub fn segment_crosses(
+    grid: &Grid,
+    lists: &CellLists,
+    from: Vec3,
+    to: Vec3,
+    scratch: &mut Vec<u32>,
+    corners: impl Fn(u32) -> [Vec3; 3],
+) -> bool {
+    if lists.is_empty() {
+        return false;
+    }
+    let (lo, hi) = segment_box(from, to);
+    lists.gather(grid, lo, hi, scratch);
+    let d = sub(to, from);
+    scratch
+        .iter()
+        .any(|&f| swept_triangle_hit(corners(f), [[0.0; 3]; 3], from, d).is_some())
+}
+
 /// Distance a particle is put off a shell facet or a sphere after it rebounds, m: far above
 /// round-off of the coordinates and far below any length of the model, so that the next
 /// search starts unambiguously on the side it rebounded to.
@@ -291,16 +312,9 @@ impl Surface for FacetSet<'_> {
     }
 
     fn crosses(&self, from: Vec3, to: Vec3, scratch: &mut Vec<u32>) -> bool {
-        if self.lists.is_empty() {
-            return false;
-        }
-        let (lo, hi) = segment_box(from, to);
-        self.lists.gather(self.grid, lo, hi, scratch);
-        let d = sub(to, from);
-        scratch.iter().any(|&f| {
+        segment_crosses(self.grid, self.lists, from, to, scratch, |f| {
             let (_, part, k) = self.facet(f);
-            let t = part.tris[k].map(|i| part.x1[i as usize]);
-            swept_triangle_hit(t, [[0.0; 3]; 3], from, d).is_some()
+            part.tris[k].map(|i| part.x1[i as usize])
         })
     }
 }

@@ -210,6 +210,16 @@ impl ShellBody {
         self.tie_work += work;
     }
 
+    /// Each node's inverse translational mass, 0 where it is held (fixed or tied).
+    fn inverse_masses(&self) -> Vec<f64> {
+        let p = &self.part;
+        p.mass
+            .iter()
+            .zip(&p.fixed)
+            .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
+            .collect()
+    }
+
     /// Hand each tied node's reaction since the last call to `take` (body, node position,
     /// impulse, moment impulse), and start the next from zero.
     pub fn pass_tie_reactions(&mut self, mut take: impl FnMut(u32, Vec3, Vec3, Vec3)) {
@@ -338,13 +348,7 @@ impl ShellBody {
             .zip(&x1)
             .map(|(a, b)| scale(sub(*b, *a), 1.0 / dt))
             .collect();
-        let inv_mass = self
-            .part
-            .mass
-            .iter()
-            .zip(&self.part.fixed)
-            .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
-            .collect();
+        let inv_mass = self.inverse_masses();
         FacetPart {
             tris: self.tris.clone(),
             rigid: (0..self.tris.len()).map(|k| self.is_held(k / 2)).collect(),
@@ -441,13 +445,7 @@ impl Structure for ShellBody {
     /// material's elastic constants for the contact stiffness.
     fn soil_wall(&self, contact: ContactModel) -> Wall {
         let n = self.part.x.len();
-        let inverse_mass = self
-            .part
-            .mass
-            .iter()
-            .zip(&self.part.fixed)
-            .map(|(m, f)| if f[0] && f[1] && f[2] { 0.0 } else { 1.0 / m })
-            .collect();
+        let inverse_mass = self.inverse_masses();
         let mesh = TriangleMesh {
             x: self.part.x.clone(),
             v: vec![[0.0; 3]; n],
