@@ -1,4 +1,4 @@
-//! Parts: the gas, the soil and each shell plate are parts of one model, each with its own
+//! Parts: the gas, the soil, each shell plate and each rigid body are parts of one model, each with its own
 //! state, which it serialises (a checkpoint is the parts), and with what the run asks of
 //! every part through one interface, [`Part`]: its sub-step, its energy terms, its history
 //! columns, its summary, its snapshot and what it does when the blast phase ends. The

@@ -1,7 +1,8 @@
 //! The schedule: the clock, the stages of one step and the scratch they reuse. The parts
-//! (`crate::part`) own their state; one step advances the structures (the shells) over the
-//! step with the loads of the last one held, then the soil against the structures as they
-//! move, then the gas against every surface: detonate, drift, inject, sort, collide. The
+//! (`crate::part`) own their state; one step advances the structures (the rigid bodies, then
+//! the shells, the nodes tied to a body driven by it) over the step with the loads of the
+//! last one held, then the soil against the structures as they move, then the gas against
+//! every surface: detonate, drift, inject, sort, collide. The
 //! structures and the soil sub-cycle inside the gas step. Output and checkpoints are the
 //! driver's (`crate::driver`), not this module's.
 
