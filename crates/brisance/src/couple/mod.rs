@@ -295,7 +295,7 @@ impl Surfaces<'_> {
     /// Move one particle for `tau` (the end of the gas step of length `dt`), rebounding
     /// off every surface on the way. Returns false if it left through a free face.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     pub fn move_particle(
         &self,
         x: &mut Vec3,
