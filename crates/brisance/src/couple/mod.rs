@@ -25,19 +25,24 @@ use surface::{rebound, Contact, Path, Surface};
 pub use walls::{wall_touches, RigidWall, WallSet};
 
 /// For each cell of the grid, the items (walls or facets) whose bounding box, padded,
-/// touches it; stored compressed (`start[c]..start[c+1]` index `items`).
+/// touches it; stored compressed (`start()[c]..start()[c+1]` index `items`).
 #[derive(Debug, Clone, Default)]
 pub struct CellLists {
-    pub start: Vec<u32>,
     pub items: Vec<u32>,
     pairs: Vec<(u32, u32)>,
-    keys: Vec<u32>,
+    /// The sort of the (cell, item) pairs: its `start` is the lists' cell starts.
     sort: CellSort,
 }
 
 impl CellLists {
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
+    }
+
+    /// `start()[c]..start()[c + 1]` are the places in `items` of cell `c`'s items.
+    #[inline]
+    pub fn start(&self) -> &[u32] {
+        &self.sort.start
     }
 
     /// Rebuild from the items' boxes (`None`: the item lists itself wherever `touches` says).
@@ -93,11 +98,8 @@ impl CellLists {
     fn sort_pairs(&mut self, grid: &Grid) {
         // the pairs come in item order and the sort is stable, so the items of a cell stay
         // ascending (the order a sort by (cell, item) gives)
-        self.keys.clear();
-        self.keys.extend(self.pairs.iter().map(|&(c, _)| c));
-        self.sort.sort_keys(&self.keys, grid.cell_count());
-        self.start.clear();
-        self.start.extend_from_slice(&self.sort.start);
+        let cells = self.pairs.iter().map(|&(c, _)| c);
+        self.sort.sort_keys(cells, grid.cell_count());
         self.items.clear();
         let pairs = &self.pairs;
         self.items
@@ -127,8 +129,8 @@ impl CellLists {
             for j in c0[1]..=c1[1] {
                 let row = (k * grid.n[1] + j) * grid.n[0];
                 let (a, b) = (
-                    self.start[row + c0[0]] as usize,
-                    self.start[row + c1[0] + 1] as usize,
+                    self.start()[row + c0[0]] as usize,
+                    self.start()[row + c1[0] + 1] as usize,
                 );
                 out.extend_from_slice(&self.items[a..b]);
             }

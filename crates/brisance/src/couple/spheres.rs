@@ -148,7 +148,7 @@ impl Surface for SphereSurface<'_> {
         let n = self.grid.n;
         let cell = (c[2] * n[1] + c[1]) * n[0] + c[0];
         let l = self.lists;
-        l.items[l.start[cell] as usize..l.start[cell + 1] as usize]
+        l.items[l.start()[cell] as usize..l.start()[cell + 1] as usize]
             .iter()
             .any(|&i| self.set.contains(i as usize, x, self.dt))
     }

@@ -28,7 +28,6 @@ pub struct Cells {
     pub tri_start: Vec<u32>,
     pub tri_items: Vec<(u32, u32)>,
     tri_cells: Vec<(u32, u32, u32)>,
-    tri_keys: Vec<u32>,
     sort: CellSort,
 }
 
@@ -91,7 +90,7 @@ impl Cells {
             .zip(x.par_iter())
             .with_min_len(4096)
             .for_each(|(c, p)| *c = grid.cell_of(*p) as u32);
-        self.sort.sort_keys(&self.cell, nc);
+        self.sort.sort_keys(self.cell.iter().copied(), nc);
         self.start.clear();
         self.start.extend_from_slice(&self.sort.start);
         self.items.clear();
@@ -151,10 +150,8 @@ impl Cells {
             }
         }
         // stable: within a cell, in (wall, triangle) order
-        self.tri_keys.clear();
-        self.tri_keys
-            .extend(self.tri_cells.iter().map(|&(c, _, _)| c));
-        self.sort.sort_keys(&self.tri_keys, nc);
+        let cells = self.tri_cells.iter().map(|&(c, _, _)| c);
+        self.sort.sort_keys(cells, nc);
         self.tri_start.clear();
         self.tri_start.extend_from_slice(&self.sort.start);
         self.tri_items.clear();
@@ -196,11 +193,11 @@ mod tests {
         assert!(g.cell_count() <= 1000 && g.h[0] >= 1.0);
         let cell = [3u32, 1, 3, 0, 1, 3];
         let mut sort = CellSort::default();
-        sort.sort_keys(&cell, 4);
+        sort.sort_keys(cell.into_iter(), 4);
         assert_eq!(sort.start, vec![0, 1, 3, 3, 6]);
         assert_eq!(sort.order(), &[3, 1, 4, 0, 2, 5]);
         // keys beyond the count are left out
-        sort.sort_keys(&[2, 9, 0, 2], 3);
+        sort.sort_keys([2, 9, 0, 2].into_iter(), 3);
         assert_eq!(sort.start, vec![0, 1, 1, 3]);
         assert_eq!(sort.order(), &[2, 0, 3]);
     }

@@ -332,14 +332,15 @@ impl CellSort {
     /// sort as [`CellSort::sort`]: the spheres of the DEM's cells, the (cell, surface) pairs
     /// of the cell lists, the triangles of the DEM's walls. Afterwards `order()` and `start`
     /// are as after `sort`.
-    pub fn sort_keys(&mut self, keys: &[u32], nc: usize) {
+    pub fn sort_keys(&mut self, keys: impl Iterator<Item = u32>, nc: usize) {
         use rayon::prelude::*;
         self.cell.clear();
-        self.cell.extend_from_slice(keys);
-        self.range.resize(keys.len().div_ceil(SORT_CHUNK), (0, 0));
+        self.cell.extend(keys);
+        self.range
+            .resize(self.cell.len().div_ceil(SORT_CHUNK), (0, 0));
         self.range
             .par_iter_mut()
-            .zip(keys.par_chunks(SORT_CHUNK))
+            .zip(self.cell.par_chunks(SORT_CHUNK))
             .for_each(|(r, ks)| {
                 *r = ks
                     .iter()

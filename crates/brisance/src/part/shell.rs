@@ -178,7 +178,9 @@ impl ShellBody {
     /// Give the nodes tied to `body` its motion at the start of a step: the velocity
     /// `v + omega x (x - com)` of the body's point where each node is, and its spin.
     pub fn drive_ties(&mut self, body: u32, v: Vec3, omega: Vec3, com: Vec3) {
+        let mut held = false;
         for t in self.ties.iter().filter(|t| t.body == body) {
+            held = true;
             for &i in &t.nodes {
                 let i = i as usize;
                 let r = sub(self.part.x[i], com);
@@ -186,8 +188,10 @@ impl ShellBody {
                 self.part.omega[i] = omega;
             }
         }
-        // the ring-down damping acts relative to the holder
-        self.part.frame_velocity = v;
+        if held {
+            // the ring-down damping acts relative to the holder
+            self.part.frame_velocity = v;
+        }
     }
 
     /// After a sub-step of length `h` (internal forces over `hv`) under the nodal forces

@@ -388,7 +388,7 @@ mod tests {
         );
         let mut cells = vec![vec![]; set.len()];
         for c in 0..grid.cell_count() {
-            for &i in &exact.items[exact.start[c] as usize..exact.start[c + 1] as usize] {
+            for &i in &exact.items[exact.start()[c] as usize..exact.start()[c + 1] as usize] {
                 cells[i as usize].push(c);
             }
         }
@@ -436,7 +436,7 @@ mod tests {
             for (i, cells) in exact_cells(&grid, &set, dt).iter().enumerate() {
                 for &c in cells {
                     let l = &lists.cells;
-                    let listed = &l.items[l.start[c] as usize..l.start[c + 1] as usize];
+                    let listed = &l.items[l.start()[c] as usize..l.start()[c + 1] as usize];
                     assert!(
                         listed.contains(&(i as u32)),
                         "step {step}: sphere {i} not in cell {c}"
