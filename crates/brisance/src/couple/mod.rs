@@ -245,7 +245,7 @@ impl Surfaces<'_> {
     #[inline(always)]
     fn first_contact(
         &self,
-        mut path: Path,
+        path: Path,
         listed: bool,
         scratch: &mut Vec<u32>,
     ) -> Option<Struck> {
@@ -260,9 +260,7 @@ impl Surfaces<'_> {
             best = Some(Struck::Face(c));
         }
         if listed {
-            let (lo, hi) = segment_box(path.x, add(path.x, path.d));
-            (path.lo, path.hi) = (lo, hi);
-            let cells = self.grid.cell_range(lo, hi);
+            let cells = self.grid.cell_range(path.lo, path.hi);
             if let Some(c) = self
                 .walls
                 .first_hit(self.grid, cells, &path, scratch, best_s)
@@ -318,13 +316,16 @@ impl Surfaces<'_> {
                 *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];
                 return true;
             }
+            // the path built whole: filling in its box afterwards cost 10% of the drift
+            // against a plate (the tests' reads of a partly rewritten struct stall, D58)
+            let (lo, hi) = segment_box(*x, add(*x, d));
             let path = Path {
                 x: *x,
                 d,
                 theta0: dt - tau,
                 tau,
-                lo: *x,
-                hi: *x,
+                lo,
+                hi,
             };
             let Some(struck) = self.first_contact(path, listed, scratch) else {
                 *x = [x[0] + d[0], x[1] + d[1], x[2] + d[2]];

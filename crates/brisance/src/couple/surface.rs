@@ -10,8 +10,7 @@ use crate::geometry::{add, dot, scale, sub, Vec3};
 use crate::grid::Grid;
 
 /// A particle's straight path over what is left of the gas step: from `x` by `d`, spanning
-/// the step times `theta0 .. theta0 + tau`; `lo..hi` is its bounding box (found only where
-/// a surface listed by cell is searched).
+/// the step times `theta0 .. theta0 + tau`; `lo..hi` is its bounding box.
 #[derive(Debug, Clone, Copy)]
 pub struct Path {
     pub x: Vec3,

@@ -46,7 +46,7 @@ pub fn grid_over(lo: Vec3, hi: Vec3, size: f64, max_cells: usize) -> Grid {
             }
         }
         if n[0] * n[1] * n[2] <= max_cells {
-            return Grid { origin: lo, n, h };
+            return Grid::with_cells(lo, n, h);
         }
         size *= 1.25;
     }

@@ -10,6 +10,9 @@ pub struct Grid {
     pub origin: Vec3,
     pub n: [usize; 3],
     pub h: Vec3,
+    /// `1 / h`: the cell ranges of boxes multiply by it (the gas drift finds one for every
+    /// particle path near a surface, and a division costs several multiplications).
+    inv_h: Vec3,
 }
 
 impl Grid {
@@ -22,7 +25,17 @@ impl Grid {
             n[k] = ((l / size).round() as usize).max(1);
             h[k] = l / n[k] as f64;
         }
-        Grid { origin: lo, n, h }
+        Grid::with_cells(lo, n, h)
+    }
+
+    /// The grid of `n` cells of edge `h` from `origin`.
+    pub fn with_cells(origin: Vec3, n: [usize; 3], h: Vec3) -> Grid {
+        Grid {
+            origin,
+            n,
+            h,
+            inv_h: h.map(|e| 1.0 / e),
+        }
     }
 
     pub fn cell_count(&self) -> usize {
@@ -47,7 +60,11 @@ impl Grid {
         (c[2] * self.n[1] + c[1]) * self.n[0] + c[0]
     }
 
-    /// Cell coordinates of the cells a box `lo..hi` touches (clamped to the grid).
+    /// Cell coordinates of the cells a box `lo..hi` touches (clamped to the grid). The cell
+    /// of a coordinate is monotone in it, which is what the cell lists need: two boxes that
+    /// overlap share a cell. For a point within rounding of a cell face it can be the
+    /// neighbour of `cell_of`'s cell; every search that mixes the two pads its boxes by far
+    /// more (D58).
     #[inline]
     pub fn cell_range(&self, lo: Vec3, hi: Vec3) -> ([usize; 3], [usize; 3]) {
         let mut a = [0usize; 3];
@@ -57,8 +74,8 @@ impl Grid {
             // truncation, as `cell_of`: it differs from the floor only below zero, where
             // both clamp to cell 0 (and `floor` is a call into libm on the baseline x86-64
             // target, which the gas drift made several million times a step)
-            let f = (lo[k] - self.origin[k]) / self.h[k];
-            let g = (hi[k] - self.origin[k]) / self.h[k];
+            let f = (lo[k] - self.origin[k]) * self.inv_h[k];
+            let g = (hi[k] - self.origin[k]) * self.inv_h[k];
             a[k] = (f as isize).clamp(0, last) as usize;
             b[k] = (g as isize).clamp(0, last) as usize;
         }
