@@ -240,15 +240,10 @@ impl Surfaces<'_> {
     }
 
     /// The surface the path meets first, if any; `listed`: whether any surface is listed
-    /// by cell (else the path's box and cells are not needed). (Inlined: the drift calls it
+    /// by cell (else the path's cells are not needed). (Inlined: the drift calls it
     /// for every particle, most of which hit nothing.)
     #[inline(always)]
-    fn first_contact(
-        &self,
-        path: Path,
-        listed: bool,
-        scratch: &mut Vec<u32>,
-    ) -> Option<Struck> {
+    fn first_contact(&self, path: Path, listed: bool, scratch: &mut Vec<u32>) -> Option<Struck> {
         let no_cells = ([0; 3], [0; 3]);
         let mut best = None;
         let mut best_s = f64::INFINITY;
