@@ -8,7 +8,7 @@
 //! kick at its next advance. Momentum and angular momentum of particle and body are then
 //! conserved exactly, and so is energy for one hit per body and step.
 
-use super::facets::{segment_crosses, swept_triangle_hit, STANDOFF};
+use super::facets::{segment_crosses, step_off, swept_triangle_hit};
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
 use super::{CellLists, DriftTally};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
@@ -151,19 +151,12 @@ impl Surface for BodySet {
             path.x,
             path.d,
         )
-        .map(|h| Contact {
-            s: h.s,
-            item,
-            normal: h.normal,
-            weights: h.weights,
-        })
+        .map(|h| h.contact(item))
     }
 
-    /// Just off the surface on its side, rebounded or not.
     #[inline]
     fn arrive(&self, c: &Contact, x: &mut Vec3) -> Arrival {
-        *x = add(*x, scale(c.normal, STANDOFF));
-        Arrival::Rebound
+        step_off(c, x)
     }
 
     /// The body's material at the contact, where the body is at the end of the step (the

@@ -40,6 +40,19 @@ pub struct FacetHit {
     pub weights: [f64; 3],
 }
 
+impl FacetHit {
+    /// The hit as a contact with item `item` of its surface.
+    #[inline]
+    pub fn contact(self, item: u32) -> Contact {
+        Contact {
+            s: self.s,
+            item,
+            normal: self.normal,
+            weights: self.weights,
+        }
+    }
+}
+
 /// Barycentric tolerance: a crossing this close outside a triangle still counts, so that a
 /// path through a shared edge or vertex is caught by at least one of its triangles.
 const EDGE_TOLERANCE: f64 = 1e-9;
@@ -219,6 +232,14 @@ pub fn segment_crosses(
 /// search starts unambiguously on the side it rebounded to.
 pub const STANDOFF: f64 = 1e-9;
 
+/// Put a particle at contact `c` just off the surface on its side, rebounded or not (the
+/// arrival of facets, spheres and rigid bodies).
+#[inline]
+pub fn step_off(c: &Contact, x: &mut Vec3) -> Arrival {
+    *x = add(*x, scale(c.normal, STANDOFF));
+    Arrival::Rebound
+}
+
 /// The facets of every shell part over one gas step, listed by the cells their swept boxes
 /// touch.
 pub struct FacetSet<'a> {
@@ -254,19 +275,12 @@ impl Surface for FacetSet<'_> {
         }
         let (_, part, k) = self.facet(item);
         part.swept_hit(k, path.x, path.d, path.theta0, path.tau)
-            .map(|h| Contact {
-                s: h.s,
-                item,
-                normal: h.normal,
-                weights: h.weights,
-            })
+            .map(|h| h.contact(item))
     }
 
-    /// Just off the surface on its side, rebounded or not.
     #[inline]
     fn arrive(&self, c: &Contact, x: &mut Vec3) -> Arrival {
-        *x = add(*x, scale(c.normal, STANDOFF));
-        Arrival::Rebound
+        step_off(c, x)
     }
 
     /// A held facet is fixed. A free one meets the particle with the momentum-consistent

@@ -5,7 +5,7 @@
 //! through its centre: it carries no torque (docs/physics.md section 9). The hit test uses
 //! the mean velocity of the step, the rebound the velocity the impulse will meet.
 
-use super::facets::STANDOFF;
+use super::facets::step_off;
 use super::surface::{Arrival, Contact, Exchange, Meeting, Path, Surface};
 use super::{CellLists, DriftTally};
 use crate::fixed::Fixed;
@@ -101,8 +101,7 @@ impl Surface for SphereSurface<'_> {
 
     #[inline]
     fn arrive(&self, c: &Contact, x: &mut Vec3) -> Arrival {
-        *x = add(*x, scale(c.normal, STANDOFF));
-        Arrival::Rebound
+        step_off(c, x)
     }
 
     /// The sphere moves at its end-of-step velocity plus what this particle's earlier hits

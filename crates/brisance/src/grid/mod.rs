@@ -333,16 +333,7 @@ impl CellSort {
                 }
                 *r = (lo, hi);
             });
-        counting_sort(
-            &self.cell,
-            nc,
-            &self.range,
-            SORT_CHUNK,
-            SORT_BLOCK,
-            &mut self.start,
-            &mut self.order,
-            (&mut self.fill, &mut self.block),
-        );
+        self.count(nc);
     }
 
     /// Order any items by the keys `keys` (values `>= nc` left out), the same stable counting
@@ -364,6 +355,11 @@ impl CellSort {
                     .filter(|&&c| (c as usize) < nc)
                     .fold((u32::MAX, 0), |(lo, hi), &c| (lo.min(c), hi.max(c)));
             });
+        self.count(nc);
+    }
+
+    /// The counting sort of the keys in `cell`, with each chunk's key range in `range`.
+    fn count(&mut self, nc: usize) {
         counting_sort(
             &self.cell,
             nc,
