@@ -32,11 +32,13 @@
 //!   snapshot (quads, element and node fields, compressed copies). A 755 x 755 plate of 5
 //!   points measured 1230 B per element and its node without snapshots, 1330 B with them;
 //!   the estimate is 1340 B and 1490 B.
-//! - DEM sphere, 1280 B: `dem::DemPart`'s columns 248 B, the contact history (about eight
+//! - DEM sphere, 1530 B: `dem::DemPart`'s columns 248 B, the contact history (about eight
 //!   contacts of 48 B, `dem::history::Entry`), the Verlet lists (reference positions and
-//!   ids 32 B, about 14 candidates with their mirrors 112 B, and the build's copy of them),
-//!   the cell lists of eight cells per sphere 40 B, the step's scratch and a snapshot's
-//!   copies (about 200 B): about 1140 B. The count is that of `brisance pack`: the
+//!   ids 32 B, about 14 candidates with their pair numbers 112 B, where the owned ones
+//!   begin 8 B), the results of the pairs a sphere owns (force and two torques, 72 B for
+//!   each of about 7 candidates, a zero for those apart: 504 B), the cell lists of eight
+//!   cells per sphere 40 B, the step's scratch and a snapshot's copies (about 200 B):
+//!   about 1530 B. The count is that of `brisance pack`: the
 //!   soil box filled at the fill packing fraction 0.64 with spheres of the mean radius
 //!   cubed, the cavities not taken off.
 //!
@@ -52,7 +54,7 @@ pub const SHELL_NODE_BYTES: f64 = 400.0;
 pub const SHELL_ELEMENT_BYTES: f64 = 700.0;
 pub const SHELL_SNAPSHOT_BYTES: f64 = 150.0;
 pub const INTEGRATION_POINT_BYTES: f64 = 48.0;
-pub const SPHERE_BYTES: f64 = 1280.0;
+pub const SPHERE_BYTES: f64 = 1530.0;
 
 /// Fewest particles of a species: one particle has no velocity spread, so no temperature
 /// (the air's seeding divides its energy by a spread of zero: NaN at step 0); two have one.
@@ -479,8 +481,10 @@ mod tests {
         );
         let sphere_columns = 8 + 3 * 24 + 3 * 8 + 3 * 24 + size_of::<crate::dem::Tally>();
         let history = 8 * size_of::<crate::dem::history::Entry>();
-        let verlet = 32 + 4 * 14 * 2 * 2 + 8;
-        assert!(sphere_columns + history + verlet + 40 + 200 <= SPHERE_BYTES as usize);
+        let verlet = 32 + 4 * 14 * 2 + 8;
+        // a pair's result: force and torque on the owner, torque on the partner
+        let results = 7 * size_of::<[Vec3; 3]>();
+        assert!(sphere_columns + history + verlet + results + 40 + 200 <= SPHERE_BYTES as usize);
     }
 
     #[test]

@@ -57,13 +57,17 @@ pub struct Verlet {
     /// in order).
     pub start: Vec<u32>,
     pub nbr: Vec<u32>,
-    /// For each place `c` in the lists (sphere `i`'s candidate `j`), the place of `i` in
-    /// `j`'s list: the lists are symmetric, and the contact pass reads a pair's result,
-    /// evaluated by the sphere of smaller id, from the owner's place.
-    pub mirror: Vec<u32>,
     /// Where sphere `i`'s partners of larger id begin in its list (`own[i]..start[i + 1]`):
     /// the pairs it owns and evaluates (`pass.rs`).
     pub own: Vec<u32>,
+    /// The pairs are numbered owner by owner, in the order of the owner's list: sphere `i`
+    /// owns pairs `pair_start[i]..pair_start[i + 1]` (the half list, in which the contact
+    /// pass keeps each pair's result).
+    pub pair_start: Vec<u32>,
+    /// For each place `c` in the lists (sphere `i`'s candidate `j`), the number of the pair
+    /// (`i`, `j`), whichever of the two owns it: the lists are symmetric, and the partner
+    /// reads the owner's result from there.
+    pub pair_of: Vec<u32>,
     /// Per-chunk scratch of the build.
     parts: Vec<(Vec<u32>, Vec<u32>)>,
     /// The skin fraction of the last build (0 before the first) and the contact passes
@@ -216,8 +220,8 @@ impl Verlet {
         if !self.fast.is_empty() {
             self.add_fast_partners(id);
         }
-        self.build_mirror(id);
         self.build_own(id);
+        self.build_pairs(id);
     }
 
     /// `own` of the current lists.
@@ -232,13 +236,20 @@ impl Verlet {
             }));
     }
 
-    /// `mirror` of the current lists.
-    fn build_mirror(&mut self, id: &[u64]) {
+    /// `pair_start` and `pair_of` of the current lists (after `own`).
+    fn build_pairs(&mut self, id: &[u64]) {
         let n = self.start.len() - 1;
-        let (start, nbr) = (&self.start, &self.nbr);
-        self.mirror.clear();
-        self.mirror.resize(nbr.len(), 0);
-        let mut rest = &mut self.mirror[..];
+        self.pair_start.clear();
+        self.pair_start.push(0);
+        let mut total = 0;
+        for i in 0..n {
+            total += self.start[i + 1] - self.own[i];
+            self.pair_start.push(total);
+        }
+        let (start, nbr, own, pair_start) = (&self.start, &self.nbr, &self.own, &self.pair_start);
+        self.pair_of.clear();
+        self.pair_of.resize(nbr.len(), 0);
+        let mut rest = &mut self.pair_of[..];
         let mut parts = Vec::with_capacity(n.div_ceil(LIST_CHUNK));
         for lo in (0..n).step_by(LIST_CHUNK) {
             let hi = n.min(lo + LIST_CHUNK);
@@ -249,13 +260,18 @@ impl Verlet {
         parts.into_par_iter().for_each(|(lo, hi, out)| {
             let base = start[lo] as usize;
             for i in lo..hi {
-                for c in start[i] as usize..start[i + 1] as usize {
+                let (a, o, b) = (start[i] as usize, own[i] as usize, start[i + 1] as usize);
+                for c in a..o {
+                    // a partner of smaller id: the pair is its, at `i`'s place in its list
                     let j = nbr[c] as usize;
-                    let list = &nbr[start[j] as usize..start[j + 1] as usize];
+                    let list = &nbr[own[j] as usize..start[j + 1] as usize];
                     let p = list
                         .binary_search_by_key(&id[i], |&k| id[k as usize])
                         .expect("the Verlet lists are symmetric");
-                    out[c - base] = start[j] + p as u32;
+                    out[c - base] = pair_start[j] + p as u32;
+                }
+                for c in o..b {
+                    out[c - base] = pair_start[i] + (c - o) as u32;
                 }
             }
         });

@@ -2,7 +2,7 @@
 //! finds the contacts it owns (the Verlet-list partners of larger id, walls, mesh
 //! triangles), matches them by key to the springs of its old history, evaluates them with
 //! the one law of `contact.rs` and books their energy in its tally; a pair's result is kept
-//! for both spheres. Second, each sphere sums its contacts' forces in key order, its
+//! in the pair's place of the half list (`Verlet::pair_start`). Second, each sphere sums its contacts' forces in key order, its
 //! partners of smaller id contributing the exact negative of their own result, which is
 //! what its own evaluation would give bit for bit (`contact.rs`): nothing depends on the
 //! thread count or the sphere order, and each pair's law is evaluated once. `step.rs` calls
@@ -19,7 +19,6 @@ use super::walls::{
 };
 use super::{ContactModel, SphereMaterial, Tally};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 /// Spheres per chunk of the contact pass: the history's blocks (results do not depend on
 /// it).
@@ -49,14 +48,9 @@ struct Geo {
     slot: u32,
 }
 
-/// A pair's result lies at `(chunk << 32) | index`, into that chunk's `records`, with
-/// `PARTNER` set at the partner's place; this marks a candidate without one (apart).
-pub(super) const NO_RECORD: u64 = u64::MAX;
-const PARTNER: u64 = 1 << 63;
-
 /// A sphere pair's result, evaluated once by the sphere of smaller id (the owner): the
 /// force and torque on the owner and the torque on the partner (whose force is the
-/// negative of the owner's).
+/// negative of the owner's). The half list holds one per pair, zero for a pair apart.
 pub(super) type Record = [Vec3; 3];
 
 /// A sphere's force on a triangle, for the nodes' reaction impulses.
@@ -72,8 +66,6 @@ pub(super) struct Hit {
 #[derive(Debug, Default, Clone)]
 pub(super) struct ChunkScratch {
     geo: Vec<Geo>,
-    /// The pairs this chunk's spheres own, evaluated in the first pass.
-    pub(super) records: Vec<Record>,
     /// The force and torque of each wall contact on the chunk's spheres, in key order, and
     /// where each sphere's begin (`walls_start[m]..walls_start[m + 1]`).
     pub(super) walls_out: Vec<(Vec3, Vec3)>,
@@ -206,22 +198,12 @@ struct Evaluated {
     o: Outcome,
 }
 
-/// Where the first pass marks a pair's result: the chunk's index and the places of both
-/// spheres' Verlet lists.
-#[derive(Clone, Copy)]
-struct Marks<'a> {
-    chunk: usize,
-    at: &'a [AtomicU64],
-    mirror: &'a [u32],
-}
-
 /// The first pass for sphere `i`: find the contacts it owns (sphere pairs with a partner
 /// of larger id, walls, triangles), evaluate them in key order against its old history
 /// `old` (with `old_forces`, the forces of its surface contacts), push its new history onto
-/// `sc.next`, the pairs' results onto `sc.records` (where they lie into `at`, at the
-/// places of the pair in both spheres' Verlet lists, for the chunk `chunk`) and the
-/// walls' onto `sc.walls_out`, and book the contacts' energies in its tally. Each place of
-/// `at` is written by the owner of its pair alone. The sphere pairs come straight from the
+/// `sc.next`, the pairs' results into `records` (its part of the half list: one per pair it
+/// owns, zero for a pair apart) and the walls' onto `sc.walls_out`, and book the contacts'
+/// energies in its tally. The sphere pairs come straight from the
 /// Verlet list, already in key order (sphere keys sort before surface keys); the surfaces
 /// through a short list of their own.
 ///
@@ -236,8 +218,7 @@ pub(super) fn sphere_contacts(
     sc: &mut ChunkScratch,
     old: &[Entry],
     old_forces: &[Vec3],
-    chunk: usize,
-    at: &[AtomicU64],
+    records: &mut [Record],
     tally: &mut Tally,
 ) {
     // the surface contacts' entries are the last ones, their forces in `old_forces`
@@ -255,11 +236,6 @@ pub(super) fn sphere_contacts(
     };
     sc.used.clear();
     sc.used.resize(old.len(), false);
-    let marks = Marks {
-        chunk,
-        at,
-        mirror: &verlet.mirror,
-    };
     let mut stored = 0.0;
     own_pairs(
         me,
@@ -267,7 +243,7 @@ pub(super) fn sphere_contacts(
         verlet,
         sc,
         &old[..first_surface],
-        marks,
+        records,
         tally,
         &mut stored,
     );
@@ -284,8 +260,7 @@ pub(super) fn sphere_contacts(
 
 /// The sphere pairs `me` owns: the Verlet-list candidates of larger id, in id order (the
 /// key order), each matched to its spring in the old history `old_pairs` (sorted by key
-/// too), evaluated and booked. `at` holds `NO_RECORD` at every place until a pair's owner
-/// marks it.
+/// too), evaluated and booked, its result into its record (`records`, one per candidate).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn own_pairs(
@@ -294,15 +269,16 @@ fn own_pairs(
     verlet: &Verlet,
     sc: &mut ChunkScratch,
     old_pairs: &[Entry],
-    marks: Marks,
+    records: &mut [Record],
     tally: &mut Tally,
     stored: &mut f64,
 ) {
     let (a, b) = (verlet.own[me.i] as usize, verlet.start[me.i + 1] as usize);
     let mut k = 0;
-    for (c, &j) in (a..b).zip(&verlet.nbr[a..b]) {
+    for (rec, &j) in records.iter_mut().zip(&verlet.nbr[a..b]) {
         let j = j as usize;
         let Some(g) = pair_geometry(me, s, j) else {
+            *rec = [[0.0; 3]; 3];
             continue;
         };
         let key = sphere_key(s.id[j]);
@@ -323,7 +299,8 @@ fn own_pairs(
             spring,
             o,
         };
-        book_pair(sc, marks, c, s.h, &e, tally, stored);
+        *rec = [e.o.force, e.o.torque, e.o.torque_other];
+        book_pair(sc, s.h, &e, tally, stored);
     }
 }
 
@@ -366,23 +343,10 @@ fn pair_law(me: Owner, s: &View, j: usize, g: &PairGeometry, spring: &mut Spring
     evaluate_with(s.contact, s.zeta, &pair, n, g.overlap, &kin, spring, s.h)
 }
 
-/// Book a sphere pair, Verlet candidate `c`: its result kept for both spheres' second pass
-/// and marked at both places, its energy over the step, its spring while it acts.
+/// Book a sphere pair: its energy over the step, its spring while it acts.
 #[inline(always)]
-fn book_pair(
-    sc: &mut ChunkScratch,
-    marks: Marks,
-    c: usize,
-    h: f64,
-    e: &Evaluated,
-    tally: &mut Tally,
-    stored: &mut f64,
-) {
+fn book_pair(sc: &mut ChunkScratch, h: f64, e: &Evaluated, tally: &mut Tally, stored: &mut f64) {
     let o = &e.o;
-    let place = ((marks.chunk as u64) << 32) | sc.records.len() as u64;
-    marks.at[c].store(place, Relaxed);
-    marks.at[marks.mirror[c] as usize].store(place | PARTNER, Relaxed);
-    sc.records.push([o.force, o.torque, o.torque_other]);
     if h > 0.0 {
         book(tally, &e.prev, &e.spring, &o.energy, None);
     }
@@ -715,8 +679,8 @@ fn book_ended(s: &View, (old, old_forces): (&[Entry], &[Vec3]), used: &[bool], t
 
 /// What the second pass reads: the first pass's results.
 pub(super) struct Results<'a> {
-    /// Where each Verlet candidate's pair result lies (`NO_RECORD`: apart).
-    pub(super) at: &'a [AtomicU64],
+    /// Each pair's result, in the half list's order (`Verlet::pair_start`).
+    pub(super) records: &'a [Record],
     pub(super) chunks: &'a [ChunkScratch],
 }
 
@@ -724,11 +688,13 @@ pub(super) struct Results<'a> {
 /// torques in key order (the sphere pairs by the partner's id, each from the record of its
 /// owner, then the walls), book their work on the sphere (mid-step velocity and spin `v`,
 /// `w`, step `h`) against its contact force and torque of the last step `last`, and return
-/// the sums. Its places of `r.at` are left `NO_RECORD` for the next pass.
+/// the sums.
 ///
 /// The sums are those a sphere evaluating all its pairs itself would make, bit for bit: a
 /// partner's side is the exact negative of the owner's (`contact.rs`), and the contacts
-/// are added in the same order. Candidates apart add nothing, as zeros would add nothing.
+/// are added in the same order. A pair apart adds its record's zeros, which leave a sum as
+/// it is: a sum that starts at +0 is never -0, and adding +0 or -0 to anything else
+/// changes nothing.
 pub(super) fn sum_contacts(
     (i, chunk, m): (usize, usize, usize),
     verlet: &Verlet,
@@ -739,23 +705,20 @@ pub(super) fn sum_contacts(
 ) -> (Vec3, Vec3) {
     let mut force = [0.0; 3];
     let mut torque = [0.0; 3];
-    let (a, b) = (verlet.start[i] as usize, verlet.start[i + 1] as usize);
-    for mark in &r.at[a..b] {
-        let place = mark.load(Relaxed);
-        if place == NO_RECORD {
-            continue;
-        }
-        // cleared for the next pass (this sphere alone reads and writes its places now)
-        mark.store(NO_RECORD, Relaxed);
-        let k = place & !PARTNER;
-        let rec = &r.chunks[(k >> 32) as usize].records[(k & 0xffff_ffff) as usize];
-        if place & PARTNER == 0 {
-            force = add(force, rec[0]);
-            torque = add(torque, rec[1]);
-        } else {
-            force = add(force, neg(rec[0]));
-            torque = add(torque, rec[2]);
-        }
+    // the partners of smaller id first, then those the sphere owns (its list's order)
+    let (a, o) = (verlet.start[i] as usize, verlet.own[i] as usize);
+    for &p in &verlet.pair_of[a..o] {
+        let rec = &r.records[p as usize];
+        force = add(force, neg(rec[0]));
+        torque = add(torque, rec[2]);
+    }
+    let (pa, pb) = (
+        verlet.pair_start[i] as usize,
+        verlet.pair_start[i + 1] as usize,
+    );
+    for rec in &r.records[pa..pb] {
+        force = add(force, rec[0]);
+        torque = add(torque, rec[1]);
     }
     let sc = &r.chunks[chunk];
     let (wa, wb) = (sc.walls_start[m] as usize, sc.walls_start[m + 1] as usize);

@@ -19,13 +19,12 @@ use super::contact::Grain;
 use super::history::History;
 use super::neighbours::Verlet;
 use super::pass::{
-    sphere_contacts, sum_contacts, wall_body, ChunkScratch, Hit, Results, View, CHUNK, NO_RECORD,
+    sphere_contacts, sum_contacts, wall_body, ChunkScratch, Hit, Record, Results, View, CHUNK,
 };
 use super::walls::{Wall, WallShape};
 use super::{DemPart, Tally, SORT_INTERVAL};
 use crate::geometry::Vec3;
 use rayon::prelude::*;
-use std::sync::atomic::AtomicU64;
 
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
 #[derive(Debug, Default, Clone)]
@@ -37,7 +36,8 @@ pub(super) struct Work {
     /// The Verlet list of the sphere pairs.
     pub verlet: Verlet,
     chunks: Vec<ChunkScratch>,
-    record_at: Places,
+    /// The sphere pairs' results, in the half list's order.
+    records: Vec<Record>,
     hits: Vec<Hit>,
     zeta_walls: Vec<(f64, f64)>,
     pub spare_v: Vec<Vec3>,
@@ -45,18 +45,6 @@ pub(super) struct Work {
     pub spare_u: Vec<u64>,
     pub spare_t: Vec<Tally>,
     pub spare_h: History,
-}
-
-/// Where each Verlet candidate's pair result lies (see `pass::Results`). It holds
-/// `NO_RECORD` at every place between contact passes: the first pass marks the pairs in
-/// contact, the second clears each mark as it reads it. A clone starts empty.
-#[derive(Debug, Default)]
-struct Places(Vec<AtomicU64>);
-
-impl Clone for Places {
-    fn clone(&self) -> Places {
-        Places::default()
-    }
 }
 
 /// `v[k] <- v[order[k]]`, through `spare` (swapped in).
@@ -189,7 +177,7 @@ impl DemPart {
             cells,
             verlet,
             chunks,
-            record_at,
+            records,
             hits,
             zeta_walls,
             ..
@@ -226,12 +214,10 @@ impl DemPart {
         };
         // the history is stored in blocks of CHUNK spheres: block k is chunk k's
         assert_eq!(history.blocks.len(), nch);
-        let len = verlet.nbr.len();
-        let record_at = &mut record_at.0;
-        record_at.resize_with(len, || AtomicU64::new(NO_RECORD));
-        first_pass(&view, verlet, history, tally, &mut chunks[..nch], record_at);
+        records.resize(verlet.pair_start[x.len()] as usize, [[0.0; 3]; 3]);
+        first_pass(&view, verlet, history, tally, &mut chunks[..nch], records);
         let results = Results {
-            at: record_at,
+            records,
             chunks: &chunks[..nch],
         };
         let kick = (h, *gravity, contact.rotations());
@@ -286,46 +272,66 @@ impl DemPart {
     }
 }
 
-/// The contact pass's first pass: each sphere evaluates the pairs it owns and its walls,
-/// and marks where each result lies at both places of the pair in the Verlet lists in
-/// `record_at` (each place has one writer, its pair's owner); each chunk's new history
-/// block is swapped in for its old one.
+/// The contact pass's first pass: each sphere evaluates the pairs it owns into its part of
+/// `records` (the half list) and its walls; each chunk's new history block is swapped in
+/// for its old one.
 fn first_pass(
     view: &View,
     verlet: &Verlet,
     history: &mut History,
     tally: &mut [Tally],
     chunks: &mut [ChunkScratch],
-    record_at: &[AtomicU64],
+    records: &mut [Record],
 ) {
+    let parts = split_by_chunk(records, &verlet.pair_start, tally.len());
     history
         .blocks
         .par_iter_mut()
         .zip(tally.par_chunks_mut(CHUNK))
         .zip(chunks.par_iter_mut())
+        .zip(parts.into_par_iter())
         .enumerate()
-        .for_each(|(k, ((block, ts), sc))| {
+        .for_each(|(k, (((block, ts), sc), mut rec))| {
             sc.hits.clear();
             sc.next.clear();
-            sc.records.clear();
             sc.walls_out.clear();
             sc.walls_start.clear();
             sc.walls_start.push(0);
             for (m, t) in ts.iter_mut().enumerate() {
+                let i = k * CHUNK + m;
+                let own = (verlet.pair_start[i + 1] - verlet.pair_start[i]) as usize;
+                let (here, rest) = rec.split_at_mut(own);
+                rec = rest;
                 sphere_contacts(
-                    k * CHUNK + m,
+                    i,
                     view,
                     verlet,
                     sc,
                     block.sphere(m),
                     block.surface_forces(m),
-                    k,
-                    record_at,
+                    here,
                     t,
                 );
             }
             std::mem::swap(block, &mut sc.next);
         });
+}
+
+/// The parts of the half list `records` whose pairs the chunks of `n` spheres own (sphere
+/// `i` owns `pair_start[i]..pair_start[i + 1]`).
+fn split_by_chunk<'a>(
+    mut records: &'a mut [Record],
+    pair_start: &[u32],
+    n: usize,
+) -> Vec<&'a mut [Record]> {
+    let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
+    for lo in (0..n).step_by(CHUNK) {
+        let hi = n.min(lo + CHUNK);
+        let (here, rest) = records.split_at_mut((pair_start[hi] - pair_start[lo]) as usize);
+        parts.push(here);
+        records = rest;
+    }
+    parts
 }
 
 /// The second pass: each sphere sums its contacts from the first pass's `results` into
