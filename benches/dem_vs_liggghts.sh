@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
-# DEM speed side by side with LIGGGHTS (issue 6): Hertz spheres of 2 mm diameter (radius 1 mm)
-# dropping onto a floor between four side walls, 8,000 and 64,000 spheres, 20,000 steps of
-# 1e-5 s, the same initial state (benches/liggghts/gen.py: a jittered cubic lattice) read by
-# both codes. Runs LIGGGHTS serial and on 2 MPI ranks, `brisance bench dem` on 1 and 2
-# threads, checks that the mean heights at the end agree within 2%, and prints
-# particle-steps per second and the ratio brisance / LIGGGHTS at equal thread/rank count.
+# DEM speed side by side with LIGGGHTS (issues 6 and 24): Hertz spheres of 2 mm diameter
+# (radius 1 mm) dropping onto a floor between four side walls, 8,000, 64,000 and 256,000
+# spheres, 20,000 steps of 1e-5 s, the same initial state (benches/liggghts/gen.py: a
+# jittered cubic lattice) read by both codes. Runs LIGGGHTS serial and on 2 MPI ranks and
+# `brisance bench dem` on 1 and 2 threads, the two codes alternating, PAIRS times per size;
+# checks that the mean heights at the end agree within 2%, and prints particle-steps per
+# second (the median over the pairs) and the ratio brisance / LIGGGHTS at equal
+# thread/rank count.
 #
-# Runtime on a 2-core machine: about 25-35 minutes with the defaults (LIGGGHTS 64,000
-# spheres serial about 5 min, on 2 ranks about as long; brisance 64,000 spheres about
-# 6-7 min per thread count; the 8,000-sphere runs a few minutes together). For a quick
-# check: STEPS=2000 SIZES=8000 benches/dem_vs_liggghts.sh (about a minute).
+# Runtime on the 2-core machine, per pair: 8,000 spheres about 1.5 minutes, 64,000 about
+# 12, 256,000 about 50 (LIGGGHTS serial 12 minutes, brisance on 1 thread about 20). With the
+# defaults (three pairs of the two smaller sizes) about 40 minutes; the largest size is
+# asked for by SIZES. For a quick check: STEPS=2000 SIZES=8000 PAIRS=1
+# benches/dem_vs_liggghts.sh (about a minute).
 #
-# Environment: STEPS (default 20000), SIZES (default "8000 64000"), OUT (work folder,
-# default /tmp/dem_vs_liggghts), BRISANCE (binary; default: built here with cargo, in
-# CARGO_TARGET_DIR or target/), MPI (0: skip the 2-rank LIGGGHTS runs).
+# Environment: STEPS (default 20000), SIZES (default "8000 64000"; add 256000 for the third
+# size), PAIRS (default 3), OUT (work folder, default /tmp/dem_vs_liggghts), BRISANCE (binary;
+# default: built here with cargo, in CARGO_TARGET_DIR or target/), MPI (0: skip the 2-rank
+# LIGGGHTS runs).
 #
 # The same law on both sides: Hertz normal force with restitution damping (e = 0.5, the
 # LIGGGHTS / Tsuji damping relation), tangential history spring of Mindlin stiffness with
@@ -28,6 +32,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
 STEPS="${STEPS:-20000}"
 SIZES="${SIZES:-8000 64000}"
+PAIRS="${PAIRS:-3}"
 OUT="${OUT:-/tmp/dem_vs_liggghts}"
 MPI="${MPI:-1}"
 mkdir -p "$OUT"
@@ -63,7 +68,7 @@ print(time.time() - t)'
 echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs);" \
     "load average $(cut -d' ' -f1-3 /proc/loadavg); cores free for this job now: $(cores_free)"
 echo "liggghts: $(command -v liggghts); brisance: $BRISANCE ($(cd "$root" && git rev-parse --short HEAD 2>/dev/null || echo '?'))"
-echo "steps: $STEPS; sizes: $SIZES; logs in $OUT"
+echo "steps: $STEPS; sizes: $SIZES; pairs: $PAIRS; logs in $OUT"
 
 cd "$OUT"
 cp "$here/liggghts/settle.in" settle.in
@@ -72,25 +77,28 @@ for n in $SIZES; do
     L="$(python3 "$here/liggghts/gen.py" "$n")"
     data="spheres_$n.data"
     echo "== $n spheres (box side $L m)"
-    echo "   LIGGGHTS serial"
-    liggghts -in settle.in -var datafile "$data" -var L "$L" -var steps "$STEPS" \
-        -var thermo "$thermo" -log none > "lig_${n}_1.log" 2>&1 || echo "   (LIGGGHTS serial failed)"
-    if [ "$MPI" != "0" ] && command -v mpirun >/dev/null 2>&1; then
-        echo "   LIGGGHTS on 2 MPI ranks"
-        mpirun -np 2 --allow-run-as-root --oversubscribe liggghts -in settle.in \
-            -var datafile "$data" -var L "$L" -var steps "$STEPS" -var thermo "$thermo" \
-            -log none > "lig_${n}_2.log" 2>&1 || echo "   (LIGGGHTS on 2 ranks failed)"
-    fi
-    echo "   brisance bench dem, 1 and 2 threads"
-    "$BRISANCE" bench dem --data "$data" --steps "$STEPS" --report "$thermo" --threads 1,2 \
-        > "bri_${n}.log" 2>&1 || echo "   (brisance failed)"
-    grep -E "stable step|threads [0-9]:|bitwise" "bri_${n}.log" | sed 's/^/   /' || true
+    for p in $(seq "$PAIRS"); do
+        echo "   pair $p: LIGGGHTS serial"
+        liggghts -in settle.in -var datafile "$data" -var L "$L" -var steps "$STEPS" \
+            -var thermo "$thermo" -log none > "lig_${n}_1_$p.log" 2>&1 || echo "   (LIGGGHTS serial failed)"
+        if [ "$MPI" != "0" ] && command -v mpirun >/dev/null 2>&1; then
+            echo "   pair $p: LIGGGHTS on 2 MPI ranks"
+            mpirun -np 2 --allow-run-as-root --oversubscribe liggghts -in settle.in \
+                -var datafile "$data" -var L "$L" -var steps "$STEPS" -var thermo "$thermo" \
+                -log none > "lig_${n}_2_$p.log" 2>&1 || echo "   (LIGGGHTS on 2 ranks failed)"
+        fi
+        echo "   pair $p: brisance bench dem, 1 and 2 threads"
+        "$BRISANCE" bench dem --data "$data" --steps "$STEPS" --report "$thermo" --threads 1,2 \
+            > "bri_${n}_$p.log" 2>&1 || echo "   (brisance failed)"
+        grep -E "stable step|threads [0-9]:|bitwise" "bri_${n}_$p.log" | sed 's/^/   /' || true
+    done
 done
 
 echo "after the runs: load average $(cut -d' ' -f1-3 /proc/loadavg); cores free now: $(cores_free)"
-STEPS="$STEPS" SIZES="$SIZES" python3 - <<'EOF'
-import os, re
+STEPS="$STEPS" SIZES="$SIZES" PAIRS="$PAIRS" python3 - <<'EOF'
+import os, re, statistics
 steps = int(os.environ["STEPS"])
+pairs = range(1, int(os.environ["PAIRS"]) + 1)
 rows, ok = [], True
 
 def liggghts(path):
@@ -113,18 +121,30 @@ def liggghts(path):
                 pass
     return n * s / t, z
 
-for n in os.environ["SIZES"].split():
-    bri = {}
+def brisance(path):
+    """{threads: (particle-steps/s, final mean z)} of a brisance log."""
+    out = {}
     try:
-        for line in open(f"bri_{n}.log"):
+        for line in open(path):
             if line.startswith("RESULT"):
                 kv = dict(w.split("=", 1) for w in line.split()[1:])
-                bri[int(kv["threads"])] = (float(kv["sphere_steps_per_s"]), float(kv["zmean"]))
+                out[int(kv["threads"])] = (float(kv["sphere_steps_per_s"]), float(kv["zmean"]))
     except OSError:
         pass
+    return out
+
+def median(runs):
+    """(median speed, mean z of the first run), or None without runs."""
+    runs = [r for r in runs if r]
+    if not runs:
+        return None
+    return statistics.median(r[0] for r in runs), runs[0][1]
+
+for n in os.environ["SIZES"].split():
+    bri_runs = [brisance(f"bri_{n}_{p}.log") for p in pairs]
     for th in (1, 2):
-        lg = liggghts(f"lig_{n}_{th}.log")
-        b = bri.get(th)
+        lg = median([liggghts(f"lig_{n}_{th}_{p}.log") for p in pairs])
+        b = median([r.get(th) for r in bri_runs])
         ratio = b[0] / lg[0] if (b and lg) else None
         agree = None
         if b and lg and lg[1] is not None:
@@ -134,6 +154,7 @@ for n in os.environ["SIZES"].split():
 
 f = lambda x, fmt: fmt.format(x) if x is not None else "n/a"
 print()
+print(f"medians over {len(pairs)} pair(s)")
 print(f"| spheres | threads/ranks | LIGGGHTS particle-steps/s | brisance particle-steps/s | ratio | mean z LIGGGHTS, mm | mean z brisance, mm | within 2% |")
 print("|---|---|---|---|---|---|---|---|")
 for n, th, lg, b, ratio, agree in rows:

@@ -451,6 +451,17 @@ mod tests {
                         .all(|w| id[w[0] as usize] < id[w[1] as usize]),
                     "t {t}: the list of {i} is not sorted by id without repeats"
                 );
+                // each place names its pair's slot in the half list, which the sphere of
+                // smaller id owns, at the place of the other in its list
+                for (c, &j) in (v.start[i] as usize..).zip(list) {
+                    let j = j as usize;
+                    let (owner, other) = if id[i] < id[j] { (i, j) } else { (j, i) };
+                    let p = v.pair_of[c] as usize;
+                    let first = v.pair_start[owner] as usize;
+                    assert!((first..v.pair_start[owner + 1] as usize).contains(&p));
+                    let place = v.own[owner] as usize + (p - first);
+                    assert_eq!(v.nbr[place] as usize, other, "t {t}: pair {i}-{j}");
+                }
             }
             for (p, s) in x.iter_mut().zip(&step) {
                 for k in 0..3 {

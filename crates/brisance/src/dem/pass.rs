@@ -2,11 +2,11 @@
 //! finds the contacts it owns (the Verlet-list partners of larger id, walls, mesh
 //! triangles), matches them by key to the springs of its old history, evaluates them with
 //! the one law of `contact.rs` and books their energy in its tally; a pair's result is kept
-//! in the pair's place of the half list (`Verlet::pair_start`). Second, each sphere sums its contacts' forces in key order, its
-//! partners of smaller id contributing the exact negative of their own result, which is
-//! what its own evaluation would give bit for bit (`contact.rs`): nothing depends on the
-//! thread count or the sphere order, and each pair's law is evaluated once. `step.rs` calls
-//! it at step 3 of the integrator.
+//! in the pair's slot of the half list (`Verlet::pair_start`). Second, each sphere sums its
+//! contacts' forces in key order, its partners of smaller id contributing the exact
+//! negative of their own result, which is what its own evaluation would give bit for bit
+//! (`contact.rs`): nothing depends on the thread count or the sphere order, and each pair's
+//! law is evaluated once. `step.rs` calls it at step 3 of the integrator.
 
 use super::cells::Cells;
 use super::contact::{
@@ -203,9 +203,9 @@ struct Evaluated {
 /// `old` (with `old_forces`, the forces of its surface contacts), push its new history onto
 /// `sc.next`, the pairs' results into `records` (its part of the half list: one per pair it
 /// owns, zero for a pair apart) and the walls' onto `sc.walls_out`, and book the contacts'
-/// energies in its tally. The sphere pairs come straight from the
-/// Verlet list, already in key order (sphere keys sort before surface keys); the surfaces
-/// through a short list of their own.
+/// energies in its tally. The sphere pairs come straight from the Verlet list, already in
+/// key order (sphere keys sort before surface keys); the surfaces through a short list of
+/// their own.
 ///
 /// Its phases, as LAMMPS GRANULAR separates them: the candidates of each kind, each one's
 /// geometry (`pair_geometry`, `surface_motion`), the law (`pair_law`, `surface_law`), and
