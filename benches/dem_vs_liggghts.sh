@@ -9,10 +9,11 @@
 # thread/rank count.
 #
 # Runtime on the 2-core machine, per pair: 8,000 spheres about 1.5 minutes, 64,000 about
-# 12, 256,000 about 50 (LIGGGHTS serial 12 minutes, brisance on 1 thread about 20). With the
-# defaults (three pairs of the two smaller sizes) about 40 minutes; the largest size is
-# asked for by SIZES. For a quick check: STEPS=2000 SIZES=8000 PAIRS=1
-# benches/dem_vs_liggghts.sh (about a minute).
+# 13; 256,000 with STEPS=5000 about 5 (LIGGGHTS serial 76 s, brisance on 1 thread 107 s),
+# with the full 20,000 steps not measured (the settled pile's steps cost more than the
+# fall's: expect an hour or more). With the defaults (three pairs of the two smaller
+# sizes) about 45 minutes; the largest size is asked for by SIZES. For a quick check:
+# STEPS=2000 SIZES=8000 PAIRS=1 benches/dem_vs_liggghts.sh (about a minute).
 #
 # Environment: STEPS (default 20000), SIZES (default "8000 64000"; add 256000 for the third
 # size), PAIRS (default 3), OUT (work folder, default /tmp/dem_vs_liggghts), BRISANCE (binary;

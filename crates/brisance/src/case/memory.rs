@@ -38,9 +38,9 @@
 //!   begin 8 B), the results of the pairs a sphere owns (force and two torques, 72 B for
 //!   each of about 7 candidates, a zero for those apart: 504 B), the cell lists of eight
 //!   cells per sphere 40 B, the step's scratch and a snapshot's copies (about 200 B):
-//!   about 1530 B. The count is that of `brisance pack`: the
-//!   soil box filled at the fill packing fraction 0.64 with spheres of the mean radius
-//!   cubed, the cavities not taken off.
+//!   about 1530 B. The count is that of `brisance pack`: the soil box filled at the fill
+//!   packing fraction 0.64 with spheres of the mean radius cubed, the cavities not taken
+//!   off.
 //!
 //! Meshes read from keyword files are not counted (their size is known only once read).
 

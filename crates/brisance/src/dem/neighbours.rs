@@ -79,6 +79,25 @@ pub struct Verlet {
 /// Spheres per chunk of the parallel list build (the lists do not depend on it).
 const LIST_CHUNK: usize = 256;
 
+/// `v` cut into one part per `chunk` consecutive spheres, for lists in which sphere `i`
+/// has the items `start[i]..start[i + 1]` of `v` (`start` has one entry per sphere and one
+/// more): the parts the chunks write in parallel.
+pub(super) fn split_by_start<'a, T>(
+    mut v: &'a mut [T],
+    start: &[u32],
+    chunk: usize,
+) -> Vec<&'a mut [T]> {
+    let n = start.len() - 1;
+    let mut parts = Vec::with_capacity(n.div_ceil(chunk));
+    for lo in (0..n).step_by(chunk) {
+        let hi = n.min(lo + chunk);
+        let (here, rest) = v.split_at_mut((start[hi] - start[lo]) as usize);
+        parts.push(here);
+        v = rest;
+    }
+    parts
+}
+
 impl Verlet {
     /// Whether the list no longer holds every pair nearer than `size` (conservatively: a
     /// sphere moved by almost half the skin, or anything else changed).
@@ -249,15 +268,9 @@ impl Verlet {
         let (start, nbr, own, pair_start) = (&self.start, &self.nbr, &self.own, &self.pair_start);
         self.pair_of.clear();
         self.pair_of.resize(nbr.len(), 0);
-        let mut rest = &mut self.pair_of[..];
-        let mut parts = Vec::with_capacity(n.div_ceil(LIST_CHUNK));
-        for lo in (0..n).step_by(LIST_CHUNK) {
-            let hi = n.min(lo + LIST_CHUNK);
-            let (here, tail) = rest.split_at_mut((start[hi] - start[lo]) as usize);
-            parts.push((lo, hi, here));
-            rest = tail;
-        }
-        parts.into_par_iter().for_each(|(lo, hi, out)| {
+        let parts = split_by_start(&mut self.pair_of, start, LIST_CHUNK);
+        parts.into_par_iter().enumerate().for_each(|(k, out)| {
+            let (lo, hi) = (k * LIST_CHUNK, n.min((k + 1) * LIST_CHUNK));
             let base = start[lo] as usize;
             for i in lo..hi {
                 let (a, o, b) = (start[i] as usize, own[i] as usize, start[i + 1] as usize);

@@ -17,7 +17,7 @@
 use super::cells::Cells;
 use super::contact::Grain;
 use super::history::History;
-use super::neighbours::Verlet;
+use super::neighbours::{split_by_start, Verlet};
 use super::pass::{
     sphere_contacts, sum_contacts, wall_body, ChunkScratch, Hit, Record, Results, View, CHUNK,
 };
@@ -283,7 +283,7 @@ fn first_pass(
     chunks: &mut [ChunkScratch],
     records: &mut [Record],
 ) {
-    let parts = split_by_chunk(records, &verlet.pair_start, tally.len());
+    let parts = split_by_start(records, &verlet.pair_start, CHUNK);
     history
         .blocks
         .par_iter_mut()
@@ -315,23 +315,6 @@ fn first_pass(
             }
             std::mem::swap(block, &mut sc.next);
         });
-}
-
-/// The parts of the half list `records` whose pairs the chunks of `n` spheres own (sphere
-/// `i` owns `pair_start[i]..pair_start[i + 1]`).
-fn split_by_chunk<'a>(
-    mut records: &'a mut [Record],
-    pair_start: &[u32],
-    n: usize,
-) -> Vec<&'a mut [Record]> {
-    let mut parts = Vec::with_capacity(n.div_ceil(CHUNK));
-    for lo in (0..n).step_by(CHUNK) {
-        let hi = n.min(lo + CHUNK);
-        let (here, rest) = records.split_at_mut((pair_start[hi] - pair_start[lo]) as usize);
-        parts.push(here);
-        records = rest;
-    }
-    parts
 }
 
 /// The second pass: each sphere sums its contacts from the first pass's `results` into
