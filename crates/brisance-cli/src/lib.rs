@@ -58,6 +58,10 @@ enum Command {
         /// The packing file to write (default: the case's `dem.packing`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Pack nothing: measure this packing file in the case's soil box (packing
+        /// fraction, its profile, coordination number, radii).
+        #[arg(long, conflicts_with = "out")]
+        measure: Option<PathBuf>,
         #[arg(long)]
         threads: Option<usize>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -379,14 +383,9 @@ fn validate_case(case: PathBuf, set: Vec<String>, resolution: Option<f64>) -> Re
     Ok(0)
 }
 
-/// `brisance pack`.
-fn pack_case(
-    case: PathBuf,
-    out: Option<PathBuf>,
-    n: Option<usize>,
-    set: Vec<String>,
-) -> Result<i32> {
-    let text = std::fs::read_to_string(&case)
+/// The case of `brisance pack`, with its `--set` overrides.
+fn pack_case_file(case: &std::path::Path, set: Vec<String>) -> Result<brisance::Case> {
+    let text = std::fs::read_to_string(case)
         .map_err(|e| bad(format!("cannot read {}: {e}", case.display())))?;
     let ov = Overrides {
         set,
@@ -394,12 +393,24 @@ fn pack_case(
     };
     let c = brisance::load_str(&text, &case.display().to_string(), &ov)
         .map_err(|e| bad(e.to_string()))?;
-    let Some(d) = c.dem.as_ref() else {
+    if c.dem.is_none() {
         return Err(bad(format!(
             "{}: the case has no [dem] table to pack",
             case.display()
         )));
-    };
+    }
+    Ok(c)
+}
+
+/// `brisance pack`.
+fn pack_case(
+    case: PathBuf,
+    out: Option<PathBuf>,
+    n: Option<usize>,
+    set: Vec<String>,
+) -> Result<i32> {
+    let c = pack_case_file(&case, set)?;
+    let d = c.dem.as_ref().expect("checked");
     let base = case.parent().unwrap_or(std::path::Path::new(""));
     let out = match (out, &d.packing) {
         (Some(o), _) => o,
@@ -429,11 +440,12 @@ fn pack_case(
     brisance::part::packing_file::write_packing(&out, &body.part, &header)
         .map_err(|e| anyhow!(e))?;
     println!(
-        "packed {} spheres into {}: packing fraction {:.4} of the soil volume, sphere density {:.1} kg/m^3 for the bulk density; deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
-        report.spheres,
+        "packed {} spheres into {}: sphere density {:.1} kg/m^3 for the bulk density; start pushed apart in {} passes ({:.1} s); deposition {:.3} s and settling {:.3} s simulated in {} steps, {:.1} s wall on {} threads",
+        report.statistics.spheres,
         out.display(),
-        report.packing_fraction,
         report.sphere_density,
+        report.start.0,
+        report.start.1,
         report.deposition_time,
         report.settling_time,
         report.steps,
@@ -445,14 +457,40 @@ fn pack_case(
             "warning: the packing reached its time bound before coming to rest (kinetic energy above 1e-4 of M g R per sphere); check its packing fraction and profile below before using it"
         );
     }
+    print_statistics(&report.statistics);
+    Ok(0)
+}
+
+/// `brisance pack CASE --measure FILE`.
+fn measure_packing(
+    case: PathBuf,
+    file: PathBuf,
+    n: Option<usize>,
+    set: Vec<String>,
+) -> Result<i32> {
+    let c = pack_case_file(&case, set)?;
+    let d = c.dem.as_ref().expect("checked");
+    let packing = brisance::part::packing_file::read_packing(&file).map_err(bad)?;
+    let (x, radius): (Vec<_>, Vec<_>) = packing.spheres.iter().copied().unzip();
+    let stats = threads(n)?.install(|| brisance::sim::packing::statistics(&c, d, &x, &radius));
+    println!("{}: {} spheres", file.display(), stats.spheres);
+    print_statistics(&stats);
+    Ok(0)
+}
+
+fn print_statistics(s: &brisance::sim::packing::PackingStatistics) {
+    let [mean, sd, least, largest] = s.radius.map(|r| 1e3 * r);
+    println!(
+        "packing fraction {:.4} of the soil volume; coordination number {:.3} (inside, two diameters from the box's faces: {:.3}); radii {mean:.4} mm mean, {sd:.4} mm standard deviation, {least:.4} to {largest:.4} mm",
+        s.packing_fraction, s.coordination, s.coordination_inner
+    );
     println!("packing fraction by depth (slab: lower and upper face, m; fraction; against the whole box):");
-    for (z1, z2, phi) in &report.profile {
+    for (z1, z2, phi) in &s.profile {
         println!(
             "  {z1:+.4} .. {z2:+.4}  {phi:.4}  {:+.2}%",
-            100.0 * (phi / report.packing_fraction - 1.0)
+            100.0 * (phi / s.packing_fraction - 1.0)
         );
     }
-    Ok(0)
 }
 
 /// `brisance repose --measure`: the angle of a pile written by `--out`, with the fit's
@@ -646,9 +684,17 @@ where
         Command::Pack {
             case,
             out,
+            measure: None,
             threads,
             set,
         } => pack_case(case, out, threads, set),
+        Command::Pack {
+            case,
+            measure: Some(file),
+            threads,
+            set,
+            ..
+        } => measure_packing(case, file, threads, set),
         Command::Repose(a) => repose_pile(a),
         Command::Info => {
             info::print_info();

@@ -73,6 +73,16 @@ pub enum Shape {
     },
 }
 
+/// `x` in a cylinder's coordinates about the axis through `center` along `axis`: its
+/// height along the axis from `center`, and the square of its distance from the axis.
+fn along_axis(center: Vec3, axis: Vec3, x: Vec3) -> (f64, f64) {
+    let a = normalized(axis);
+    let d = sub(x, center);
+    let h = dot(d, a);
+    let r = sub(d, scale(a, h));
+    (h, dot(r, r))
+}
+
 impl Shape {
     pub fn contains(&self, x: Vec3) -> bool {
         match *self {
@@ -86,14 +96,33 @@ impl Shape {
                 radius,
                 length,
             } => {
-                let a = normalized(axis);
-                let d = sub(x, center);
-                let h = dot(d, a);
-                let r = sub(d, scale(a, h));
-                h.abs() < 0.5 * length && dot(r, r) < radius * radius
+                let (h, r2) = along_axis(center, axis, x);
+                h.abs() < 0.5 * length && r2 < radius * radius
             }
             Shape::Box { min, max } => (0..3).all(|k| x[k] > min[k] && x[k] < max[k]),
             Shape::Plane { point, normal } => dot(sub(x, point), normal) < 0.0,
+        }
+    }
+
+    /// Distance from `x` to the solid, 0 inside it.
+    pub fn distance(&self, x: Vec3) -> f64 {
+        match *self {
+            Shape::Sphere { center, radius } => (norm(sub(x, center)) - radius).max(0.0),
+            Shape::Cylinder {
+                center,
+                axis,
+                radius,
+                length,
+            } => {
+                let (h, r2) = along_axis(center, axis, x);
+                let axial = (h.abs() - 0.5 * length).max(0.0);
+                let radial = (r2.sqrt() - radius).max(0.0);
+                axial.hypot(radial)
+            }
+            Shape::Box { min, max } => (0..3)
+                .map(|k| (min[k] - x[k]).max(x[k] - max[k]).max(0.0))
+                .fold(0.0, f64::hypot),
+            Shape::Plane { point, normal } => (dot(sub(x, point), normal) / norm(normal)).max(0.0),
         }
     }
 
@@ -368,6 +397,35 @@ pub fn on_gas_side(shape: &Shape, side: GasSide, x: Vec3) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Distances to a sphere, a cylinder (off its side, its face and its rim) and a box, by
+    /// Pythagoras; 0 inside.
+    #[test]
+    fn distance_to_the_solids() {
+        let sphere = Shape::Sphere {
+            center: [1.0, 0.0, 0.0],
+            radius: 0.5,
+        };
+        assert!((sphere.distance([1.0, 2.0, 0.0]) - 1.5).abs() < 1e-15);
+        assert_eq!(sphere.distance([1.2, 0.0, 0.0]), 0.0);
+        let cylinder = Shape::Cylinder {
+            center: [0.0; 3],
+            axis: [0.0, 0.0, 2.0],
+            radius: 1.0,
+            length: 2.0,
+        };
+        assert!((cylinder.distance([3.0, 0.0, 0.5]) - 2.0).abs() < 1e-15);
+        assert!((cylinder.distance([0.0, 0.5, -4.0]) - 3.0).abs() < 1e-15);
+        // beyond the rim by 3 radially and 4 axially
+        assert!((cylinder.distance([0.0, 4.0, 5.0]) - 5.0).abs() < 1e-14);
+        assert_eq!(cylinder.distance([0.5, 0.0, 0.9]), 0.0);
+        let b = Shape::Box {
+            min: [0.0; 3],
+            max: [1.0; 3],
+        };
+        assert!((b.distance([4.0, 5.0, 0.5]) - 5.0).abs() < 1e-15);
+        assert_eq!(b.distance([0.5; 3]), 0.0);
+    }
 
     #[test]
     fn fast_particle_does_not_tunnel_through_thin_box() {

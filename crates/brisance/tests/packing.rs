@@ -53,7 +53,11 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     let case = load_str(CASE, "case.toml", &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
     let (body, report) = brisance::sim::packing::pack(&case, &mut |_, _, _| {}).unwrap();
     let p = &body.part;
-    assert!(report.spheres > 2000, "{} spheres", report.spheres);
+    assert!(
+        report.statistics.spheres > 2000,
+        "{} spheres",
+        report.statistics.spheres
+    );
     // the packing fraction inside, two diameters from the walls, the floor, the surface and
     // the cavity (a box this small is 10% looser in the whole, its wall layers weighing
     // more), sampled at 20,000 points of a quasi-random sequence (sampling error 0.004)
@@ -135,9 +139,15 @@ fn sand_box_packed_under_raised_gravity_is_dense_at_rest_and_leaves_the_cavity_o
     );
     let _ = std::fs::remove_dir_all(&dir);
     // the profile's slabs cover the soil box
-    assert_eq!(report.profile.len(), 10);
-    assert_eq!(report.profile[0].0, -0.05);
-    assert!(report.profile[9].1.abs() < 1e-12);
+    assert_eq!(report.statistics.profile.len(), 10);
+    assert_eq!(report.statistics.profile[0].0, -0.05);
+    assert!(report.statistics.profile[9].1.abs() < 1e-12);
+    // a pile at rest under gravity holds itself up: inside, each sphere touches at least the
+    // four contacts a frictional packing needs to be rigid (isostatic, d + 1), and not more
+    // than a frictionless one's six by much (measured 5.04 in this box; 5.20-5.26 in the
+    // 600 mm boxes)
+    let z = report.statistics.coordination_inner;
+    assert!((4.0..=6.5).contains(&z), "coordination number inside {z}");
 }
 
 /// A 60 x 60 x 30 mm box of 3 mm spheres, the charge in the air above it; `{packing}` is
