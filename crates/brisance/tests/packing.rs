@@ -333,3 +333,35 @@ fn a_packing_of_another_case_loads_with_a_warning() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `statistics` on a cubic lattice of 10 x 10 x 5 spheres of 3 mm filling the small box,
+/// grown by a millionth so that neighbours overlap: the packing fraction is pi/6 times the
+/// growth cubed, every sphere inside touches its six neighbours, and over all spheres the
+/// mean is twice the 1,300 pairs of the lattice over its 500 spheres, 5.2.
+#[test]
+fn statistics_of_a_cubic_lattice() {
+    let dir = scratch("lattice-statistics");
+    let case = small_case(&dir.join("unused.csv"), 0.06, 1);
+    let r = 3e-3 * (1.0 + 1e-6);
+    let (mut x, mut radius) = (vec![], vec![]);
+    for k in 0..500 {
+        let (i, j, l) = (k % 10, (k / 10) % 10, k / 100);
+        x.push([
+            0.003 + 0.006 * i as f64,
+            0.003 + 0.006 * j as f64,
+            -0.027 + 0.006 * l as f64,
+        ]);
+        radius.push(r);
+    }
+    let s = brisance::sim::packing::statistics(&case, case.dem.as_ref().unwrap(), &x, &radius);
+    let phi = std::f64::consts::PI / 6.0 * (1.0f64 + 1e-6).powi(3);
+    assert!(
+        (s.packing_fraction / phi - 1.0).abs() < 1e-9,
+        "{}",
+        s.packing_fraction
+    );
+    assert_eq!(s.coordination_inner, 6.0);
+    assert!((s.coordination - 5.2).abs() < 1e-12, "{}", s.coordination);
+    assert!((s.radius[0] - r).abs() < 1e-15 && s.radius[1] < 1e-15);
+    let _ = std::fs::remove_dir_all(&dir);
+}
