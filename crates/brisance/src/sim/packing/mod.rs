@@ -243,9 +243,9 @@ impl Schedule {
     /// the same deposition, faster, but for the overlaps: G m g / k at rest, and sqrt(G)
     /// times larger in the impacts (docs/soil-coupling.md section 5).
     fn deposit(&self, body: &mut DemBody, progress: &mut dyn FnMut(&str, f64, f64)) -> (f64, bool) {
-        let g = self.factor;
+        let f = self.factor;
         self.deposition()
-            .run(body, "deposition", (g, g, 0.0), 20.0 * self.fall, progress)
+            .run(body, "deposition", (f, f, 0.0), 20.0 * self.fall, progress)
     }
 
     fn deposition(&self) -> Settling {
