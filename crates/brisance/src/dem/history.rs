@@ -1,21 +1,34 @@
-//! Contact history: the tangential spring of every touching contact, kept per sphere and
-//! sorted by the key of the other body. A key names the partner by its stable id (a sphere)
-//! or by surface and element (a wall face, a triangle), never by an index, so re-sorting
-//! the spheres does not lose it. A pair's spring is kept by the sphere of smaller id, which
-//! evaluates the pair for both (`pass.rs`); the partner's side would be its exact negative.
+//! Contact history: the tangential spring of every touching contact. A key names the
+//! partner by its stable id (a sphere) or by surface and element (a wall face, a triangle),
+//! never by an index, so re-sorting the spheres does not lose it. A pair's spring is kept by
+//! the sphere of smaller id, which evaluates the pair for both (`pass.rs`); the partner's
+//! side would be its exact negative.
 //!
 //! A contact with a surface also keeps the force it last applied to the sphere: the work
 //! the sphere does on a moving surface is booked per contact from it. Sphere pairs need no
 //! force in the store, since their work on the two spheres is booked per sphere from its
 //! total contact force of the last and this step (`pass.rs`).
 //!
+//! Two forms, as LIGGGHTS keeps its springs beside the neighbour list (`fix
+//! contact/history`): while the spheres step, the sphere pairs' springs lie in the slots of
+//! the Verlet list's half list (one per candidate pair, in the order the contact pass meets
+//! them, so it reads and writes them in place with no search), and are moved by key only
+//! when the list is rebuilt. Between a list and the next (a re-sort, a new sphere, a loaded
+//! checkpoint) they are *parked*: each sphere's entries sorted by key, its pairs' and its
+//! surfaces' together, which is also the form a checkpoint stores. The surface contacts are
+//! always kept by key, few per sphere, and merged at every step.
+//!
 //! The entries lie in one array per block of `BLOCK` consecutive spheres, in sphere order,
 //! so that the contact pass, which runs block by block, reads and writes them as streams
-//! (a vector per sphere scattered them over the heap). A checkpoint stores them per sphere.
+//! (a vector per sphere scattered them over the heap).
 
 use super::contact::Spring;
+use super::neighbours::{split_by_start, Verlet};
+use super::pass::book_released;
+use super::Tally;
 use crate::geometry::Vec3;
-use serde::{Deserialize, Serialize};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize, Serializer};
 
 /// Keys at or above this are surfaces; below it, sphere ids.
 pub const SURFACE_BIT: u64 = 1 << 63;
@@ -110,12 +123,44 @@ impl Block {
     }
 }
 
-/// Every sphere's touching contacts, in blocks.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(from = "Vec<SphereContacts>", into = "Vec<SphereContacts>")]
+/// Every sphere's touching contacts, in blocks, with the sphere pairs' springs in the slots
+/// of the Verlet list's half list while the spheres step (`slots`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(from = "Vec<SphereContacts>")]
 pub struct History {
     pub blocks: Vec<Block>,
     len: usize,
+    slots: Slots,
+}
+
+/// The sphere pairs' springs in the half list's order: sphere `i` owns the slots
+/// `start[i]..start[i + 1]` (the list's `pair_start`), each with its partner's id. A slot
+/// of a pair apart holds the default spring.
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    /// Whether the pairs are in the slots (false: parked in the blocks).
+    active: bool,
+    start: Vec<u32>,
+    partner: Vec<u64>,
+    springs: Vec<Spring>,
+}
+
+impl PartialEq for History {
+    /// The same contacts of the same spheres, whichever the form.
+    fn eq(&self, other: &History) -> bool {
+        self.len == other.len
+            && (0..self.len).all(|i| {
+                self.sphere(i) == other.sphere(i)
+                    && self.surface_forces(i) == other.surface_forces(i)
+            })
+    }
+}
+
+impl Serialize for History {
+    /// Parked, sphere by sphere (`SphereContacts`), whichever the form in memory.
+    fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        ser.collect_seq((0..self.len).map(|i| (self.sphere(i), self.surface_forces(i).to_vec())))
+    }
 }
 
 impl History {
@@ -127,10 +172,34 @@ impl History {
         self.len == 0
     }
 
-    /// The contacts of sphere `i`, sorted by key.
-    #[inline]
-    pub fn sphere(&self, i: usize) -> &[Entry] {
-        self.blocks[i / BLOCK].sphere(i % BLOCK)
+    /// Whether the sphere pairs' springs are parked by key (not in a Verlet list's slots).
+    pub fn is_parked(&self) -> bool {
+        !self.slots.active
+    }
+
+    /// The contacts of sphere `i`, sorted by key: the pairs it owns that touch, then its
+    /// surfaces.
+    pub fn sphere(&self, i: usize) -> Vec<Entry> {
+        let block = &self.blocks[i / BLOCK];
+        let mut out = self.slot_entries(i).collect::<Vec<_>>();
+        out.extend_from_slice(block.sphere(i % BLOCK));
+        out
+    }
+
+    /// The entries of the pairs sphere `i` owns in the slots (none while parked).
+    fn slot_entries(&self, i: usize) -> impl Iterator<Item = Entry> + '_ {
+        let t = &self.slots;
+        let range = if t.active {
+            t.start[i] as usize..t.start[i + 1] as usize
+        } else {
+            0..0
+        };
+        range.filter_map(move |q| {
+            (t.springs[q] != Spring::default()).then(|| Entry {
+                key: sphere_key(t.partner[q]),
+                spring: t.springs[q],
+            })
+        })
     }
 
     /// The forces of sphere `i`'s surface contacts.
@@ -141,6 +210,7 @@ impl History {
 
     /// Append a sphere with the given contacts and the forces of its surface contacts.
     pub fn push(&mut self, entries: &[Entry], forces: &[Vec3]) {
+        self.park();
         if self.len.is_multiple_of(BLOCK) {
             let mut b = Block::default();
             b.clear();
@@ -151,20 +221,14 @@ impl History {
         self.len += 1;
     }
 
-    /// Every sphere's contacts in sphere order.
-    pub fn iter(&self) -> impl Iterator<Item = &[Entry]> {
-        self.blocks
-            .iter()
-            .flat_map(|b| (0..b.spheres()).map(move |m| b.sphere(m)))
-    }
-
     /// Each sphere's number of acting contacts (partners and surfaces), `id` the spheres'
     /// ids: a pair's entry lies with the sphere of smaller id only, and counts for both.
     pub fn contacts_per_sphere(&self, id: &[u64]) -> Vec<u32> {
         let index: std::collections::HashMap<u64, usize> =
             id.iter().enumerate().map(|(k, &i)| (i, k)).collect();
         let mut n = vec![0u32; self.len];
-        for (i, entries) in self.iter().enumerate() {
+        for i in 0..self.len {
+            let entries = self.sphere(i);
             n[i] += entries.len() as u32;
             for e in entries.iter().filter(|e| surface_of(e.key).is_none()) {
                 n[index[&e.key]] += 1;
@@ -173,8 +237,10 @@ impl History {
         n
     }
 
-    /// The store with sphere `k` taken from sphere `order[k]`, built into `out`.
-    pub fn permuted(&self, order: &[u32], out: &mut History) {
+    /// The store with sphere `k` taken from sphere `order[k]`, built into `out` (parked).
+    pub fn permuted(&mut self, order: &[u32], out: &mut History) {
+        self.park();
+        out.park();
         out.len = 0;
         for b in &mut out.blocks {
             b.clear();
@@ -187,10 +253,115 @@ impl History {
                 b.clear();
                 out.blocks.push(b);
             }
-            let i = i as usize;
-            out.blocks[k / BLOCK].push_sphere(self.sphere(i), self.surface_forces(i));
+            let b = &self.blocks[i as usize / BLOCK];
+            let m = i as usize % BLOCK;
+            out.blocks[k / BLOCK].push_sphere(b.sphere(m), b.surface_forces(m));
             out.len += 1;
         }
+    }
+
+    /// Park the sphere pairs' springs: each touching pair's entry put before its owner's
+    /// surface entries, by key. Nothing to do when parked.
+    pub fn park(&mut self) {
+        if !self.slots.active {
+            return;
+        }
+        let t = &self.slots;
+        let parked: Vec<Block> = self
+            .blocks
+            .par_iter()
+            .enumerate()
+            .map(|(b, block)| {
+                let mut out = Block::default();
+                out.clear();
+                for m in 0..block.spheres() {
+                    let i = b * BLOCK + m;
+                    let (qa, qb) = (t.start[i] as usize, t.start[i + 1] as usize);
+                    for q in qa..qb {
+                        if t.springs[q] != Spring::default() {
+                            out.entries.push(Entry {
+                                key: sphere_key(t.partner[q]),
+                                spring: t.springs[q],
+                            });
+                        }
+                    }
+                    out.push_sphere(block.sphere(m), block.surface_forces(m));
+                }
+                out
+            })
+            .collect();
+        self.blocks = parked;
+        self.slots.active = false;
+    }
+
+    /// Move the parked pairs' springs into the slots of the Verlet list `verlet` (built at
+    /// the spheres' current order; `id` their ids). A parked pair the list no longer holds
+    /// ended beyond the search: its spring's energy is booked as released in its owner's
+    /// tally. Nothing to do when the springs are already in slots.
+    pub(super) fn unpark(&mut self, verlet: &Verlet, id: &[u64], tally: &mut [Tally]) {
+        if self.slots.active {
+            return;
+        }
+        let n = self.len;
+        let total = verlet.pair_start[n] as usize;
+        let t = &mut self.slots;
+        t.start.clear();
+        t.start.extend_from_slice(&verlet.pair_start[..=n]);
+        t.springs.clear();
+        t.springs.resize(total, Spring::default());
+        t.partner.clear();
+        t.partner.resize(total, 0);
+        let springs = split_by_start(&mut t.springs, &verlet.pair_start, BLOCK);
+        let partner = split_by_start(&mut t.partner, &verlet.pair_start, BLOCK);
+        self.blocks
+            .par_iter_mut()
+            .zip(springs.into_par_iter().zip(partner.into_par_iter()))
+            .zip(tally.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, ((block, (springs, partner)), ts))| {
+                let mut rest = Block::default();
+                rest.clear();
+                let (mut springs, mut partner) = (springs, partner);
+                for (m, tally) in ts.iter_mut().enumerate() {
+                    let i = b * BLOCK + m;
+                    let owned = &verlet.nbr[verlet.own[i] as usize..verlet.start[i + 1] as usize];
+                    let (s, s_rest) = springs.split_at_mut(owned.len());
+                    let (p, p_rest) = partner.split_at_mut(owned.len());
+                    (springs, partner) = (s_rest, p_rest);
+                    let entries = block.sphere(m);
+                    let pairs = entries.partition_point(|e| surface_of(e.key).is_none());
+                    let mut k = 0;
+                    for ((slot, pid), &j) in s.iter_mut().zip(p.iter_mut()).zip(owned) {
+                        *pid = id[j as usize];
+                        let key = sphere_key(*pid);
+                        while k < pairs && entries[k].key < key {
+                            book_released(tally, &entries[k].spring);
+                            k += 1;
+                        }
+                        if k < pairs && entries[k].key == key {
+                            *slot = entries[k].spring;
+                            k += 1;
+                        }
+                    }
+                    for e in &entries[k..pairs] {
+                        book_released(tally, &e.spring);
+                    }
+                    rest.push_sphere(&entries[pairs..], block.surface_forces(m));
+                }
+                *block = rest;
+            });
+        t.active = true;
+    }
+
+    /// The blocks, and beside each the springs of the pairs its spheres own (in the half
+    /// list's order), for the contact pass.
+    pub(super) fn blocks_and_slots(&mut self) -> (&mut [Block], Vec<&mut [Spring]>) {
+        debug_assert!(self.slots.active, "the pairs' springs are parked");
+        let t = &mut self.slots;
+        (
+            &mut self.blocks,
+            split_by_start(&mut t.springs, &t.start, BLOCK),
+        )
     }
 }
 
@@ -207,7 +378,7 @@ impl From<Vec<SphereContacts>> for History {
 impl From<History> for Vec<SphereContacts> {
     fn from(h: History) -> Vec<SphereContacts> {
         (0..h.len())
-            .map(|i| (h.sphere(i).to_vec(), h.surface_forces(i).to_vec()))
+            .map(|i| (h.sphere(i), h.surface_forces(i).to_vec()))
             .collect()
     }
 }
@@ -289,14 +460,15 @@ mod tests {
         assert_eq!(h.len(), n);
         assert_eq!(h.blocks.len(), 3);
         for (i, (e, f)) in per_sphere.iter().enumerate() {
-            assert_eq!(h.sphere(i), &e[..]);
+            assert_eq!(&h.sphere(i)[..], &e[..]);
             assert_eq!(h.surface_forces(i), &f[..]);
         }
         let order: Vec<u32> = (0..n as u32).rev().collect();
         let mut p = History::default();
+        let mut h = h;
         h.permuted(&order, &mut p);
         for (k, &i) in order.iter().enumerate() {
-            assert_eq!(p.sphere(k), &per_sphere[i as usize].0[..]);
+            assert_eq!(&p.sphere(k)[..], &per_sphere[i as usize].0[..]);
             assert_eq!(p.surface_forces(k), &per_sphere[i as usize].1[..]);
         }
         assert_eq!(Vec::<SphereContacts>::from(h.clone()), per_sphere);
@@ -305,7 +477,7 @@ mod tests {
         h.permuted(&small, &mut p);
         assert_eq!(p.len(), BLOCK + 1);
         assert_eq!(p.blocks.len(), 2);
-        assert_eq!(p.sphere(0), &per_sphere[BLOCK].0[..]);
+        assert_eq!(&p.sphere(0)[..], &per_sphere[BLOCK].0[..]);
         assert_eq!(p.surface_forces(0), &per_sphere[BLOCK].1[..]);
     }
 }

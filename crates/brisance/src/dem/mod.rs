@@ -561,8 +561,8 @@ impl DemPart {
     pub fn contact_count(&self) -> (usize, usize) {
         let mut pairs = 0;
         let mut walls = 0;
-        for h in self.history.iter() {
-            for e in h {
+        for i in 0..self.len() {
+            for e in self.history.sphere(i) {
                 if history::surface_of(e.key).is_some() {
                     walls += 1;
                 } else {

@@ -1,8 +1,9 @@
 //! The contact pass, in two passes over chunks of spheres, in parallel. First, each sphere
 //! finds the contacts it owns (the Verlet-list partners of larger id, walls, mesh
-//! triangles), matches them by key to the springs of its old history, evaluates them with
-//! the one law of `contact.rs` and books their energy in its tally; a pair's result is kept
-//! in the pair's slot of the half list (`Verlet::pair_start`). Second, each sphere sums its
+//! triangles), evaluates them with the one law of `contact.rs` against their springs (a
+//! pair's in its slot of the half list, `Verlet::pair_start`; a surface's matched by key in
+//! the sphere's old history) and books their energy in its tally; a pair's result is kept
+//! in its slot too. Second, each sphere sums its
 //! contacts' forces in key order, its partners of smaller id contributing the exact
 //! negative of their own result, which is what its own evaluation would give bit for bit
 //! (`contact.rs`): nothing depends on the thread count or the sphere order, and each pair's
@@ -12,7 +13,7 @@ use super::cells::Cells;
 use super::contact::{
     evaluate_with, Body, ContactEnergy, Grain, Kinematics, Outcome, Pair, Spring,
 };
-use super::history::{sphere_key, surface_key, surface_of, Block, Entry, BLOCK};
+use super::history::{surface_key, surface_of, Block, Entry, BLOCK};
 use super::neighbours::Verlet;
 use super::walls::{
     filter_mesh_hits, sphere_box_face, sphere_plane, sphere_triangle, TriangleHit, Wall, WallShape,
@@ -154,6 +155,18 @@ fn book(t: &mut Tally, prev: &Spring, now: &Spring, e: &ContactEnergy, wall: Opt
     t.surface_work += w_wall;
 }
 
+/// Book the release of the spring of a contact that ended beyond the search (apart by more
+/// than the reach): its energy goes to the dashpots' share.
+pub(super) fn book_released(t: &mut Tally, spring: &Spring) {
+    book(
+        t,
+        spring,
+        &Spring::default(),
+        &ContactEnergy::default(),
+        None,
+    );
+}
+
 /// Book the trapezoidal work of a sphere's contact forces and torques over a step (`force`
 /// and `torque`: their totals of the last step plus this step's; `dx`, `dth`: the sphere's
 /// displacement and rotation) as dissipation. The sphere moves as one, so the sum over its
@@ -190,22 +203,22 @@ struct PairGeometry {
     radius_j: f64,
 }
 
-/// A contact evaluated against its old spring: what booking it needs.
+/// A surface contact evaluated against its old spring: what booking it needs.
 struct Evaluated {
-    key: u64,
     prev: Spring,
     spring: Spring,
     o: Outcome,
 }
 
 /// The first pass for sphere `i`: find the contacts it owns (sphere pairs with a partner
-/// of larger id, walls, triangles), evaluate them in key order against its old history
-/// `old` (with `old_forces`, the forces of its surface contacts), push its new history onto
-/// `sc.next`, the pairs' results into `records` (its part of the half list: one per pair it
-/// owns, zero for a pair apart) and the walls' onto `sc.walls_out`, and book the contacts'
-/// energies in its tally. The sphere pairs come straight from the Verlet list, already in
-/// key order (sphere keys sort before surface keys); the surfaces through a short list of
-/// their own.
+/// of larger id, walls, triangles), evaluate them in key order against their springs (the
+/// pairs' in `springs`, its slots of the half list; the surfaces' in its old history `old`,
+/// with `old_forces` their forces), advance the pairs' springs in place and push its
+/// surfaces' onto `sc.next`, put the pairs' results into `records` (its part of the half
+/// list: one per pair it owns, zero for a pair apart) and the walls' onto `sc.walls_out`,
+/// and book the contacts' energies in its tally. The sphere pairs come straight from the
+/// Verlet list, already in key order (sphere keys sort before surface keys); the surfaces
+/// through a short list of their own.
 ///
 /// Its phases, as LAMMPS GRANULAR separates them: the candidates of each kind, each one's
 /// geometry (`pair_geometry`, `surface_motion`), the law (`pair_law`, `surface_law`), and
@@ -216,13 +229,11 @@ pub(super) fn sphere_contacts(
     s: &View,
     verlet: &Verlet,
     sc: &mut ChunkScratch,
-    old: &[Entry],
-    old_forces: &[Vec3],
-    records: &mut [Record],
+    (old, old_forces): (&[Entry], &[Vec3]),
+    (springs, records): (&mut [Spring], &mut [Record]),
     tally: &mut Tally,
 ) {
-    // the surface contacts' entries are the last ones, their forces in `old_forces`
-    let first_surface = old.len() - old_forces.len();
+    debug_assert_eq!(old.len(), old_forces.len(), "a sphere pair parked by key");
     let bi = s.body(i);
     let me = Owner {
         i,
@@ -237,18 +248,9 @@ pub(super) fn sphere_contacts(
     sc.used.clear();
     sc.used.resize(old.len(), false);
     let mut stored = 0.0;
-    own_pairs(
-        me,
-        s,
-        verlet,
-        sc,
-        &old[..first_surface],
-        records,
-        tally,
-        &mut stored,
-    );
+    own_pairs(me, s, verlet, (springs, records), tally, &mut stored);
     find_surfaces(me, s, sc);
-    match_surface_springs(s, sc, old, first_surface);
+    match_surface_springs(s, sc, old);
     surface_contacts(me, s, sc, (old, old_forces), tally, &mut stored);
     if s.h > 0.0 {
         book_ended(s, (old, old_forces), &sc.used, tally);
@@ -259,48 +261,36 @@ pub(super) fn sphere_contacts(
 }
 
 /// The sphere pairs `me` owns: the Verlet-list candidates of larger id, in id order (the
-/// key order), each matched to its spring in the old history `old_pairs` (sorted by key
-/// too), evaluated and booked, its result into its record (`records`, one per candidate).
-#[allow(clippy::too_many_arguments)]
+/// key order), each evaluated against the spring in its slot (`springs`, advanced in
+/// place) and booked, its result into its record (`records`, one per candidate). A pair
+/// apart beyond the reach whose slot holds a spring has ended: its spring is released.
 #[inline(always)]
 fn own_pairs(
     me: Owner,
     s: &View,
     verlet: &Verlet,
-    sc: &mut ChunkScratch,
-    old_pairs: &[Entry],
-    records: &mut [Record],
+    (springs, records): (&mut [Spring], &mut [Record]),
     tally: &mut Tally,
     stored: &mut f64,
 ) {
     let (a, b) = (verlet.own[me.i] as usize, verlet.start[me.i + 1] as usize);
-    let mut k = 0;
-    for (rec, &j) in records.iter_mut().zip(&verlet.nbr[a..b]) {
+    let slots = records.iter_mut().zip(springs.iter_mut());
+    for ((rec, spring), &j) in slots.zip(&verlet.nbr[a..b]) {
         let j = j as usize;
         let Some(g) = pair_geometry(me, s, j) else {
             *rec = [[0.0; 3]; 3];
+            if *spring != Spring::default() {
+                if s.h > 0.0 {
+                    book_released(tally, spring);
+                }
+                *spring = Spring::default();
+            }
             continue;
         };
-        let key = sphere_key(s.id[j]);
-        while k < old_pairs.len() && old_pairs[k].key < key {
-            k += 1;
-        }
-        let prev = if k < old_pairs.len() && old_pairs[k].key == key {
-            sc.used[k] = true;
-            old_pairs[k].spring
-        } else {
-            Spring::default()
-        };
-        let mut spring = prev;
-        let o = pair_law(me, s, j, &g, &mut spring);
-        let e = Evaluated {
-            key,
-            prev,
-            spring,
-            o,
-        };
-        *rec = [e.o.force, e.o.torque, e.o.torque_other];
-        book_pair(sc, s.h, &e, tally, stored);
+        let prev = *spring;
+        let o = pair_law(me, s, j, &g, spring);
+        *rec = [o.force, o.torque, o.torque_other];
+        book_pair(s.h, (&prev, spring), &o, tally, stored);
     }
 }
 
@@ -343,19 +333,21 @@ fn pair_law(me: Owner, s: &View, j: usize, g: &PairGeometry, spring: &mut Spring
     evaluate_with(s.contact, s.zeta, &pair, n, g.overlap, &kin, spring, s.h)
 }
 
-/// Book a sphere pair: its energy over the step, its spring while it acts.
+/// Book a sphere pair: its energy over the step (from the spring `prev` to `now`) and,
+/// while it acts, what it stores.
 #[inline(always)]
-fn book_pair(sc: &mut ChunkScratch, h: f64, e: &Evaluated, tally: &mut Tally, stored: &mut f64) {
-    let o = &e.o;
+fn book_pair(
+    h: f64,
+    (prev, now): (&Spring, &Spring),
+    o: &Outcome,
+    tally: &mut Tally,
+    stored: &mut f64,
+) {
     if h > 0.0 {
-        book(tally, &e.prev, &e.spring, &o.energy, None);
+        book(tally, prev, now, &o.energy, None);
     }
     if o.acting {
         *stored += o.energy.stored;
-        sc.next.entries.push(Entry {
-            key: e.key,
-            spring: e.spring,
-        });
     }
 }
 
@@ -458,11 +450,11 @@ fn mesh_surfaces(me: Owner, s: &View, tris: &[(u32, u32)], sc: &mut ChunkScratch
     }
 }
 
-/// Springs from the old history's surface contacts (from `first_surface` on) for the
-/// surfaces of `sc.geo`: both sorted by key, a merge.
+/// Springs from the old history's surface contacts `old` for the surfaces of `sc.geo`:
+/// both sorted by key, a merge.
 #[inline]
-fn match_surface_springs(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_surface: usize) {
-    let mut k = first_surface;
+fn match_surface_springs(s: &View, sc: &mut ChunkScratch, old: &[Entry]) {
+    let mut k = 0;
     for g in sc.geo.iter_mut() {
         while k < old.len() && old[k].key < g.key {
             k += 1;
@@ -472,12 +464,12 @@ fn match_surface_springs(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_s
             sc.used[k] = true;
         }
     }
-    take_over_across_edges(s, sc, old, first_surface);
+    take_over_across_edges(s, sc, old);
 }
 
 /// A triangle contact new to its triangle takes over the spring of a triangle of the same
 /// mesh, sharing a node with it, that the sphere has left (rolling across an edge).
-fn take_over_across_edges(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_surface: usize) {
+fn take_over_across_edges(s: &View, sc: &mut ChunkScratch, old: &[Entry]) {
     for g in sc.geo.iter_mut() {
         let Surface::Mesh { wall, tri, .. } = g.surface else {
             continue;
@@ -489,7 +481,7 @@ fn take_over_across_edges(s: &View, sc: &mut ChunkScratch, old: &[Entry], first_
             continue;
         };
         let nodes = mesh.tris[tri as usize];
-        for (k, e) in old.iter().enumerate().skip(first_surface) {
+        for (k, e) in old.iter().enumerate() {
             if sc.used[k] {
                 continue;
             }
@@ -520,7 +512,6 @@ fn surface_contacts(
     tally: &mut Tally,
     stored: &mut f64,
 ) {
-    let first_surface = old.len() - old_forces.len();
     for gi in 0..sc.geo.len() {
         let g = sc.geo[gi];
         let (w, vs, pair) = surface_motion(me, s, &g.surface);
@@ -528,16 +519,11 @@ fn surface_contacts(
             (Spring::default(), [0.0; 3])
         } else {
             let k = g.slot as usize;
-            (old[k].spring, old_forces[k - first_surface])
+            (old[k].spring, old_forces[k])
         };
         let mut spring = prev;
         let o = surface_law(me, s, (w, vs, &pair), &g, &mut spring);
-        let e = Evaluated {
-            key: g.key,
-            prev,
-            spring,
-            o,
-        };
+        let e = Evaluated { prev, spring, o };
         book_surface(me, s, sc, (&g, vs, prev_force), &e, tally, stored);
     }
 }
@@ -642,38 +628,40 @@ fn book_surface(
     }
 }
 
-/// Book the contacts of the old history `old` not `used` this step, which ended beyond the
-/// search (apart by more than the reach): their springs' energy released and, on a
-/// surface, the last half of the trapezoid of their work on it, with the wall's motion at
+/// Book the surface contacts of the old history `old` not `used` this step, which ended
+/// beyond the search (apart by more than the reach): their springs' energy released and
+/// the last half of the trapezoid of their work on the surface, with the wall's motion at
 /// the triangle's centroid for a mesh (their work on the sphere is in its total force of
 /// the last step).
 fn book_ended(s: &View, (old, old_forces): (&[Entry], &[Vec3]), used: &[bool], tally: &mut Tally) {
-    let first_surface = old.len() - old_forces.len();
     let h = s.h;
-    for (k, (e, &used)) in old.iter().zip(used).enumerate() {
+    for ((e, &force), &used) in old.iter().zip(old_forces).zip(used) {
         if used {
             continue;
         }
-        let wall = match surface_of(e.key) {
-            None => None,
-            Some((w, el)) => {
-                let vs = match &s.walls[w as usize].shape {
-                    WallShape::Plane(p) => p.velocity,
-                    WallShape::Box(_) => [0.0; 3],
-                    WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
-                        let sum = add(
-                            add(m.v[t[0] as usize], m.v[t[1] as usize]),
-                            m.v[t[2] as usize],
-                        );
-                        scale(sum, 1.0 / 3.0)
-                    }),
-                };
-                Some((old_forces[k - first_surface], scale(vs, h)))
-            }
+        let Some((w, el)) = surface_of(e.key) else {
+            unreachable!("a sphere pair's spring is in its slot")
+        };
+        let vs = match &s.walls[w as usize].shape {
+            WallShape::Plane(p) => p.velocity,
+            WallShape::Box(_) => [0.0; 3],
+            WallShape::Mesh(m) => m.tris.get(el as usize).map_or([0.0; 3], |t| {
+                let sum = add(
+                    add(m.v[t[0] as usize], m.v[t[1] as usize]),
+                    m.v[t[2] as usize],
+                );
+                scale(sum, 1.0 / 3.0)
+            }),
         };
         // the springs' energy is released: the dashpots' share (by the remainder rule)
         let released = ContactEnergy::default();
-        book(tally, &e.spring, &Spring::default(), &released, wall);
+        book(
+            tally,
+            &e.spring,
+            &Spring::default(),
+            &released,
+            Some((force, scale(vs, h))),
+        );
     }
 }
 

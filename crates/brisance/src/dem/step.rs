@@ -214,6 +214,10 @@ impl DemPart {
         };
         // the history is stored in blocks of CHUNK spheres: block k is chunk k's
         assert_eq!(history.blocks.len(), nch);
+        assert!(
+            !history.is_parked(),
+            "the pairs' springs in the list's slots"
+        );
         records.resize(verlet.pair_start[x.len()] as usize, [[0.0; 3]; 3]);
         first_pass(&view, verlet, history, tally, &mut chunks[..nch], records);
         let results = Results {
@@ -242,6 +246,8 @@ impl DemPart {
         self.work.verlet.since_build += 1;
         let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
         if rebuild {
+            // the list's slots are renumbered: the springs parked by key meanwhile
+            self.history.park();
             // sort into cell order when the list is rebuilt anyway, at most every
             // SORT_INTERVAL steps
             if self
@@ -255,6 +261,10 @@ impl DemPart {
             }
             self.work.verlet.rebuild(&self.x, &self.id, size);
         }
+        // the pairs' springs into the list's slots (after a rebuild, a re-sort, a new
+        // sphere or a loaded checkpoint)
+        self.history
+            .unpark(&self.work.verlet, &self.id, &mut self.tally);
         (size, r_max, reach_pairs, reach_walls)
     }
 
@@ -284,14 +294,15 @@ fn first_pass(
     records: &mut [Record],
 ) {
     let parts = split_by_start(records, &verlet.pair_start, CHUNK);
-    history
-        .blocks
+    let (blocks, springs) = history.blocks_and_slots();
+    let slots = springs.into_par_iter().zip(parts.into_par_iter());
+    blocks
         .par_iter_mut()
         .zip(tally.par_chunks_mut(CHUNK))
         .zip(chunks.par_iter_mut())
-        .zip(parts.into_par_iter())
+        .zip(slots)
         .enumerate()
-        .for_each(|(k, (((block, ts), sc), mut rec))| {
+        .for_each(|(k, (((block, ts), sc), (mut springs, mut rec)))| {
             sc.hits.clear();
             sc.next.clear();
             sc.walls_out.clear();
@@ -302,16 +313,10 @@ fn first_pass(
                 let own = (verlet.pair_start[i + 1] - verlet.pair_start[i]) as usize;
                 let (here, rest) = rec.split_at_mut(own);
                 rec = rest;
-                sphere_contacts(
-                    i,
-                    view,
-                    verlet,
-                    sc,
-                    block.sphere(m),
-                    block.surface_forces(m),
-                    here,
-                    t,
-                );
+                let (mine, rest) = springs.split_at_mut(own);
+                springs = rest;
+                let old = (block.sphere(m), block.surface_forces(m));
+                sphere_contacts(i, view, verlet, sc, old, (mine, here), t);
             }
             std::mem::swap(block, &mut sc.next);
         });
