@@ -194,12 +194,12 @@ impl History {
         } else {
             0..0
         };
-        range.filter_map(move |q| {
-            (t.springs[q] != Spring::default()).then(|| Entry {
+        range
+            .filter(|&q| t.springs[q] != Spring::default())
+            .map(|q| Entry {
                 key: sphere_key(t.partner[q]),
                 spring: t.springs[q],
             })
-        })
     }
 
     /// The forces of sphere `i`'s surface contacts.
