@@ -32,13 +32,15 @@
 //!   snapshot (quads, element and node fields, compressed copies). A 755 x 755 plate of 5
 //!   points measured 1230 B per element and its node without snapshots, 1330 B with them;
 //!   the estimate is 1340 B and 1490 B.
-//! - DEM sphere, 1530 B: `dem::DemPart`'s columns 248 B, the contact history (about eight
-//!   contacts of 48 B, `dem::history::Entry`), the Verlet lists (reference positions and
+//! - DEM sphere, 1680 B: `dem::DemPart`'s columns 248 B, the contact history (a spring of
+//!   40 B and the partner's id for each of about 7 candidates it owns, in the half list's
+//!   slots, and, while a list is built, about four touching pairs parked as
+//!   `dem::history::Entry` of 48 B: 528 B), the Verlet lists (reference positions and
 //!   ids 32 B, about 14 candidates with their pair numbers 112 B, where the owned ones
 //!   begin 8 B), the results of the pairs a sphere owns (force and two torques, 72 B for
 //!   each of about 7 candidates, a zero for those apart: 504 B), the cell lists of eight
 //!   cells per sphere 40 B, the step's scratch and a snapshot's copies (about 200 B):
-//!   about 1530 B. The count is that of `brisance pack`: the soil box filled at the fill
+//!   about 1680 B. The count is that of `brisance pack`: the soil box filled at the fill
 //!   packing fraction 0.64 with spheres of the mean radius cubed, the cavities not taken
 //!   off.
 //!
@@ -54,7 +56,7 @@ pub const SHELL_NODE_BYTES: f64 = 400.0;
 pub const SHELL_ELEMENT_BYTES: f64 = 700.0;
 pub const SHELL_SNAPSHOT_BYTES: f64 = 150.0;
 pub const INTEGRATION_POINT_BYTES: f64 = 48.0;
-pub const SPHERE_BYTES: f64 = 1530.0;
+pub const SPHERE_BYTES: f64 = 1680.0;
 
 /// Fewest particles of a species: one particle has no velocity spread, so no temperature
 /// (the air's seeding divides its energy by a spread of zero: NaN at step 0); two have one.
@@ -480,7 +482,8 @@ mod tests {
             6 * size_of::<Vec3>() + 16 + 6 + 4 + 16 + 24 + 72 + 80 <= SHELL_NODE_BYTES as usize
         );
         let sphere_columns = 8 + 3 * 24 + 3 * 8 + 3 * 24 + size_of::<crate::dem::Tally>();
-        let history = 8 * size_of::<crate::dem::history::Entry>();
+        let slot = size_of::<crate::dem::contact::Spring>() + size_of::<u64>();
+        let history = 7 * slot + 4 * size_of::<crate::dem::history::Entry>();
         let verlet = 32 + 4 * 14 * 2 + 8;
         // a pair's result: force and torque on the owner, torque on the partner
         let results = 7 * size_of::<[Vec3; 3]>();
