@@ -266,7 +266,6 @@ impl History {
         if !self.slots.active {
             return;
         }
-        let t = &self.slots;
         let parked: Vec<Block> = self
             .blocks
             .par_iter()
@@ -275,16 +274,7 @@ impl History {
                 let mut out = Block::default();
                 out.clear();
                 for m in 0..block.spheres() {
-                    let i = b * BLOCK + m;
-                    let (qa, qb) = (t.start[i] as usize, t.start[i + 1] as usize);
-                    for q in qa..qb {
-                        if t.springs[q] != Spring::default() {
-                            out.entries.push(Entry {
-                                key: sphere_key(t.partner[q]),
-                                spring: t.springs[q],
-                            });
-                        }
-                    }
+                    out.entries.extend(self.slot_entries(b * BLOCK + m));
                     out.push_sphere(block.sphere(m), block.surface_forces(m));
                 }
                 out
