@@ -244,8 +244,9 @@ pub struct Outcome {
     pub normal_force: f64,
     /// Whether the bodies touch (the tangential spring lives on).
     pub touching: bool,
-    /// Whether the contact exerts a force (touching, or a liquid bridge across a gap): the
-    /// part keeps its history entry while it does.
+    /// Whether the contact exerts a force (touching, or a liquid bridge across a gap): a
+    /// surface contact keeps its history entry while it does (a sphere pair keeps its
+    /// spring in its slot, the zero spring across a gap).
     pub acting: bool,
     pub energy: ContactEnergy,
 }
