@@ -3,11 +3,11 @@
 //! triangles), evaluates them with the one law of `contact.rs` against their springs (a
 //! pair's in its slot of the half list, `Verlet::pair_start`; a surface's matched by key in
 //! the sphere's old history) and books their energy in its tally; a pair's result is kept
-//! in its slot too. Second, each sphere sums its
-//! contacts' forces in key order, its partners of smaller id contributing the exact
-//! negative of their own result, which is what its own evaluation would give bit for bit
-//! (`contact.rs`): nothing depends on the thread count or the sphere order, and each pair's
-//! law is evaluated once. `step.rs` calls it at step 3 of the integrator.
+//! in its slot too. Second, each sphere sums its contacts' forces in key order, its
+//! partners of smaller id contributing the exact negative of their own result, which is
+//! what its own evaluation would give bit for bit (`contact.rs`): nothing depends on the
+//! thread count or the sphere order, and each pair's law is evaluated once. `step.rs` calls
+//! it at step 3 of the integrator.
 
 use super::cells::Cells;
 use super::contact::{
