@@ -308,10 +308,9 @@ impl History {
             .zip(springs.into_par_iter().zip(partner.into_par_iter()))
             .zip(tally.par_chunks_mut(BLOCK))
             .enumerate()
-            .for_each(|(b, ((block, (springs, partner)), ts))| {
+            .for_each(|(b, ((block, (mut springs, mut partner)), ts))| {
                 let mut rest = Block::default();
                 rest.clear();
-                let (mut springs, mut partner) = (springs, partner);
                 for (m, tally) in ts.iter_mut().enumerate() {
                     let i = b * BLOCK + m;
                     let owned = &verlet.nbr[verlet.own[i] as usize..verlet.start[i + 1] as usize];
