@@ -1,7 +1,7 @@
 //! Sphere pairs come from a Verlet list: each sphere has a skin, and its candidates are the
-//! spheres whose centres were nearer than the contact distance plus both skins when the list
-//! was built, found through the cells of cells.rs, of the contact distance plus twice the
-//! common skin. The list is rebuilt when a sphere has moved by its skin since (or the
+//! spheres whose centres were nearer than the pair's contact distance (the two radii and the
+//! reach of the law) plus both skins when the list was built, found through the cells of
+//! cells.rs, of the largest contact distance plus twice the common skin. The list is rebuilt when a sphere has moved by its skin since (or the
 //! spheres, their order or the contact distance changed), so that every pair nearer than the
 //! contact distance is always in it; the contact pass then tests the candidates' distances
 //! exactly as it would test the cells' spheres. The common skin is half the list's skin
@@ -37,12 +37,17 @@ const MAX_OWN_SKIN: f64 = 4.0;
 pub struct Verlet {
     /// Cells of edge `size + skin` over the positions of the build.
     pub cells: Cells,
-    /// Positions and ids of the spheres at the build.
+    /// Positions, ids and radii of the spheres at the build.
     pub x_ref: Vec<Vec3>,
     pub id_ref: Vec<u64>,
-    /// Contact distance and skin of the build, m (the common skin of a sphere is half of it).
+    pub radius_ref: Vec<f64>,
+    /// Largest contact distance and skin of the build, m (the common skin of a sphere is half
+    /// of it).
     pub size: f64,
     pub skin: f64,
+    /// The gap the law acts across, m: the contact distance of a pair is its two radii and
+    /// this (a polydisperse sand's pairs of small spheres list fewer candidates apart).
+    pub reach: f64,
     /// Each sphere's own skin at the build where larger than the common one, as (index, skin),
     /// ascending by index.
     pub fast: Vec<(u32, f64)>,
@@ -99,10 +104,17 @@ pub(super) fn split_by_start<'a, T>(
 }
 
 impl Verlet {
-    /// Whether the list no longer holds every pair nearer than `size` (conservatively: a
-    /// sphere moved by almost half the skin, or anything else changed).
-    pub fn stale(&self, x: &[Vec3], id: &[u64], size: f64) -> bool {
-        if !self.valid || x.len() != self.x_ref.len() || id.len() != x.len() || size > self.size {
+    /// Whether the list no longer holds every pair nearer than its contact distance, for the
+    /// largest contact distance `size` and the law's gap `reach` (conservatively: a sphere
+    /// moved by almost half the skin, or anything else changed; a sphere keeps its radius
+    /// while it keeps its id).
+    pub fn stale(&self, x: &[Vec3], id: &[u64], size: f64, reach: f64) -> bool {
+        if !self.valid
+            || x.len() != self.x_ref.len()
+            || id.len() != x.len()
+            || size > self.size
+            || reach > self.reach
+        {
             return true;
         }
         // a margin of 0.1% of the skin against the rounding of the distances
@@ -177,9 +189,10 @@ impl Verlet {
         }
     }
 
-    /// Record a build at positions `x` for the contact distance `size`, the spheres binned in
-    /// cells of edge `size + skin` (the candidates are then gathered chunk by chunk).
-    pub fn rebuild(&mut self, x: &[Vec3], id: &[u64], size: f64) {
+    /// Record a build at positions `x` of spheres of radii `radius` for the largest contact
+    /// distance `size`, of which `reach` is the law's gap, the spheres binned in cells of edge
+    /// `size + skin` (the candidates are then gathered chunk by chunk).
+    pub fn rebuild(&mut self, x: &[Vec3], id: &[u64], radius: &[f64], size: f64, reach: f64) {
         self.fraction = if self.fraction == 0.0 {
             SKIN_FRACTION
         } else if self.since_build < SHORT_LIST {
@@ -191,6 +204,7 @@ impl Verlet {
         };
         self.skin = self.fraction * size;
         self.size = size;
+        self.reach = reach;
         self.own_skins(x, id);
         self.since_build = 0;
         self.cells.build(x, size + self.skin);
@@ -198,6 +212,8 @@ impl Verlet {
         self.x_ref.extend_from_slice(x);
         self.id_ref.clear();
         self.id_ref.extend_from_slice(id);
+        self.radius_ref.clear();
+        self.radius_ref.extend_from_slice(radius);
         self.valid = true;
         self.builds += 1;
         self.build_lists(id);
@@ -339,13 +355,11 @@ impl Verlet {
         }
     }
 
-    /// The candidates of spheres `lo..hi` (every other sphere nearer than the contact
+    /// The candidates of spheres `lo..hi` (every other sphere nearer than the pair's contact
     /// distance plus the skin at the build): those of sphere `lo + m` are
     /// `items[start[m]..start[m + 1]]`, in cell order.
     pub fn candidates(&self, lo: usize, hi: usize, start: &mut Vec<u32>, items: &mut Vec<u32>) {
-        let cut = self.size + self.skin;
-        let cut2 = cut * cut;
-        let x = &self.x_ref;
+        let (x, radius) = (&self.x_ref, &self.radius_ref);
         start.clear();
         items.clear();
         start.push(0);
@@ -357,6 +371,7 @@ impl Verlet {
                 start.push(items.len() as u32);
                 continue;
             }
+            let near = radius[i] + self.reach + self.skin;
             let m = self
                 .cells
                 .neighbour_runs(self.cells.cell[i] as usize, &mut runs);
@@ -364,7 +379,8 @@ impl Verlet {
                 for &j in &self.cells.items[a as usize..b as usize] {
                     let xj = x[j as usize];
                     let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
-                    if j as usize != i && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut2 {
+                    let cut = near + radius[j as usize];
+                    if j as usize != i && d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut * cut {
                         items.push(j);
                     }
                 }
@@ -373,9 +389,9 @@ impl Verlet {
         }
     }
 
-    /// The candidates of a fast sphere `i`: every sphere nearer than the contact distance
-    /// plus both skins, searched over the cells within the contact distance plus twice its
-    /// own skin (a partner with a larger skin finds `i` from its side).
+    /// The candidates of a fast sphere `i`: every sphere nearer than the pair's contact
+    /// distance plus both skins, searched over the cells within the largest contact distance
+    /// plus twice its own skin (a partner with a larger skin finds `i` from its side).
     fn wide_candidates(&self, i: usize, items: &mut Vec<u32>) {
         let x = &self.x_ref;
         let xi = x[i];
@@ -399,7 +415,11 @@ impl Verlet {
                     }
                     let xj = x[j as usize];
                     let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
-                    let cut = self.size + si + self.skin_of(j as usize);
+                    let cut = self.radius_ref[i]
+                        + self.radius_ref[j as usize]
+                        + self.reach
+                        + si
+                        + self.skin_of(j as usize);
                     if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut * cut {
                         items.push(j);
                     }
@@ -419,7 +439,11 @@ mod tests {
     /// thrown spheres' own skins keep the list from being rebuilt every step or two.
     #[test]
     fn the_verlet_list_holds_every_close_pair_with_fast_spheres() {
+        // radii from 0.4 to 0.55 of the spacing: the largest contact distance is 0.011
         let size = 0.011;
+        let mut radius: Vec<f64> = (0..216)
+            .map(|i| 0.004 + 0.0015 * ((i * 7) % 11) as f64 / 10.0)
+            .collect();
         let mut x = vec![];
         let mut id = vec![];
         for i in 0..6 {
@@ -443,17 +467,19 @@ mod tests {
                 // the DEM's sort: a new order
                 x.reverse();
                 id.reverse();
+                radius.reverse();
                 step.reverse();
             }
             v.since_build += 1;
-            if v.stale(&x, &id, size) {
-                v.rebuild(&x, &id, size);
+            if v.stale(&x, &id, size, 0.0) {
+                v.rebuild(&x, &id, &radius, size, 0.0);
                 builds += 1;
             }
             for i in 0..n {
                 for j in 0..n {
                     let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
-                    if i != j && (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < size * size {
+                    let contact = radius[i] + radius[j];
+                    if i != j && (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < contact * contact {
                         let list = &v.nbr[v.start[i] as usize..v.start[i + 1] as usize];
                         assert!(list.contains(&(j as u32)), "t {t}: pair {i}-{j} missing");
                     }

@@ -244,7 +244,7 @@ impl DemPart {
         let (r_max, reach_pairs, reach_walls) = self.reaches();
         let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
         self.work.verlet.since_build += 1;
-        let rebuild = self.work.verlet.stale(&self.x, &self.id, size);
+        let rebuild = self.work.verlet.stale(&self.x, &self.id, size, reach_pairs);
         if rebuild {
             // the list's slots are renumbered: the springs parked by key meanwhile
             self.history.park();
@@ -259,7 +259,9 @@ impl DemPart {
                 self.sort_by_cell();
                 self.work.verlet.last_sort = Some(self.steps);
             }
-            self.work.verlet.rebuild(&self.x, &self.id, size);
+            self.work
+                .verlet
+                .rebuild(&self.x, &self.id, &self.radius, size, reach_pairs);
         }
         // the pairs' springs into the list's slots (after a rebuild, a re-sort, a new
         // sphere or a loaded checkpoint)
