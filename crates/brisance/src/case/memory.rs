@@ -484,7 +484,8 @@ mod tests {
         let sphere_columns = 8 + 3 * 24 + 3 * 8 + 3 * 24 + size_of::<crate::dem::Tally>();
         let slot = size_of::<crate::dem::contact::Spring>() + size_of::<u64>();
         let history = 7 * slot + 4 * size_of::<crate::dem::history::Entry>();
-        let verlet = 32 + 4 * 14 * 2 + 8;
+        // the build's positions, ids and radii; the lists
+        let verlet = 32 + 8 + 4 * 14 * 2 + 8;
         // a pair's result: force and torque on the owner, torque on the partner
         let results = 7 * size_of::<[Vec3; 3]>();
         assert!(sphere_columns + history + verlet + results + 40 + 200 <= SPHERE_BYTES as usize);

@@ -1,13 +1,13 @@
 //! Sphere pairs come from a Verlet list: each sphere has a skin, and its candidates are the
 //! spheres whose centres were nearer than the pair's contact distance (the two radii and the
 //! reach of the law) plus both skins when the list was built, found through the cells of
-//! cells.rs, of the largest contact distance plus twice the common skin. The list is rebuilt when a sphere has moved by its skin since (or the
-//! spheres, their order or the contact distance changed), so that every pair nearer than the
-//! contact distance is always in it; the contact pass then tests the candidates' distances
-//! exactly as it would test the cells' spheres. The common skin is half the list's skin
-//! (below); a sphere that moved fast since the last build gets a skin of `FAST_STEPS` steps
-//! of its motion instead, so that a few spheres thrown by a blast do not rebuild the whole
-//! list every step or two.
+//! cells.rs, of the largest contact distance plus twice the common skin. The list is rebuilt
+//! when a sphere has moved by its skin since (or the spheres, their order or the contact
+//! distance changed), so that every pair nearer than its contact distance is always in it;
+//! the contact pass then tests the candidates' distances exactly as it would test the cells'
+//! spheres. The common skin is half the list's skin (below); a sphere that moved fast since
+//! the last build gets a skin of `FAST_STEPS` steps of its motion instead, so that a few
+//! spheres thrown by a blast do not rebuild the whole list every step or two.
 //!
 //! What the search finds depends only on the positions (the cut-off is a distance test), not
 //! on the sphere order, the grid, the skin or the thread count.
