@@ -439,11 +439,7 @@ mod tests {
     /// thrown spheres' own skins keep the list from being rebuilt every step or two.
     #[test]
     fn the_verlet_list_holds_every_close_pair_with_fast_spheres() {
-        // radii from 0.4 to 0.55 of the spacing: the largest contact distance is 0.011
         let size = 0.011;
-        let mut radius: Vec<f64> = (0..216)
-            .map(|i| 0.004 + 0.0015 * ((i * 7) % 11) as f64 / 10.0)
-            .collect();
         let mut x = vec![];
         let mut id = vec![];
         for i in 0..6 {
@@ -455,6 +451,10 @@ mod tests {
             }
         }
         let n = x.len();
+        // radii from 0.4 to 0.55 of the spacing: the largest contact distance is `size`
+        let mut radius: Vec<f64> = (0..n)
+            .map(|i| 0.004 + 0.0015 * ((i * 7) % 11) as f64 / 10.0)
+            .collect();
         // per-step displacements: three thrown spheres, the rest creeping
         let mut step = vec![[1e-6, -2e-6, 5e-7]; n];
         step[0] = [1.5e-3, 1.1e-3, 0.9e-3];
