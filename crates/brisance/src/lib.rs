@@ -12,6 +12,7 @@ pub mod geometry;
 pub mod grid;
 pub mod model;
 pub mod output;
+pub mod parallel;
 pub mod part;
 pub mod repose;
 pub mod rigid;
