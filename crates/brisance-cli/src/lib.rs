@@ -168,7 +168,9 @@ where
     match main_from(args) {
         Ok(status) => status,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            if process_rank() == 0 {
+                eprintln!("error: {e:#}");
+            }
             if e.downcast_ref::<BadInput>().is_some() {
                 2
             } else {
@@ -176,6 +178,25 @@ where
             }
         }
     }
+}
+
+/// This process's rank in an `mpirun` job, from the launcher's environment (0 outside
+/// one): every rank meets the same bad input, and only rank 0 says so.
+pub(crate) fn process_rank() -> usize {
+    ["OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"]
+        .iter()
+        .find_map(|v| std::env::var(v).ok()?.parse().ok())
+        .unwrap_or(0)
+}
+
+/// The ranks this process runs with: MPI's world when built with the `mpi` feature (one
+/// rank outside `mpirun`), otherwise one.
+fn ranks() -> Box<dyn brisance::parallel::Comm> {
+    #[cfg(feature = "mpi")]
+    if let Some(c) = brisance::parallel::mpi::MpiComm::init() {
+        return Box::new(c);
+    }
+    Box::new(brisance::parallel::Serial::default())
 }
 
 /// A time option: seconds, or a number with a time unit as in a case file (`0.5 ms`);
@@ -253,7 +274,9 @@ fn drive(sim: &mut Driver, quiet: bool) -> Result<i32> {
         .as_ref()
         .map(|w| w.dir.display().to_string())
         .unwrap_or_default();
+    let root = sim.sim.rank() == 0;
     match r.map_err(|e| anyhow!("{e}"))? {
+        Ending::Interrupted if !root => Ok(128 + signal.load(Ordering::Relaxed).max(1) as i32),
         Ending::Interrupted => {
             eprintln!(
                 "# interrupted at t = {:.6e} s (step {}): histories flushed and a checkpoint written; continue with `brisance resume {dir}`",
@@ -262,6 +285,7 @@ fn drive(sim: &mut Driver, quiet: bool) -> Result<i32> {
             );
             Ok(128 + signal.load(Ordering::Relaxed).max(1) as i32)
         }
+        Ending::Stopped if !root => Ok(0),
         Ending::Stopped => {
             println!(
                 "# stopped at t = {:.6e} s with a checkpoint; continue with `brisance resume {dir}`",
@@ -315,25 +339,40 @@ fn run_case(a: RunArgs) -> Result<i32> {
     let c = load_case(&case, &ov)?;
     let pool = threads(nt)?;
     pool.install(|| -> Result<i32> {
-        let mut sim = match Driver::open(&c, &out, force) {
+        let mut sim = match Driver::open_on(&c, &out, force, ranks()) {
             Ok(d) => d,
             Err(brisance::RunError::Io(m)) => return Err(bad(m)),
             Err(e) => refuse_setup(&case, &e, &ov.set),
         };
-        for w in &sim.sim.model.derived.warnings {
-            eprintln!("warning: {w}");
+        // every rank runs; rank 0 speaks
+        let quiet = quiet || sim.sim.rank() != 0;
+        if sim.sim.rank() == 0 {
+            for w in &sim.sim.model.derived.warnings {
+                eprintln!("warning: {w}");
+            }
         }
         if !quiet {
             print!(
                 "{}",
                 output::resolved_toml(&sim.sim.model).map_err(|e| anyhow!(e))?
             );
-            println!("# running on {} threads", rayon::current_num_threads());
+            println!("{}", running_on(&sim));
         }
         sim.checkpoint_every = checkpoint_every;
         sim.stop_at = stop_at;
         drive(&mut sim, quiet)
     })
+}
+
+/// Where the run runs: its threads, and its ranks when there are several.
+fn running_on(d: &Driver) -> String {
+    let threads = rayon::current_num_threads();
+    let ranks = d.sim.comm().size();
+    if ranks > 1 {
+        format!("# running on {ranks} ranks of {threads} threads each")
+    } else {
+        format!("# running on {threads} threads")
+    }
 }
 
 /// `brisance resume`.
@@ -345,8 +384,9 @@ fn resume_run(
 ) -> Result<i32> {
     let pool = threads(nt)?;
     pool.install(|| -> Result<i32> {
-        let mut sim = Driver::resume(&dir).map_err(|e| bad(e.to_string()))?;
+        let mut sim = Driver::resume_on(&dir, ranks()).map_err(|e| bad(e.to_string()))?;
         sim.checkpoint_every = checkpoint_every;
+        let quiet = quiet || sim.sim.rank() != 0;
         if !quiet {
             println!(
                 "# resuming {} at t = {:.6e} s, step {}",

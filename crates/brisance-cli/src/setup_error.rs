@@ -6,6 +6,10 @@
 /// is given as validation gives it: `error: FILE:LINE: key `KEY`: setup failed: ...`; a key
 /// that `--set` gave has no line in the file, as in validation.
 pub(crate) fn refuse_setup(case: &std::path::Path, e: &brisance::RunError, set: &[String]) -> ! {
+    if crate::process_rank() != 0 {
+        // every rank meets the same error; rank 0 reports it
+        std::process::exit(2);
+    }
     let text = std::fs::read_to_string(case).unwrap_or_default();
     let shown = case.display();
     match e {

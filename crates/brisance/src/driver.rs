@@ -5,6 +5,7 @@
 //! after its current step, with the histories flushed and a checkpoint.
 
 use crate::output::{read_checkpoint, Histories, LedgerCheck, Writer};
+use crate::parallel::{Comm, Serial};
 use crate::sim::{RunError, Sim, State, OUTPUT, SENSE};
 use crate::Case;
 use std::path::Path;
@@ -101,9 +102,21 @@ impl Driver {
         Driver::open_sim(Sim::new_shuffled(case, seed)?, out, force)
     }
 
+    /// [`Driver::open`] for one rank of a run split among the ranks of `comm`: every rank
+    /// calls it; rank 0 writes the results folder.
+    pub fn open_on(
+        case: &Case,
+        out: &Path,
+        force: bool,
+        comm: Box<dyn Comm>,
+    ) -> Result<Driver, RunError> {
+        Driver::open_sim(Sim::new_on(case, comm)?, out, force)
+    }
+
     fn open_sim(sim: Sim, out: &Path, force: bool) -> Result<Driver, RunError> {
         let mut d = Driver::of(sim, None);
-        d.writer = Some(Writer::create(out, &d.sim, &d.hist, force).map_err(RunError::Io)?);
+        let writer = (d.sim.rank() == 0).then(|| Writer::create(out, &d.sim, &d.hist, force));
+        d.writer = d.agree(writer)?;
         Ok(d)
     }
 
@@ -111,11 +124,50 @@ impl Driver {
     /// needs nothing but the checkpoint: the parts come from it, not from the mesh and
     /// packing files the case names.
     pub fn resume(dir: &Path) -> Result<Driver, RunError> {
+        Driver::resume_on(dir, Box::new(Serial::default()))
+    }
+
+    /// [`Driver::resume`] on the ranks of `comm`, whatever their number when the checkpoint
+    /// was written: every rank reads the checkpoint and keeps its share.
+    pub fn resume_on(dir: &Path, comm: Box<dyn Comm>) -> Result<Driver, RunError> {
         let (case, state, hist) = read_checkpoint(dir).map_err(RunError::Io)?;
-        let sim = Sim::resume(&case, state)?;
+        let sim = Sim::resume_on(&case, state, comm)?;
         let mut d = Driver::of(sim, Some(hist));
-        d.writer = Some(Writer::reopen(dir, &d.sim, &d.hist).map_err(RunError::Io)?);
+        let writer = (d.sim.rank() == 0).then(|| Writer::reopen(dir, &d.sim, &d.hist));
+        d.writer = d.agree(writer)?;
         Ok(d)
+    }
+
+    /// What rank 0 did (`done`: None on the other ranks), once every rank knows whether it
+    /// failed: a failure on rank 0 is an error on every rank, so that none goes on alone.
+    fn agree<R>(&self, done: Option<Result<R, String>>) -> Result<Option<R>, RunError> {
+        let failed = matches!(done, Some(Err(_)));
+        let any_failed = if self.sim.is_ranked() {
+            crate::parallel::any(self.sim.comm(), failed)
+        } else {
+            failed
+        };
+        match done {
+            Some(Err(m)) => Err(RunError::Io(m)),
+            _ if any_failed => Err(RunError::Io("rank 0 could not write the results".into())),
+            Some(Ok(r)) => Ok(Some(r)),
+            None => Ok(None),
+        }
+    }
+
+    /// `f` on rank 0's writer with the whole gas in its state (see
+    /// [`Sim::with_whole_gas`]); collective under ranks, and every rank learns whether it
+    /// failed. Nothing is written when the run has no results folder.
+    fn on_writer<R>(
+        &mut self,
+        f: impl FnOnce(&mut Writer, &Sim, &Histories) -> Result<R, String>,
+    ) -> Result<Option<R>, RunError> {
+        let (writer, hist) = (&mut self.writer, &self.hist);
+        let done = self
+            .sim
+            .with_whole_gas(|sim| writer.as_mut().map(|w| f(w, sim, hist)))
+            .flatten();
+        self.agree(done)
     }
 
     /// A run continued in memory from a state and histories taken from another run
@@ -198,7 +250,7 @@ impl Driver {
                 self.write_checkpoint()?;
                 return Ok(Ending::Stopped);
             }
-            if self.stop.load(Ordering::Relaxed) {
+            if self.stop_requested() {
                 self.finish(false)?;
                 self.write_checkpoint()?;
                 return Ok(Ending::Interrupted);
@@ -215,17 +267,24 @@ impl Driver {
 
     /// Flush the histories and write the summary (`complete`: the run reached its end).
     fn finish(&mut self, complete: bool) -> Result<(), RunError> {
-        if let Some(w) = self.writer.as_mut() {
-            let t0 = Instant::now();
-            w.finish(&self.sim, &self.hist, complete)
-                .map_err(RunError::Io)?;
-            self.sim
-                .state
-                .clock
-                .stages
-                .add(OUTPUT, t0.elapsed().as_secs_f64());
-        }
+        let t0 = Instant::now();
+        self.on_writer(|w, sim, hist| w.finish(sim, hist, complete))?;
+        self.sim
+            .state
+            .clock
+            .stages
+            .add(OUTPUT, t0.elapsed().as_secs_f64());
         Ok(())
+    }
+
+    /// Whether the stop flag is set, on any rank: the ranks stop after the same step.
+    fn stop_requested(&self) -> bool {
+        let stop = self.stop.load(Ordering::Relaxed);
+        if self.sim.is_ranked() {
+            crate::parallel::any(self.sim.comm(), stop)
+        } else {
+            stop
+        }
     }
 
     /// Whether the run is complete: at its end time, or the shells have rung down.
@@ -243,18 +302,16 @@ impl Driver {
     }
 
     pub fn write_checkpoint(&mut self) -> Result<(), RunError> {
-        if let Some(w) = self.writer.as_ref() {
-            w.checkpoint(&self.sim, &self.hist).map_err(RunError::Io)?;
-        }
+        self.on_writer(|w, sim, hist| w.checkpoint(sim, hist))?;
         Ok(())
     }
 
     /// Keep what was written, add a checkpoint to inspect, and report.
     fn fail(&mut self, e: RunError) -> Result<(), RunError> {
-        if let Some(w) = self.writer.as_mut() {
-            let _ = w.checkpoint(&self.sim, &self.hist);
-            let _ = w.finish(&self.sim, &self.hist, false);
-        }
+        let _ = self.on_writer(|w, sim, hist| {
+            let _ = w.checkpoint(sim, hist);
+            w.finish(sim, hist, false)
+        });
         Err(e)
     }
 
@@ -297,12 +354,18 @@ impl Driver {
                 snap = true;
             }
             if snap || (at_end && self.hist.snapshots.last().is_none_or(|s| s.0 < t)) {
-                if let Some(w) = self.writer.as_mut() {
-                    let name = w
-                        .snapshot(&self.sim, self.hist.snapshots.len())
-                        .map_err(RunError::Io)?;
-                    self.hist.snapshots.push((t, name));
-                    w.write_series(&self.hist.snapshots).map_err(RunError::Io)?;
+                let index = self.hist.snapshots.len();
+                let written = self.on_writer(|w, sim, hist| {
+                    let name = w.snapshot(sim, index)?;
+                    let mut series = hist.snapshots.clone();
+                    series.push((t, name.clone()));
+                    w.write_series(&series)?;
+                    Ok(name)
+                })?;
+                // (the other ranks keep the times, which decide the next snapshot, not
+                // the names)
+                if self.writer.is_some() || self.sim.is_ranked() {
+                    self.hist.snapshots.push((t, written.unwrap_or_default()));
                 }
             }
         }

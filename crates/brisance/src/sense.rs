@@ -38,6 +38,33 @@ pub struct FrontTracker {
 /// particles per shell at the front.
 pub const MIN_SHELL_PARTICLES: f64 = 42.0;
 
+/// The front tracker's sums over a set of particles: per shell the air's mass, radial
+/// momentum and `m v^2`, and each explosive particle's (radius, mass). Sums over parts of
+/// the gas add up exactly (`add`), whatever the parts.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct FrontTally {
+    pub mass: Vec<Fixed>,
+    pub mom_r: Vec<Fixed>,
+    pub sum_v2: Vec<Fixed>,
+    pub he: Vec<(f64, f64)>,
+}
+
+impl FrontTally {
+    pub fn add(&mut self, o: &FrontTally) {
+        for (a, b) in [
+            (&mut self.mass, &o.mass),
+            (&mut self.mom_r, &o.mom_r),
+            (&mut self.sum_v2, &o.sum_v2),
+        ] {
+            for (x, y) in a.iter_mut().zip(b) {
+                *x += *y;
+            }
+        }
+        // (the reading sorts them: their order here does not matter)
+        self.he.extend_from_slice(&o.he);
+    }
+}
+
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct FrontReading {
     pub radius: f64,
@@ -123,12 +150,18 @@ impl FrontTracker {
         species: &[Species],
         removed_he_mass: f64,
     ) -> FrontReading {
+        self.reading(self.tally(p, species), pending, species, removed_he_mass)
+    }
+
+    /// The shells' sums over the particles `p` (one rank's, or the whole gas), and the
+    /// explosive particles' (radius, mass).
+    pub fn tally(&self, p: &Particles, species: &[Species]) -> FrontTally {
         let ns = self.shell_volume.len();
         // the shells' sums in fixed point: the same for any storage order of the particles
         let mut mass = vec![Fixed::ZERO; ns];
         let mut mom_r = vec![Fixed::ZERO; ns];
         let mut sum_v2 = vec![Fixed::ZERO; ns];
-        let mut he: Vec<(f64, f64)> = Vec::with_capacity(pending.len() + p.len() / 4);
+        let mut he: Vec<(f64, f64)> = Vec::with_capacity(p.len() / 4);
         for i in 0..p.len() {
             let s = p.species[i];
             if s as usize >= species.len() {
@@ -150,6 +183,30 @@ impl FrontTracker {
                 he.push((r, m));
             }
         }
+        FrontTally {
+            mass,
+            mom_r,
+            sum_v2,
+            he,
+        }
+    }
+
+    /// The reading from the sums over the whole gas, with the explosive still waiting and
+    /// the explosive mass that left the domain.
+    pub fn reading(
+        &self,
+        t: FrontTally,
+        pending: &[Pending],
+        species: &[Species],
+        removed_he_mass: f64,
+    ) -> FrontReading {
+        let ns = self.shell_volume.len();
+        let FrontTally {
+            mass,
+            mom_r,
+            sum_v2,
+            mut he,
+        } = t;
         for q in pending {
             let d = sub(q.pos, self.center);
             let m = species[q.species as usize].mass;

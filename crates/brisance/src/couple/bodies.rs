@@ -87,7 +87,7 @@ impl BodyFacets {
 }
 
 /// A gas particle's hit on a rigid body in a drift.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct RigidHit {
     /// The body, by its index among the rigid bodies.
     pub body: u32,

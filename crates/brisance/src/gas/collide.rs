@@ -91,13 +91,10 @@ pub struct CellTally {
     pub saturated: u64,
     /// Sum over co-volume particles in groups of four or more of their collision frequency
     /// (1/s), and their count: the mean sets the collision limit of the step. A mean, not the
-    /// largest group's value, which Poisson-noisy small groups would dominate. A float sum
-    /// in a fixed order of the cells, not fixed point: it sets the step, and rounded
-    /// otherwise it would change every run's step in its last bits (decision D52). The
-    /// order is the grid's: each cell's groups, the cells of a block in cell order, the
-    /// blocks in cell order, where a block's cells follow from the cells' particle counts;
-    /// none of it depends on the storage order or the thread count.
-    pub dense_collision_sum: f64,
+    /// largest group's value, which Poisson-noisy small groups would dominate. In fixed
+    /// point: the same bits however the cells are split among blocks, threads and ranks
+    /// (decision D67; it was a float sum in the grid's block order, D52).
+    pub dense_collision_sum: Fixed,
     pub dense_particles: u64,
     /// Sum over collisions of the momentum moved times the distance it moved (J): the
     /// collisional part of `3 p V` per unit time when divided by the step.
@@ -276,7 +273,7 @@ fn collide_group(
             * sp.diameter
             * g_mean
             * chi;
-        tally.dense_collision_sum = dense_n as f64 * nu;
+        tally.dense_collision_sum = Fixed::from_f64(dense_n as f64 * nu);
         tally.dense_particles = dense_n as u64;
     }
     let gmax = (4.0 * energy / mmin)
@@ -466,6 +463,10 @@ fn displace(
 /// 1/(1 - eta) is strongly non-linear, so it must not be taken from a single cell's particle
 /// count: with a few particles per cell that count is Poisson-noisy, and the cells where
 /// collisions happen (two or more particles) would read a biased-high density.
+///
+/// The average needs the cells around each one: under several ranks, `halo` fills in the
+/// single cells' fractions of the cells next to this rank's own before it is taken.
+#[allow(clippy::too_many_arguments)]
 pub fn excluded_fraction(
     species: &[Species],
     cell_species: &[u8],
@@ -474,6 +475,7 @@ pub fn excluded_fraction(
     cell_volume: f64,
     eta: &mut Vec<f64>,
     tmp: &mut Vec<f64>,
+    halo: &mut dyn FnMut(&mut [f64]),
 ) {
     use rayon::prelude::*;
     let nc = n[0] * n[1] * n[2];
@@ -495,6 +497,7 @@ pub fn excluded_fraction(
             .map(|&s| weight[s as usize])
             .sum();
     });
+    halo(eta);
     let stride = [1, n[0], n[0] * n[1]];
     for axis in 0..3 {
         let (src, dst) = (&*eta, &mut *tmp);

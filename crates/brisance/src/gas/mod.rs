@@ -3,6 +3,7 @@
 
 pub mod collide;
 pub mod part;
+pub mod ranks;
 pub mod seed;
 
 use crate::geometry::Vec3;

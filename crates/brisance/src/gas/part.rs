@@ -5,11 +5,13 @@
 use super::collide::{
     collide_cell, excluded_fraction, CellParticles, CellTally, CollisionRules, Scratch,
 };
+use super::ranks::HitRun;
 use super::{Particles, Pending, Species, MAX_EXCLUDED_FRACTION, REMOVED};
 use crate::couple::{DriftTally, Surfaces};
 use crate::fixed::Fixed;
 use crate::geometry::{dot, Vec3};
 use crate::grid::{CellSort, Grid};
+use crate::parallel::Comm;
 use crate::rng::{stream, Stream};
 use rand::Rng as _;
 use rand_distr::{Distribution, Gamma, StandardNormal};
@@ -102,6 +104,13 @@ pub struct GasPart {
     eta: Vec<f64>,
     #[serde(skip)]
     eta_tmp: Vec<f64>,
+    /// Under several ranks: each particle's place in the order one process would store the
+    /// whole gas in, aligned with the particles (see `gas::ranks`).
+    #[serde(skip)]
+    pub(crate) keys: Vec<u64>,
+    /// Whether this gas is one rank's share of the gas: then `keys` is kept.
+    #[serde(skip)]
+    pub(crate) ranked: bool,
 }
 
 impl GasPart {
@@ -163,7 +172,13 @@ impl GasPart {
     pub fn sort(&mut self, grid: &Grid) {
         let p = &mut self.state.particles;
         self.sort.sort(grid, &p.pos, &p.species, REMOVED);
-        p.permute(self.sort.order(), &mut self.spare);
+        if self.ranked {
+            let keys = super::ranks::permuted(&self.keys, self.sort.order());
+            p.permute(self.sort.order(), &mut self.spare);
+            self.keys = super::ranks::order_cells(p, keys, &self.sort.start);
+        } else {
+            p.permute(self.sort.order(), &mut self.spare);
+        }
     }
 
     /// The first sort of a run: into cell order with each cell's particles in id order
@@ -189,12 +204,21 @@ impl GasPart {
         p.permute(&order, &mut self.spare);
     }
 
-    /// Activate the antiparallel pairs whose later member the burn has reached by `t1`.
-    /// Returns the index of the first new particle; each new particle drifts only for the
-    /// time since its activation.
-    pub fn detonate(&mut self, species: &[Species], seed: u64, t1: f64) -> usize {
+    /// Activate the antiparallel pairs whose later member the burn has reached by `t1`;
+    /// of those, this rank takes the particles in its cells (`owns`). Returns the index of
+    /// the first new particle, and how many particles the burn released in all; each new
+    /// particle drifts only for the time since its activation.
+    pub fn detonate(
+        &mut self,
+        species: &[Species],
+        seed: u64,
+        t1: f64,
+        owns: &dyn Fn(Vec3) -> bool,
+    ) -> (usize, u64) {
+        let ranked = self.ranked;
         let s = &mut self.state;
         let first_new = s.particles.len();
+        let first_pending = s.next_pending;
         self.taus.clear();
         while s.next_pending + 1 < s.pending.len() {
             let k = s.next_pending;
@@ -211,16 +235,21 @@ impl GasPart {
             let r = (1.0 - z * z).sqrt();
             let v = [speed * r * phi.cos(), speed * r * phi.sin(), speed * z];
             let spin = (1.0 - sp.xi) * e;
-            let p = &mut s.particles;
-            p.push(a.pos, v, spin, a.species, a.id);
-            p.push(b.pos, [-v[0], -v[1], -v[2]], spin, b.species, b.id);
             let tau = t1 - b.activation_time;
-            self.taus.push(tau);
-            self.taus.push(tau);
+            for (q, v, place) in [(a, v, k), (b, [-v[0], -v[1], -v[2]], k + 1)] {
+                if owns(q.pos) {
+                    s.particles.push(q.pos, v, spin, q.species, q.id);
+                    self.taus.push(tau);
+                    if ranked {
+                        self.keys
+                            .push(super::ranks::NEW | (place - first_pending) as u64);
+                    }
+                }
+            }
             s.released_energy += 2.0 * e;
             s.next_pending += 2;
         }
-        first_new
+        (first_new, (s.next_pending - first_pending) as u64)
     }
 
     /// Move every particle for the step `dt` (new ones for their time since activation),
@@ -232,11 +261,13 @@ impl GasPart {
         surfaces: &Surfaces,
         dt: f64,
         first_new: usize,
+        comm: &dyn Comm,
     ) -> DriftTally {
         let taus = &self.taus;
+        let ranked = self.ranked;
         let p = &mut self.state.particles;
         // (the outflow in fixed point, per chunk: its sum does not depend on the chunking)
-        let tallies: Vec<(DriftTally, Fixed, Fixed)> = p
+        let tallies: Vec<(DriftTally, Fixed, Fixed, Vec<HitRun>)> = p
             .pos
             .par_chunks_mut(CHUNK)
             .zip(p.vel.par_chunks_mut(CHUNK))
@@ -247,6 +278,7 @@ impl GasPart {
                 let mut t = surfaces.tally();
                 let (mut out_energy, mut out_mass) = (Fixed::ZERO, Fixed::ZERO);
                 let mut scratch = vec![];
+                let mut runs = vec![];
                 for i in 0..pos.len() {
                     let gi = c * CHUNK + i;
                     let tau = if gi >= first_new {
@@ -257,6 +289,7 @@ impl GasPart {
                     let s = spec[i] as usize;
                     let m = species[s].mass;
                     let hits_before = t.sphere_hits.len();
+                    let before = ranked.then(|| HitRun::counts(&t));
                     let moved = surfaces.move_particle(
                         &mut pos[i],
                         &mut vel[i],
@@ -277,6 +310,9 @@ impl GasPart {
                     if let Some(h) = hits.last_mut() {
                         h.last = moved && h.v_post == vel[i];
                     }
+                    if let Some(before) = before {
+                        HitRun::record(&mut runs, gi, before, &t);
+                    }
                     if !moved {
                         let v = vel[i];
                         out_energy += 0.5 * m * dot(v, v) + spin[i];
@@ -287,15 +323,21 @@ impl GasPart {
                         spec[i] = REMOVED;
                     }
                 }
-                (t, out_energy, out_mass)
+                (t, out_energy, out_mass, runs)
             })
             .collect();
         let mut total = surfaces.tally();
         let (mut out_energy, mut out_mass) = (Fixed::ZERO, Fixed::ZERO);
-        for (t, e, m) in &tallies {
+        let mut runs = vec![];
+        for (t, e, m, r) in &tallies {
             total.add(t);
             out_energy += *e;
             out_mass += *m;
+            runs.extend_from_slice(r);
+        }
+        if ranked {
+            let outflow = [&mut out_energy, &mut out_mass];
+            super::ranks::reduce_drift(comm, &mut total, outflow, &runs, &self.keys);
         }
         total.outflow_energy = out_energy.to_f64();
         total.outflow_explosive_mass = out_mass.to_f64();
@@ -313,20 +355,23 @@ impl GasPart {
     /// per unit area (fractions carried to the next step, so no extra noise), the normal
     /// speed is Rayleigh-distributed `sigma sqrt(-2 ln U)`, the tangential components normal
     /// with variance sigma^2, the spin Gamma(f_s/2) as at seeding, and each particle starts
-    /// at a random depth along its path of the step.
+    /// at a random depth along its path of the step. Every rank draws every face's
+    /// particles and keeps those in its cells (`owns`); `released` is how many the burn
+    /// let out this step, which come before these in the order of the whole gas.
     #[allow(clippy::too_many_arguments)]
     pub fn inject(
         &mut self,
         species: &[Species],
         inflows: &[Inflow],
-        lo: Vec3,
-        hi: Vec3,
+        (lo, hi): (Vec3, Vec3),
         seed: u64,
         step: u64,
         dt: f64,
         admissible: &dyn Fn(Vec3) -> bool,
+        (owns, released): (&dyn Fn(Vec3) -> bool, u64),
     ) {
         let s = &mut self.state;
+        let mut order = released;
         for f in inflows {
             let k = f.face / 2;
             let (a, b) = ((k + 1) % 3, (k + 2) % 3);
@@ -364,7 +409,13 @@ impl GasPart {
                 }
                 s.inflow_energy += 0.5 * sp.mass * dot(v, v) + spin;
                 s.injected += 1;
-                s.particles.push(x, v, spin, f.species, s.next_id);
+                if owns(x) {
+                    s.particles.push(x, v, spin, f.species, s.next_id);
+                    if self.ranked {
+                        self.keys.push(super::ranks::NEW | order);
+                    }
+                }
+                order += 1;
                 s.next_id += 1;
             }
         }
@@ -380,6 +431,7 @@ impl GasPart {
         seed: u64,
         step: u64,
         admissible: &(dyn Fn(Vec3, Vec3) -> bool + Sync),
+        (halo, comm): (&mut dyn FnMut(&mut [f64]), &dyn Comm),
     ) -> CellTally {
         let start = &self.sort.start;
         // blocks of whole cells holding about BLOCK particles each
@@ -406,6 +458,7 @@ impl GasPart {
                 grid.cell_volume(),
                 &mut self.eta,
                 &mut self.eta_tmp,
+                halo,
             );
         }
         let eta = &self.eta;
@@ -481,13 +534,16 @@ impl GasPart {
         for t in &tallies {
             total.add(t);
         }
+        if self.ranked {
+            super::ranks::reduce_collisions(comm, &mut total);
+        }
         let s = &mut self.state;
         s.collisions += total.collisions;
         s.candidates += total.candidates;
         s.collision_virial += total.virial.to_f64();
         s.saturated += total.saturated;
         s.dense_collision_frequency = if total.dense_particles > 0 {
-            total.dense_collision_sum / total.dense_particles as f64
+            total.dense_collision_sum.to_f64() / total.dense_particles as f64
         } else {
             0.0
         };
@@ -498,7 +554,7 @@ impl GasPart {
     /// is not finite. The reduction is the same for any order and any grouping of the
     /// particles: the maximum of finite squares is exact, and a non-finite one anywhere
     /// gives NaN whatever it is combined with.
-    pub fn update_v_max(&mut self, species: &[Species]) -> bool {
+    pub fn update_v_max(&mut self, species: &[Species], comm: &dyn Comm) -> bool {
         let s = &mut self.state;
         s.v_max = s
             .particles
@@ -517,6 +573,10 @@ impl GasPart {
                 },
             )
             .sqrt();
+        let mut particles = s.particles.len() as u64;
+        if self.ranked {
+            (s.v_max, particles) = super::ranks::reduce_speed(comm, s.v_max, particles);
+        }
         if !s.v_max.is_finite() {
             return false;
         }
@@ -525,13 +585,13 @@ impl GasPart {
             let sp = &species[s.pending[s.next_pending].species as usize];
             s.v_max = s.v_max.max(sp.activation_speed());
         }
-        s.particle_steps += s.particles.len() as u64;
+        s.particle_steps += particles;
         true
     }
 
     /// Per-species laboratory translational and spin energy, summed in fixed point: the
     /// same bits for any storage order of the particles and any chunking.
-    pub fn energies(&self, species: &[Species]) -> (Vec<f64>, Vec<f64>) {
+    pub fn energies(&self, species: &[Species], comm: &dyn Comm) -> (Vec<f64>, Vec<f64>) {
         let ns = species.len();
         let p = &self.state.particles;
         let add = |mut a: Vec<(Fixed, Fixed)>, b: Vec<(Fixed, Fixed)>| {
@@ -556,12 +616,17 @@ impl GasPart {
                 e
             })
             .reduce(|| vec![(Fixed::ZERO, Fixed::ZERO); ns], add);
+        let sums = if self.ranked {
+            super::ranks::reduce_energies(comm, sums)
+        } else {
+            sums
+        };
         sums.iter().map(|e| (e.0.to_f64(), e.1.to_f64())).unzip()
     }
 
     /// Remove every particle and the explosive still waiting (the end of the blast phase).
-    pub fn clear(&mut self, species: &[Species]) {
-        let (et, es) = self.energies(species);
+    pub fn clear(&mut self, species: &[Species], comm: &dyn Comm) {
+        let (et, es) = self.energies(species, comm);
         let s = &mut self.state;
         s.dropped_energy += et.iter().sum::<f64>() + es.iter().sum::<f64>();
         s.particles = Particles::default();

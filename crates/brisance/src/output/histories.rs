@@ -117,13 +117,7 @@ impl Histories {
         let Some(f) = &sim.model.front else {
             return;
         };
-        let g = &sim.gas().state;
-        let r = f.measure(
-            &g.particles,
-            &g.pending[g.next_pending..],
-            &sim.model.species,
-            g.outflow_explosive_mass,
-        );
+        let r = sim.front_reading(f);
         self.front_rows.push(vec![
             sim.t(),
             r.radius,

@@ -88,6 +88,12 @@ impl Comm for Serial {
 
 /// `value` on every rank, in rank order.
 pub fn gather_all<T: Serialize + DeserializeOwned>(comm: &dyn Comm, value: &T) -> Vec<T> {
+    gather_as(comm, value)
+}
+
+/// `value` on every rank, read back as `T` (for a value of borrowed parts that arrives
+/// owned), in rank order.
+pub fn gather_as<S: Serialize, T: DeserializeOwned>(comm: &dyn Comm, value: &S) -> Vec<T> {
     let bytes = bincode::serialize(value).expect("a message serialises");
     comm.all_gather(&bytes)
         .iter()

@@ -6,6 +6,7 @@ use super::ledger::{term, EnergyTerm, Role, LEDGER_TOLERANCE};
 use super::Part;
 use crate::gas::part::GasPart;
 use crate::model::Model;
+use crate::parallel::{Comm, Serial};
 use serde_json::{json, Map, Value};
 use std::io::{self, Write};
 
@@ -40,34 +41,7 @@ impl Part for GasPart {
     }
 
     fn energy_terms(&self, model: &Model, v: &mut Vec<EnergyTerm>) {
-        let species = &model.species;
-        let g = &self.state;
-        let (et, es) = self.energies(species);
-        let ttot: f64 = et.iter().sum();
-        let stot: f64 = es.iter().sum();
-        v.push(term("translational_J", ttot, Role::Detail));
-        v.push(term("spin_J", stot, Role::Detail));
-        v.push(term("total_J", ttot + stot, Role::Stored));
-        for (k, s) in species.iter().enumerate() {
-            v.push(term(
-                format!("{}_translational_J", s.name),
-                et[k],
-                Role::Detail,
-            ));
-            v.push(term(format!("{}_spin_J", s.name), es[k], Role::Detail));
-        }
-        v.push(term("outflow_J", g.outflow_energy, Role::Sink));
-        v.push(term("released_J", g.released_energy, Role::Source));
-        if !model.inflows.is_empty() {
-            v.push(term("inflow_J", g.inflow_energy, Role::Source));
-        }
-        if self.touches_shells {
-            v.push(term("to_shells_J", g.work_on_shells, Role::Detail));
-            v.push(term("dropped_J", g.dropped_energy, Role::Sink));
-        }
-        if self.touches_soil {
-            v.push(term("to_spheres_J", g.work_on_spheres, Role::Detail));
-        }
+        self.energy_terms_on(model, &Serial::default(), v)
     }
 
     fn initial_energy(&self) -> f64 {
@@ -114,8 +88,42 @@ impl Part for GasPart {
     }
 
     fn end_blast(&mut self, model: &Model, _t_end: f64) -> f64 {
-        self.clear(&model.species);
+        self.clear(&model.species, &Serial::default());
         self.ended = true;
         0.0
+    }
+}
+
+impl GasPart {
+    /// The gas's energy terms, its energies summed over the ranks of `comm`.
+    pub fn energy_terms_on(&self, model: &Model, comm: &dyn Comm, v: &mut Vec<EnergyTerm>) {
+        let species = &model.species;
+        let g = &self.state;
+        let (et, es) = self.energies(species, comm);
+        let ttot: f64 = et.iter().sum();
+        let stot: f64 = es.iter().sum();
+        v.push(term("translational_J", ttot, Role::Detail));
+        v.push(term("spin_J", stot, Role::Detail));
+        v.push(term("total_J", ttot + stot, Role::Stored));
+        for (k, s) in species.iter().enumerate() {
+            v.push(term(
+                format!("{}_translational_J", s.name),
+                et[k],
+                Role::Detail,
+            ));
+            v.push(term(format!("{}_spin_J", s.name), es[k], Role::Detail));
+        }
+        v.push(term("outflow_J", g.outflow_energy, Role::Sink));
+        v.push(term("released_J", g.released_energy, Role::Source));
+        if !model.inflows.is_empty() {
+            v.push(term("inflow_J", g.inflow_energy, Role::Source));
+        }
+        if self.touches_shells {
+            v.push(term("to_shells_J", g.work_on_shells, Role::Detail));
+            v.push(term("dropped_J", g.dropped_energy, Role::Sink));
+        }
+        if self.touches_soil {
+            v.push(term("to_spheres_J", g.work_on_spheres, Role::Detail));
+        }
     }
 }

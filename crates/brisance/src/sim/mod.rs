@@ -15,8 +15,11 @@ use crate::couple::{
 };
 use crate::gas::collide::CollisionRules;
 use crate::gas::part::GasPart;
+use crate::gas::ranks;
 use crate::geometry::{add, Vec3};
 use crate::model::Model;
+use crate::parallel::rcb::Decomposition;
+use crate::parallel::{Comm, Serial};
 use crate::part::ledger::{residual, EnergyTerm};
 use crate::part::rigid::RigidPart;
 use crate::part::shell::ShellBody;
@@ -193,11 +196,20 @@ pub struct Sim {
     facets: FacetScratch,
     spheres: SphereScratch,
     bodies: BodySet,
+    /// The ranks this run is split among (one without MPI).
+    comm: Box<dyn Comm>,
+    /// Which rank owns which cells, when there are several.
+    ranks: Option<Decomposition>,
 }
 
 impl Sim {
     pub fn new(case: &crate::Case) -> Result<Sim, RunError> {
-        Sim::build(case, None)
+        Sim::build(case, None, Box::new(Serial::default()))
+    }
+
+    /// The run of `case` split among the ranks of `comm` (each rank calls this).
+    pub fn new_on(case: &crate::Case, comm: Box<dyn Comm>) -> Result<Sim, RunError> {
+        Sim::build(case, None, comm)
     }
 
     /// The run of `case` with the gas particles and the spheres stored in a random order
@@ -205,10 +217,14 @@ impl Sim {
     /// depend on the storage order.
     #[doc(hidden)]
     pub fn new_shuffled(case: &crate::Case, seed: u64) -> Result<Sim, RunError> {
-        Sim::build(case, Some(seed))
+        Sim::build(case, Some(seed), Box::new(Serial::default()))
     }
 
-    fn build(case: &crate::Case, shuffle: Option<u64>) -> Result<Sim, RunError> {
+    fn build(
+        case: &crate::Case,
+        shuffle: Option<u64>,
+        comm: Box<dyn Comm>,
+    ) -> Result<Sim, RunError> {
         let (model, mut parts) = setup::build(case).map_err(RunError::Setup)?;
         if let Some(seed) = shuffle {
             for p in &mut parts {
@@ -240,12 +256,82 @@ impl Sim {
             facets: FacetScratch::default(),
             spheres: SphereScratch::default(),
             bodies: BodySet::default(),
+            comm,
+            ranks: None,
         };
         let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
         let gas = sim.gas_mut();
         gas.initial_v_max(&species);
         gas.sort_canonical(&grid);
+        sim.split_among_ranks()?;
         Ok(sim)
+    }
+
+    /// Under several ranks, keep this rank's share of the gas, which every rank has set up
+    /// whole (the seeding, or the checkpoint): the cells cut among the ranks by their
+    /// particles (`parallel::rcb`), and each rank's particles keyed by their place in the
+    /// whole. The structures stay whole on every rank, their loads summed over the ranks.
+    fn split_among_ranks(&mut self) -> Result<(), RunError> {
+        let ranks = self.comm.size();
+        if ranks == 1 {
+            return Ok(());
+        }
+        if self.soil().is_some() {
+            return Err(RunError::Setup(format!(
+                "a case with soil ([dem]) runs on one rank for now, not on {ranks}: the spheres are not yet split among ranks (docs/parallel.md)"
+            )));
+        }
+        let grid = self.model.grid.clone();
+        let me = self.comm.rank();
+        let gas = self.gas();
+        let mut load = vec![1u64; grid.cell_count()];
+        for &x in &gas.state.particles.pos {
+            load[grid.cell_of(x)] += 1;
+        }
+        let d = Decomposition::bisect(grid.n, ranks, &mut |b, a| {
+            crate::parallel::rcb::profile_of(grid.n, &load, b, a)
+        });
+        let gas = self.gas_mut();
+        let (mine, keys) = ranks::share_of(&gas.state.particles, &grid, &d, me);
+        gas.state.particles = mine;
+        gas.keys = keys;
+        gas.ranked = true;
+        self.ranks = Some(d);
+        Ok(())
+    }
+
+    /// Whether this run is split among several ranks.
+    pub fn is_ranked(&self) -> bool {
+        self.ranks.is_some()
+    }
+
+    /// This process's rank (0 without MPI).
+    pub fn rank(&self) -> usize {
+        self.comm.rank()
+    }
+
+    pub fn comm(&self) -> &dyn Comm {
+        &*self.comm
+    }
+
+    /// Call `f` with the whole gas in this rank's state, as one process would hold it, on
+    /// rank 0 (the one that writes); the other ranks only send their particles. Collective.
+    pub fn with_whole_gas<R>(&mut self, f: impl FnOnce(&Sim) -> R) -> Option<R> {
+        if self.ranks.is_none() {
+            return Some(f(self));
+        }
+        let gas = self.gas();
+        let whole = ranks::gather_whole(&gas.state.particles, &gas.keys, &*self.comm)?;
+        let gas = self.gas_mut();
+        let mine = std::mem::replace(&mut gas.state.particles, whole);
+        gas.ranked = false;
+        let saved = self.ranks.take();
+        let r = f(self);
+        self.ranks = saved;
+        let gas = self.gas_mut();
+        gas.state.particles = mine;
+        gas.ranked = true;
+        Some(r)
     }
 
     /// The run of `case` continued from a saved state. The model is built around the
@@ -253,6 +339,15 @@ impl Sim {
     /// the straight run sorts only after the next drift, and the order of particles within
     /// a cell decides which pairs collide.
     pub fn resume(case: &crate::Case, state: State) -> Result<Sim, RunError> {
+        Sim::resume_on(case, state, Box::new(Serial::default()))
+    }
+
+    /// [`Sim::resume`] split among the ranks of `comm` (each rank reads the whole state).
+    pub fn resume_on(
+        case: &crate::Case,
+        state: State,
+        comm: Box<dyn Comm>,
+    ) -> Result<Sim, RunError> {
         let mut s = setup::Structures::default();
         for p in &state.parts {
             match p {
@@ -263,13 +358,17 @@ impl Sim {
             }
         }
         let (model, _) = setup::assemble(case, s).map_err(RunError::Setup)?;
-        Ok(Sim {
+        let mut sim = Sim {
             model,
             state,
             facets: FacetScratch::default(),
             spheres: SphereScratch::default(),
             bodies: BodySet::default(),
-        })
+            comm,
+            ranks: None,
+        };
+        sim.split_among_ranks()?;
+        Ok(sim)
     }
 
     pub fn t(&self) -> f64 {
@@ -330,11 +429,32 @@ impl Sim {
         })
     }
 
+    /// The front tracker's reading of the whole gas (collective under ranks).
+    pub fn front_reading(&self, f: &crate::sense::FrontTracker) -> crate::sense::FrontReading {
+        let g = &self.gas().state;
+        let species = &self.model.species;
+        let mut tally = f.tally(&g.particles, species);
+        if self.is_ranked() {
+            let all: Vec<crate::sense::FrontTally> =
+                crate::parallel::gather_all(&*self.comm, &tally);
+            tally = all[0].clone();
+            for t in &all[1..] {
+                tally.add(t);
+            }
+        }
+        let pending = &g.pending[g.next_pending..];
+        f.reading(tally, pending, species, g.outflow_explosive_mass)
+    }
+
     /// The named energy terms of every part, in column order.
     pub fn energy_terms(&self) -> Vec<EnergyTerm> {
         let mut v = vec![];
         for p in self.parts() {
-            p.part().energy_terms(&self.model, &mut v);
+            match p {
+                // the gas's energy is a sum over every rank's particles
+                AnyPart::Gas(g) => g.energy_terms_on(&self.model, &*self.comm, &mut v),
+                _ => p.part().energy_terms(&self.model, &mut v),
+            }
         }
         v
     }
@@ -416,6 +536,12 @@ impl Sim {
         let t_end = self.model.case.run.particle_end_time;
         let mut dropped = vec![];
         for p in &mut self.state.parts {
+            if let AnyPart::Gas(g) = p {
+                // the gas's energy is a sum over every rank's particles
+                g.clear(&self.model.species, &*self.comm);
+                g.ended = true;
+                continue;
+            }
             dropped.push(p.part_mut().end_blast(&self.model, t_end));
         }
         let gas = self.gas_mut();
@@ -600,14 +726,18 @@ impl Sim {
         let stages = &mut self.state.clock.stages;
         let parts = by_kind(&mut self.state.parts);
         let gas = parts.gas;
+        let comm = &*self.comm;
+        let ranks = self.ranks.as_ref();
+        let me = comm.rank();
+        let owns = |x: Vec3| ranks.is_none_or(|d| d.owner_of(model.grid.cell_of(x)) == me);
 
         let clock = Instant::now();
-        let first_new = gas.detonate(&model.species, seed, t1);
+        let (first_new, released) = gas.detonate(&model.species, seed, t1, &owns);
         stages.add(DETONATE, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
         let surfaces = surfaces(model, &self.facets, &self.spheres, &self.bodies, dt);
-        let mut tally = gas.drift(&model.species, &surfaces, dt, first_new);
+        let mut tally = gas.drift(&model.species, &surfaces, dt, first_new, comm);
         let loaded = Loaded {
             soil: parts.soil,
             shells: parts.shells,
@@ -625,17 +755,21 @@ impl Sim {
             gas.inject(
                 &model.species,
                 &model.inflows,
-                model.domain_lo,
-                model.domain_hi,
+                (model.domain_lo, model.domain_hi),
                 seed,
                 step,
                 dt,
                 &admissible,
+                (&owns, released),
             );
         }
         stages.add(DRIFT, clock.elapsed().as_secs_f64());
 
         let clock = Instant::now();
+        if let Some(d) = ranks {
+            let p = &mut gas.state.particles;
+            ranks::migrate(p, &mut gas.keys, &model.grid, d, comm);
+        }
         gas.sort(&model.grid);
         stages.add(SORT, clock.elapsed().as_secs_f64());
 
@@ -650,10 +784,22 @@ impl Sim {
         let admissible = |from: Vec3, to: Vec3| {
             surfaces.admissible(to) && !surfaces.crosses_facet(from, to, &mut vec![])
         };
-        gas.collide(&rules, &model.grid, seed, step, &admissible);
+        let mut halo = |eta: &mut [f64]| {
+            if let Some(d) = ranks {
+                ranks::halo_cells(eta, d, comm);
+            }
+        };
+        gas.collide(
+            &rules,
+            &model.grid,
+            seed,
+            step,
+            &admissible,
+            (&mut halo, comm),
+        );
         stages.add(COLLIDE, clock.elapsed().as_secs_f64());
 
-        if !gas.update_v_max(&model.species) {
+        if !gas.update_v_max(&model.species, comm) {
             return Err(RunError::Unstable(format!(
                 "non-finite particle velocity at t = {t1:.6e} s (step {})",
                 step + 1
