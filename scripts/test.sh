@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py
+# the same numbers on 1 to 4 MPI ranks (installs Open MPI where it is missing)
+bash scripts/test_ranks.sh
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/pip install --quiet maturin numpy matplotlib pytest vtk
 .venv/bin/maturin develop --release --quiet
-.venv/bin/python -m pytest tests/python -q
+BRISANCE_MPI_BIN="$PWD/target/mpi/release/brisance" .venv/bin/python -m pytest tests/python -q

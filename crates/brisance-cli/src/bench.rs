@@ -73,7 +73,7 @@ pub enum Which {
     },
 }
 
-pub fn run(w: Which) -> Result<()> {
+pub fn run(w: Which, comm: Box<dyn brisance::parallel::Comm>) -> Result<()> {
     let (particles, warmup, steps, threads) = match w {
         Which::Gas {
             particles,
@@ -106,6 +106,9 @@ pub fn run(w: Which) -> Result<()> {
         resolution: Some(f),
     };
     let case = load_str(FREE_AIR, "free_air_tnt_15kg.toml", &ov).map_err(|e| anyhow!("{e}"))?;
+    if comm.size() > 1 {
+        return gas_on_ranks(&case, comm, warmup, steps, threads[0]);
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(*threads.iter().max().unwrap_or(&2))
         .build()?;
@@ -167,6 +170,76 @@ pub fn run(w: Which) -> Result<()> {
             .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
             .collect();
         println!("          time share: {}", parts.join(", "));
+    }
+    Ok(())
+}
+
+/// `bench gas` under `mpirun`: the case split among the ranks, each on `threads` threads,
+/// warmed up, then `steps` steps timed once (rank 0 prints).
+fn gas_on_ranks(
+    case: &brisance::Case,
+    comm: Box<dyn brisance::parallel::Comm>,
+    warmup: f64,
+    steps: u64,
+    threads: usize,
+) -> Result<()> {
+    let ranks = comm.size();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut d = pool
+        .install(|| Driver::new_on(case, comm))
+        .map_err(|e| anyhow!("{e}"))?;
+    let root = d.sim.rank() == 0;
+    let n = d.sim.model.derived.n_explosive + d.sim.model.derived.n_air;
+    if root {
+        println!("bench gas: free-air 15 kg TNT octant, {n} gas particles, {ranks} ranks of {threads} threads, warm-up to {warmup:.2e} s");
+    }
+    pool.install(|| -> Result<()> {
+        d.start().map_err(|e| anyhow!("{e}"))?;
+        while d.sim.t() < warmup {
+            d.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        Ok(())
+    })?;
+    d.sim.state.clock.stages.reset();
+    let (ps0, c0) = (
+        d.sim.gas().state.particle_steps,
+        d.sim.gas().state.collisions,
+    );
+    let sent = d.sim.comm().stats();
+    let t = Instant::now();
+    pool.install(|| -> Result<()> {
+        for _ in 0..steps {
+            d.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        Ok(())
+    })?;
+    let el = t.elapsed().as_secs_f64();
+    let sent = d.sim.comm().stats() - sent;
+    let local = d.sim.gas().state.particles.len();
+    let per_rank: Vec<(f64, usize, u64)> =
+        brisance::parallel::gather_all(d.sim.comm(), &(el, local, sent.bytes_sent));
+    if root {
+        let el = per_rank.iter().map(|r| r.0).fold(0.0, f64::max);
+        let ps = (d.sim.gas().state.particle_steps - ps0) as f64;
+        let cs = (d.sim.gas().state.collisions - c0) as f64;
+        println!(
+            "  {:>7} {:>8} {:>14} {:>14} {:>10}",
+            "ranks", "steps", "particle-st/s", "collisions/s", "s/step"
+        );
+        println!(
+            "  {ranks:>7} {steps:>8} {:>14.3e} {:>14.3e} {:>10.4}",
+            ps / el,
+            cs / el,
+            el / steps as f64
+        );
+        for (r, (_, particles, bytes)) in per_rank.iter().enumerate() {
+            println!(
+                "          rank {r}: {particles} particles, {:.0} bytes sent per step",
+                *bytes as f64 / steps as f64
+            );
+        }
     }
     Ok(())
 }

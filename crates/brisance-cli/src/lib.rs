@@ -740,6 +740,6 @@ where
             info::print_info();
             Ok(0)
         }
-        Command::Bench { which } => bench::run(which).context("benchmark").map(|_| 0),
+        Command::Bench { which } => bench::run(which, ranks()).context("benchmark").map(|_| 0),
     }
 }

@@ -5,7 +5,7 @@
 //! after its current step, with the histories flushed and a checkpoint.
 
 use crate::output::{read_checkpoint, Histories, LedgerCheck, Writer};
-use crate::parallel::{Comm, Serial};
+use crate::parallel::{Comm, CommLog, CommStats, Serial};
 use crate::sim::{RunError, Sim, State, OUTPUT, SENSE};
 use crate::Case;
 use std::path::Path;
@@ -62,6 +62,10 @@ pub struct Driver {
     /// Stop (with a checkpoint) once simulated time reaches this; resume continues.
     pub stop_at: Option<f64>,
     stop: Arc<AtomicBool>,
+    /// The step this process started at (0, or the checkpoint's).
+    first_step: u64,
+    /// The results folder, on every rank (each writes its pieces of a snapshot there).
+    out_dir: Option<std::path::PathBuf>,
 }
 
 impl Driver {
@@ -71,9 +75,16 @@ impl Driver {
         Ok(Driver::of(sim, None))
     }
 
+    /// [`Driver::new`] for one rank of a run split among the ranks of `comm` (benchmarks).
+    pub fn new_on(case: &Case, comm: Box<dyn Comm>) -> Result<Driver, RunError> {
+        Ok(Driver::of(Sim::new_on(case, comm)?, None))
+    }
+
     fn of(sim: Sim, hist: Option<Histories>) -> Driver {
         let hist = hist.unwrap_or_else(|| Histories::new(&sim));
         Driver {
+            first_step: sim.step(),
+            out_dir: None,
             sim,
             hist,
             writer: None,
@@ -117,6 +128,7 @@ impl Driver {
         let mut d = Driver::of(sim, None);
         let writer = (d.sim.rank() == 0).then(|| Writer::create(out, &d.sim, &d.hist, force));
         d.writer = d.agree(writer)?;
+        d.out_dir = Some(out.to_path_buf());
         Ok(d)
     }
 
@@ -135,6 +147,7 @@ impl Driver {
         let mut d = Driver::of(sim, Some(hist));
         let writer = (d.sim.rank() == 0).then(|| Writer::reopen(dir, &d.sim, &d.hist));
         d.writer = d.agree(writer)?;
+        d.out_dir = Some(dir.to_path_buf());
         Ok(d)
     }
 
@@ -162,12 +175,40 @@ impl Driver {
         &mut self,
         f: impl FnOnce(&mut Writer, &Sim, &Histories) -> Result<R, String>,
     ) -> Result<Option<R>, RunError> {
+        let sent = self.sim.comm().stats();
         let (writer, hist) = (&mut self.writer, &self.hist);
         let done = self
             .sim
             .with_whole_gas(|sim| writer.as_mut().map(|w| f(w, sim, hist)))
             .flatten();
-        self.agree(done)
+        let r = self.agree(done);
+        self.log_comm("output", sent);
+        r
+    }
+
+    /// Count what the communicator sent since `before` as `phase`'s.
+    fn log_comm(&mut self, phase: &str, before: CommStats) {
+        let sim = &mut self.sim;
+        let d = sim.comm().stats() - before;
+        sim.comm_log.add(phase, d);
+    }
+
+    /// Under ranks, every rank's counts of what it sent, by phase, into `comm_stats.json`
+    /// of the results folder (rank 0 writes it). Collective.
+    fn write_comm_stats(&mut self) -> Result<(), RunError> {
+        if !self.sim.is_ranked() {
+            return Ok(());
+        }
+        let steps = self.sim.step() - self.first_step;
+        let all: Vec<CommLog> = crate::parallel::gather_all(self.sim.comm(), &self.sim.comm_log);
+        let Some(w) = self.writer.as_ref() else {
+            return Ok(());
+        };
+        let doc = crate::output::comm_stats(&all, steps, rayon::current_num_threads());
+        let path = w.dir.join("comm_stats.json");
+        let text = serde_json::to_string_pretty(&doc).expect("json");
+        std::fs::write(&path, text + "\n")
+            .map_err(|e| RunError::Io(format!("{}: {e}", path.display())))
     }
 
     /// A run continued in memory from a state and histories taken from another run
@@ -269,6 +310,7 @@ impl Driver {
     fn finish(&mut self, complete: bool) -> Result<(), RunError> {
         let t0 = Instant::now();
         self.on_writer(|w, sim, hist| w.finish(sim, hist, complete))?;
+        self.write_comm_stats()?;
         self.sim
             .state
             .clock
@@ -278,13 +320,15 @@ impl Driver {
     }
 
     /// Whether the stop flag is set, on any rank: the ranks stop after the same step.
-    fn stop_requested(&self) -> bool {
+    fn stop_requested(&mut self) -> bool {
         let stop = self.stop.load(Ordering::Relaxed);
-        if self.sim.is_ranked() {
-            crate::parallel::any(self.sim.comm(), stop)
-        } else {
-            stop
+        if !self.sim.is_ranked() {
+            return stop;
         }
+        let sent = self.sim.comm().stats();
+        let any = crate::parallel::any(self.sim.comm(), stop);
+        self.log_comm("stop flag", sent);
+        any
     }
 
     /// Whether the run is complete: at its end time, or the shells have rung down.
@@ -354,19 +398,7 @@ impl Driver {
                 snap = true;
             }
             if snap || (at_end && self.hist.snapshots.last().is_none_or(|s| s.0 < t)) {
-                let index = self.hist.snapshots.len();
-                let written = self.on_writer(|w, sim, hist| {
-                    let name = w.snapshot(sim, index)?;
-                    let mut series = hist.snapshots.clone();
-                    series.push((t, name.clone()));
-                    w.write_series(&series)?;
-                    Ok(name)
-                })?;
-                // (the other ranks keep the times, which decide the next snapshot, not
-                // the names)
-                if self.writer.is_some() || self.sim.is_ranked() {
-                    self.hist.snapshots.push((t, written.unwrap_or_default()));
-                }
+                self.snapshot(t)?;
             }
         }
         self.sim
@@ -377,9 +409,54 @@ impl Driver {
         Ok(())
     }
 
+    /// The snapshot at `t`: every part's file, and under ranks the gas as a partitioned
+    /// `.pvtp` over one piece per rank, each rank writing its own.
+    fn snapshot(&mut self, t: f64) -> Result<(), RunError> {
+        let index = self.hist.snapshots.len();
+        let ranks = self.sim.is_ranked().then(|| self.sim.comm().size());
+        if ranks.is_some() {
+            let sent = self.sim.comm().stats();
+            let piece = self
+                .out_dir
+                .as_ref()
+                .map(|dir| crate::output::write_gas_piece(dir, &self.sim, index));
+            let failed = matches!(piece, Some(Err(_)));
+            let any_failed = crate::parallel::any(self.sim.comm(), failed);
+            self.log_comm("output", sent);
+            if let Some(Err(m)) = piece {
+                return Err(RunError::Io(m));
+            }
+            if any_failed {
+                return Err(RunError::Io(
+                    "a rank could not write its snapshot piece".into(),
+                ));
+            }
+        }
+        let hist = &self.hist;
+        let written = match self.writer.as_mut() {
+            Some(w) => {
+                let name = w.snapshot(&self.sim, index, ranks).and_then(|name| {
+                    let mut series = hist.snapshots.clone();
+                    series.push((t, name.clone()));
+                    w.write_series(&series).map(|_| name)
+                });
+                Some(name)
+            }
+            None => None,
+        };
+        let written = self.agree(written)?;
+        // (the other ranks keep the times, which decide the next snapshot, not the names)
+        if self.writer.is_some() || ranks.is_some() {
+            self.hist.snapshots.push((t, written.unwrap_or_default()));
+        }
+        Ok(())
+    }
+
     /// A row of every history, written at once; a ledger out of balance stops the run.
     fn history(&mut self) -> Result<(), RunError> {
+        let sent = self.sim.comm().stats();
         let check = self.hist.record(&self.sim);
+        self.log_comm("histories", sent);
         if let Some(w) = self.writer.as_mut() {
             w.append_histories(&self.sim, &self.hist)
                 .map_err(RunError::Io)?;

@@ -431,7 +431,8 @@ impl GasPart {
         seed: u64,
         step: u64,
         admissible: &(dyn Fn(Vec3, Vec3) -> bool + Sync),
-        (halo, comm): (&mut dyn FnMut(&mut [f64]), &dyn Comm),
+        halo: &mut dyn FnMut(&mut [f64]),
+        comm: &dyn Comm,
     ) -> CellTally {
         let start = &self.sort.start;
         // blocks of whole cells holding about BLOCK particles each
@@ -591,7 +592,13 @@ impl GasPart {
 
     /// Per-species laboratory translational and spin energy, summed in fixed point: the
     /// same bits for any storage order of the particles and any chunking.
-    pub fn energies(&self, species: &[Species], comm: &dyn Comm) -> (Vec<f64>, Vec<f64>) {
+    pub fn energies(&self, species: &[Species]) -> (Vec<f64>, Vec<f64>) {
+        self.energies_on(species, &crate::parallel::Serial::default())
+    }
+
+    /// [`GasPart::energies`] of the whole gas, summed over the ranks of `comm` when this gas
+    /// is one rank's share of it.
+    pub fn energies_on(&self, species: &[Species], comm: &dyn Comm) -> (Vec<f64>, Vec<f64>) {
         let ns = species.len();
         let p = &self.state.particles;
         let add = |mut a: Vec<(Fixed, Fixed)>, b: Vec<(Fixed, Fixed)>| {
@@ -626,7 +633,7 @@ impl GasPart {
 
     /// Remove every particle and the explosive still waiting (the end of the blast phase).
     pub fn clear(&mut self, species: &[Species], comm: &dyn Comm) {
-        let (et, es) = self.energies(species, comm);
+        let (et, es) = self.energies_on(species, comm);
         let s = &mut self.state;
         s.dropped_energy += et.iter().sum::<f64>() + es.iter().sum::<f64>();
         s.particles = Particles::default();

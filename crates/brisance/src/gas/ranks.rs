@@ -156,8 +156,9 @@ pub fn order_cells(p: &mut Particles, mut keys: Vec<u64>, start: &[u32]) -> Vec<
         reorder(&mut keys[a..b], &order, a);
     }
     for c in 0..start.len() - 1 {
-        for i in start[c] as usize..start[c + 1] as usize {
-            keys[i] = (c as u64) << 32 | (i - start[c] as usize) as u64;
+        let cell = &mut keys[start[c] as usize..start[c + 1] as usize];
+        for (place, k) in cell.iter_mut().enumerate() {
+            *k = (c as u64) << 32 | place as u64;
         }
     }
     keys
@@ -192,7 +193,7 @@ pub fn migrate(
 ) {
     let me = comm.rank();
     let mut out: Vec<Vec<Migrant>> = vec![vec![]; comm.size()];
-    for i in 0..p.len() {
+    for (i, &key) in keys.iter().enumerate() {
         if p.species[i] == REMOVED {
             continue;
         }
@@ -204,7 +205,7 @@ pub fn migrate(
                 spin: p.spin[i],
                 species: p.species[i],
                 id: p.id[i],
-                key: keys[i],
+                key,
             });
             p.species[i] = REMOVED;
         }

@@ -59,6 +59,25 @@ const RUN_FILES: [&str; 8] = [
     "checkpoint.bin.tmp",
 ];
 
+/// Where rank `rank` writes its piece of the gas in the snapshot `index` of a run on
+/// several ranks, relative to the results folder.
+pub fn gas_piece_name(index: usize, rank: usize) -> String {
+    // (`particles`: the gas part's `snapshot_name`)
+    format!("snapshots/particles_{index:05}_{rank}.vtp")
+}
+
+/// Write this rank's piece of the gas (its particles; rank 0's also the explosive still
+/// waiting) for the snapshot `index` into the results folder `dir`.
+pub fn write_gas_piece(dir: &Path, sim: &Sim, index: usize) -> Result<(), String> {
+    let path = dir.join(gas_piece_name(index, sim.rank()));
+    let f = File::create(&path).map_err(io(&path))?;
+    let mut w = BufWriter::new(f);
+    let gas = &sim.gas().state;
+    crate::vtk::write_particle_piece(&mut w, &sim.model.species, gas, sim.t(), sim.rank() == 0)
+        .and_then(|_| w.flush())
+        .map_err(io(&path))
+}
+
 /// Remove the files a run writes in `dir` (and the snapshots), nothing else.
 fn clear_run_files(dir: &Path) -> Result<(), String> {
     for name in RUN_FILES.iter().chain(HISTORY_FILES) {
@@ -257,21 +276,39 @@ impl Writer {
         Ok(())
     }
 
-    /// Every part's snapshot at this time, one file each; returns their names.
-    pub fn snapshot(&self, sim: &Sim, index: usize) -> Result<Vec<String>, String> {
+    /// Every part's snapshot at this time, one file each; returns their names. Under
+    /// `ranks` ranks the gas's file is the partitioned `.pvtp` over the pieces the ranks
+    /// wrote (`gas_piece`).
+    pub fn snapshot(
+        &self,
+        sim: &Sim,
+        index: usize,
+        ranks: Option<usize>,
+    ) -> Result<Vec<String>, String> {
         let mut names = vec![];
-        for p in sim.parts() {
-            let p = p.part();
+        for any in sim.parts() {
+            let p = any.part();
             let Some(stem) = p.snapshot_name() else {
                 continue;
             };
-            let name = format!("snapshots/{stem}_{index:05}.vtp");
+            let is_gas = matches!(any, crate::part::AnyPart::Gas(_));
+            let partitioned = ranks.filter(|_| is_gas);
+            let ext = if partitioned.is_some() { "pvtp" } else { "vtp" };
+            let name = format!("snapshots/{stem}_{index:05}.{ext}");
             let path = self.dir.join(&name);
             let f = File::create(&path).map_err(io(&path))?;
             let mut w = BufWriter::new(f);
-            p.write_snapshot(&sim.model, sim.t(), &mut w)
-                .and_then(|_| w.flush())
-                .map_err(io(&path))?;
+            match partitioned {
+                Some(n) => {
+                    let pieces: Vec<String> = (0..n)
+                        .map(|r| gas_piece_name(index, r).replace("snapshots/", ""))
+                        .collect();
+                    crate::vtk::write_particle_pieces(&mut w, &pieces)
+                }
+                None => p.write_snapshot(&sim.model, sim.t(), &mut w),
+            }
+            .and_then(|_| w.flush())
+            .map_err(io(&path))?;
             names.push(name);
         }
         Ok(names)
@@ -435,4 +472,52 @@ pub fn timing_report(sim: &Sim) -> String {
         );
     }
     s
+}
+
+/// `comm_stats.json` of a run on several ranks: what each rank sent to the others, by phase
+/// of the run, in all and per step of this process (docs/parallel.md, "What each step
+/// sends"). `ranks` is every rank's log, in rank order.
+pub fn comm_stats(
+    ranks: &[crate::parallel::CommLog],
+    steps: u64,
+    threads: usize,
+) -> serde_json::Value {
+    use crate::parallel::CommStats;
+    use serde_json::json;
+    let per_step = |x: u64| {
+        if steps > 0 {
+            x as f64 / steps as f64
+        } else {
+            0.0
+        }
+    };
+    let entry = |s: &CommStats| {
+        json!({
+            "bytes_sent": s.bytes_sent,
+            "messages": s.messages,
+            "collectives": s.collectives,
+            "bytes_sent_per_step": per_step(s.bytes_sent),
+            "messages_per_step": per_step(s.messages),
+            "collectives_per_step": per_step(s.collectives),
+        })
+    };
+    let rows: Vec<serde_json::Value> = ranks
+        .iter()
+        .enumerate()
+        .map(|(r, log)| {
+            let mut total = CommStats::default();
+            let mut phases = serde_json::Map::new();
+            for (name, s) in &log.phases {
+                total.add(s);
+                phases.insert(name.clone(), entry(s));
+            }
+            json!({ "rank": r, "total": entry(&total), "phases": phases })
+        })
+        .collect();
+    json!({
+        "ranks": ranks.len(),
+        "threads_per_rank": threads,
+        "steps": steps,
+        "per_rank": rows,
+    })
 }

@@ -38,6 +38,37 @@ impl CommStats {
     }
 }
 
+impl std::ops::Sub for CommStats {
+    type Output = CommStats;
+    fn sub(self, o: CommStats) -> CommStats {
+        CommStats {
+            bytes_sent: self.bytes_sent - o.bytes_sent,
+            messages: self.messages - o.messages,
+            collectives: self.collectives - o.collectives,
+        }
+    }
+}
+
+/// What each phase of a run sent, by phase, in the order the phases were first named.
+#[derive(Debug, Clone, Default, Serialize, serde::Deserialize)]
+pub struct CommLog {
+    pub phases: Vec<(String, CommStats)>,
+}
+
+impl CommLog {
+    /// Add what `comm` sent since its counts were `before` to `phase`.
+    pub fn since(&mut self, phase: &str, comm: &dyn Comm, before: CommStats) {
+        self.add(phase, comm.stats() - before);
+    }
+
+    pub fn add(&mut self, phase: &str, d: CommStats) {
+        match self.phases.iter_mut().find(|(n, _)| n == phase) {
+            Some((_, s)) => s.add(&d),
+            None => self.phases.push((phase.to_string(), d)),
+        }
+    }
+}
+
 /// A group of ranks that run one case together. Calls are collective: every rank makes
 /// the same calls in the same order.
 pub trait Comm: Send {

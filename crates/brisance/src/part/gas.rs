@@ -99,7 +99,7 @@ impl GasPart {
     pub fn energy_terms_on(&self, model: &Model, comm: &dyn Comm, v: &mut Vec<EnergyTerm>) {
         let species = &model.species;
         let g = &self.state;
-        let (et, es) = self.energies(species, comm);
+        let (et, es) = self.energies_on(species, comm);
         let ttot: f64 = et.iter().sum();
         let stot: f64 = es.iter().sum();
         v.push(term("translational_J", ttot, Role::Detail));

@@ -19,7 +19,7 @@ use crate::gas::ranks;
 use crate::geometry::{add, Vec3};
 use crate::model::Model;
 use crate::parallel::rcb::Decomposition;
-use crate::parallel::{Comm, Serial};
+use crate::parallel::{Comm, CommLog, CommStats, Serial};
 use crate::part::ledger::{residual, EnergyTerm};
 use crate::part::rigid::RigidPart;
 use crate::part::shell::ShellBody;
@@ -200,6 +200,8 @@ pub struct Sim {
     comm: Box<dyn Comm>,
     /// Which rank owns which cells, when there are several.
     ranks: Option<Decomposition>,
+    /// What this rank sent, by phase, since this process started the run.
+    pub comm_log: CommLog,
 }
 
 impl Sim {
@@ -258,6 +260,7 @@ impl Sim {
             bodies: BodySet::default(),
             comm,
             ranks: None,
+            comm_log: CommLog::default(),
         };
         let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
         let gas = sim.gas_mut();
@@ -366,6 +369,7 @@ impl Sim {
             bodies: BodySet::default(),
             comm,
             ranks: None,
+            comm_log: CommLog::default(),
         };
         sim.split_among_ranks()?;
         Ok(sim)
@@ -735,9 +739,12 @@ impl Sim {
         let (first_new, released) = gas.detonate(&model.species, seed, t1, &owns);
         stages.add(DETONATE, clock.elapsed().as_secs_f64());
 
+        let log = &mut self.comm_log;
         let clock = Instant::now();
         let surfaces = surfaces(model, &self.facets, &self.spheres, &self.bodies, dt);
+        let sent = comm.stats();
         let mut tally = gas.drift(&model.species, &surfaces, dt, first_new, comm);
+        log.since("drift sums and hits", comm, sent);
         let loaded = Loaded {
             soil: parts.soil,
             shells: parts.shells,
@@ -768,7 +775,9 @@ impl Sim {
         let clock = Instant::now();
         if let Some(d) = ranks {
             let p = &mut gas.state.particles;
+            let sent = comm.stats();
             ranks::migrate(p, &mut gas.keys, &model.grid, d, comm);
+            log.since("migration", comm, sent);
         }
         gas.sort(&model.grid);
         stages.add(SORT, clock.elapsed().as_secs_f64());
@@ -784,9 +793,13 @@ impl Sim {
         let admissible = |from: Vec3, to: Vec3| {
             surfaces.admissible(to) && !surfaces.crosses_facet(from, to, &mut vec![])
         };
+        let sent = comm.stats();
+        let mut halo_sent = CommStats::default();
         let mut halo = |eta: &mut [f64]| {
             if let Some(d) = ranks {
+                let before = comm.stats();
                 ranks::halo_cells(eta, d, comm);
+                halo_sent.add(&(comm.stats() - before));
             }
         };
         gas.collide(
@@ -795,11 +808,17 @@ impl Sim {
             seed,
             step,
             &admissible,
-            (&mut halo, comm),
+            &mut halo,
+            comm,
         );
         stages.add(COLLIDE, clock.elapsed().as_secs_f64());
+        log.add("halo", halo_sent);
+        log.add("collision sums", comm.stats() - sent - halo_sent);
 
-        if !gas.update_v_max(&model.species, comm) {
+        let sent = comm.stats();
+        let finite = gas.update_v_max(&model.species, comm);
+        log.since("speed and count", comm, sent);
+        if !finite {
             return Err(RunError::Unstable(format!(
                 "non-finite particle velocity at t = {t1:.6e} s (step {})",
                 step + 1

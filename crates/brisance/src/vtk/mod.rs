@@ -13,7 +13,9 @@
 //! plain slices. What each part writes (gas particles, shells, spheres) is in `parts.rs`.
 
 mod parts;
-pub use parts::{write_particles, write_shell, write_spheres};
+pub use parts::{
+    write_particle_piece, write_particle_pieces, write_particles, write_shell, write_spheres,
+};
 
 use flate2::{write::ZlibEncoder, Compression};
 use rayon::prelude::*;
@@ -323,6 +325,50 @@ pub fn write_quads<W: Write>(
     cell_fields: &[Field],
 ) -> io::Result<()> {
     write_polydata(w, t, points, Cells::Quads(quads), point_fields, cell_fields)
+}
+
+/// A partitioned PolyData file (`.pvtp`) over `pieces` (file names relative to it), whose
+/// point arrays are those of `piece`, the text of one piece's `.vtp` (its `<DataArray>`
+/// declarations of points and point data are copied, as `<PDataArray>`).
+pub fn write_ppolydata<W: Write>(mut w: W, piece: &str, pieces: &[String]) -> io::Result<()> {
+    let section = |open: &str, close: &str| -> Vec<String> {
+        let Some(a) = piece.find(open) else {
+            return vec![];
+        };
+        let b = piece[a..].find(close).map_or(piece.len(), |b| a + b);
+        piece[a..b]
+            .lines()
+            .filter_map(|l| {
+                let l = l.trim();
+                let rest = l.strip_prefix("<DataArray")?;
+                // the declaration without its place in the appended data
+                let attrs: Vec<&str> = rest
+                    .trim_end_matches("/>")
+                    .split_whitespace()
+                    .filter(|a| !a.starts_with("format=") && !a.starts_with("offset="))
+                    .collect();
+                Some(format!("<PDataArray {}/>", attrs.join(" ")))
+            })
+            .collect()
+    };
+    let points = section("<Points>", "</Points>");
+    let point_data = section("<PointData", "</PointData>");
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PPolyData GhostLevel=\"0\">\n    <PPointData>\n",
+    );
+    for a in point_data {
+        s += &format!("      {a}\n");
+    }
+    s += "    </PPointData>\n    <PPoints>\n";
+    for a in points {
+        s += &format!("      {a}\n");
+    }
+    s += "    </PPoints>\n";
+    for p in pieces {
+        s += &format!("    <Piece Source=\"{p}\"/>\n");
+    }
+    s += "  </PPolyData>\n</VTKFile>\n";
+    w.write_all(s.as_bytes())
 }
 
 #[cfg(test)]

@@ -17,8 +17,25 @@ pub fn write_particles<W: Write>(
     state: &GasState,
     t: f64,
 ) -> io::Result<()> {
+    write_particle_piece(w, species, state, t, true)
+}
+
+/// One rank's piece of the gas particles of a partitioned snapshot: its particles, and the
+/// explosive still waiting if `waiting` (one piece carries it). The fields of
+/// [`write_particles`].
+pub fn write_particle_piece<W: Write>(
+    w: W,
+    species: &[Species],
+    state: &GasState,
+    t: f64,
+    waiting: bool,
+) -> io::Result<()> {
     let p = &state.particles;
-    let waiting = &state.pending[state.next_pending..];
+    let waiting = if waiting {
+        &state.pending[state.next_pending..]
+    } else {
+        &[]
+    };
     let points: Vec<[f64; 3]> = p
         .pos
         .iter()
@@ -63,6 +80,15 @@ pub fn write_particles<W: Write>(
         Field::scalar("active", Data::U8(&active)),
     ];
     write_points(w, t, &points, &fields)
+}
+
+/// The partitioned snapshot of the gas particles (`.pvtp`) over the pieces `pieces` (file
+/// names relative to it), each written by [`write_particle_piece`].
+pub fn write_particle_pieces<W: Write>(w: W, pieces: &[String]) -> io::Result<()> {
+    // the fields' names and types, from a piece of no particles
+    let mut empty = Vec::new();
+    write_particle_piece(&mut empty, &[], &GasState::default(), 0.0, false)?;
+    super::write_ppolydata(w, &String::from_utf8_lossy(&empty), pieces)
 }
 
 /// A shell part on its current configuration: displacement and velocity at the nodes;

@@ -1,0 +1,258 @@
+//! The same numbers on any rank count (docs/parallel.md): runs of the MPI build under
+//! `mpirun` at 1 to 4 ranks (oversubscribed on two cores) give the histories and the
+//! summary of the build without MPI byte for byte, wall times aside, and a checkpoint
+//! written at 3 ranks resumes at 2 to the straight run's histories.
+//!
+//! They need the MPI build and Open MPI's `mpirun`: `scripts/test.sh` builds the one
+//! (`cargo build --release -p brisance-cli --features mpi --target-dir target/mpi`), installs
+//! the other where it is missing, and runs these with `BRISANCE_MPI_BIN` set to the binary.
+//! A plain `cargo test` skips them (ignored) rather than pass without running.
+
+mod support;
+
+use std::path::Path;
+use std::process::Command;
+use support::{bin, read, root, tmp, Scratch};
+
+/// The MPI build's binary, from `BRISANCE_MPI_BIN`.
+fn mpi_bin() -> String {
+    std::env::var("BRISANCE_MPI_BIN")
+        .expect("BRISANCE_MPI_BIN: the brisance binary built with --features mpi")
+}
+
+/// `mpirun -np RANKS brisance ARGS` with the MPI build, which must succeed; its output.
+fn mpirun(ranks: usize, args: &[&str]) -> String {
+    let out = Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np"])
+        .arg(ranks.to_string())
+        .arg(mpi_bin())
+        .args(args)
+        .output()
+        .expect("mpirun (Open MPI) on the PATH");
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "mpirun -np {ranks} brisance {args:?} failed:\n{text}"
+    );
+    text
+}
+
+fn run_args<'a>(case: &'a str, out: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["run", case, "--out", out.to_str().unwrap(), "--quiet"];
+    a.extend_from_slice(options);
+    a
+}
+
+/// `summary.json` with its wall times taken out: every key that holds seconds of wall
+/// time or a rate per second of it.
+fn summary_less_wall_times(dir: &Path) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        if let serde_json::Value::Object(m) = v {
+            m.retain(|k, _| !(k.contains("wall") || k.ends_with("_per_s") || k == "timing_s"));
+            for x in m.values_mut() {
+                strip(x);
+            }
+        }
+    }
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
+    strip(&mut v);
+    v
+}
+
+/// Every history file of `reference` and its summary, wall times aside, are those of
+/// `other`.
+fn assert_same_results(reference: &Path, other: &Path, what: &str) {
+    let mut files = 0;
+    for name in [
+        "energy.csv",
+        "sensors.csv",
+        "nodes.csv",
+        "rigid.csv",
+        "front.csv",
+    ] {
+        let a = reference.join(name);
+        if !a.exists() {
+            continue;
+        }
+        files += 1;
+        assert!(
+            read(&a) == read(&other.join(name)),
+            "{what}: {name} differs ({} against {})",
+            reference.display(),
+            other.display()
+        );
+    }
+    assert!(
+        files >= 2,
+        "{}: too few histories to compare",
+        reference.display()
+    );
+    assert_eq!(
+        summary_less_wall_times(reference),
+        summary_less_wall_times(other),
+        "{what}: summary.json differs"
+    );
+}
+
+/// The case run by the build without MPI and by the MPI build at 1 to 4 ranks.
+fn compare_rank_counts(name: &str, case: &str, options: &[&str]) -> Scratch {
+    let reference = tmp(&format!("{name}-serial"));
+    let out = bin()
+        .args(run_args(case, &reference, options))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for ranks in 1..=4 {
+        let dir = tmp(&format!("{name}-{ranks}-ranks"));
+        mpirun(ranks, &run_args(case, &dir, options));
+        assert_same_results(&reference, &dir, &format!("{name} at {ranks} ranks"));
+    }
+    reference
+}
+
+/// A gas case with every kind of face (symmetry, reflect with a sensor, free, ambient), an
+/// obstacle wall, a rigid body, and a charge whose products carry co-volume: the ranks
+/// meet at their cells' faces, in the halo of the excluded fraction, in the outflow, the
+/// inflow, the sensor's and the body's sums.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn gas_with_every_face_kind_is_the_same_on_any_rank_count() {
+    let dir = tmp("faces-case");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("faces.toml");
+    std::fs::write(&case, FACES_CASE).unwrap();
+    let reference = compare_rank_counts("faces", case.to_str().unwrap(), &["--threads", "1"]);
+    let s = summary_less_wall_times(&reference);
+    let removed = s["particles_removed"].as_u64().unwrap();
+    let injected = s["particles_injected"].as_u64().unwrap();
+    assert!(
+        removed > 0 && injected > 0,
+        "outflow and inflow both happened: {s}"
+    );
+}
+
+const FACES_CASE: &str = r#"
+[run]
+end_time = "40 us"
+seed = 5
+[domain]
+min = [0, -0.06, -0.06]
+max = [0.12, 0.06, 0.06]
+faces = { x_min = "symmetry", x_max = "free", y_min = "reflect", y_max = "ambient", z_min = "ambient", z_max = "free" }
+[gas]
+model = "pbm"
+[[charges]]
+name = "tnt"
+explosive = "TNT"
+geometry = { shape = "sphere", center = [0, 0, 0], radius = "8 mm" }
+n_particles = 6000
+[air]
+n_particles = 20000
+[[walls]]
+name = "post"
+geometry = { shape = "sphere", center = [0.06, 0.03, 0], radius = "10 mm" }
+gas_side = "outside"
+[[rigid_bodies]]
+name = "cube"
+geometry = { shape = "box", min = [0.05, -0.03, -0.01], max = [0.07, -0.01, 0.01] }
+density = 2700
+gravity = false
+[[sensors]]
+name = "floor"
+wall = "domain.y_min"
+[output]
+history_interval = "2 us"
+snapshot_interval = "20 us"
+"#;
+
+/// The 150 mm air blast at a tenth of its resolution: the plate's node impulses come from
+/// particles on every rank and are applied in one order.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn air_blast_is_the_same_on_any_rank_count() {
+    let case = root().join("examples/airblast_al6xn_150mm.toml");
+    compare_rank_counts("airblast", case.to_str().unwrap(), &AIR_BLAST);
+}
+
+const AIR_BLAST: [&str; 9] = [
+    "--resolution",
+    "0.1",
+    "--set",
+    "run.end_time=0.12e-3",
+    "--set",
+    "run.particle_end_time=0",
+    "--set",
+    "output.vtk=false",
+    "--threads=1",
+];
+
+/// A checkpoint written at 3 ranks resumes at 2 (and at 1) to the histories of the
+/// straight run of the build without MPI.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn a_checkpoint_at_three_ranks_resumes_at_two() {
+    let case = root().join("examples/airblast_al6xn_150mm.toml");
+    let case = case.to_str().unwrap();
+    let straight = tmp("resume-straight");
+    let out = bin()
+        .args(run_args(case, &straight, &AIR_BLAST))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    for resume_ranks in [2, 1] {
+        let split = tmp(&format!("resume-at-{resume_ranks}"));
+        let mut options = AIR_BLAST.to_vec();
+        options.extend(["--stop-at", "0.06e-3"]);
+        mpirun(3, &run_args(case, &split, &options));
+        mpirun(
+            resume_ranks,
+            &[
+                "resume",
+                split.to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "1",
+            ],
+        );
+        assert_same_results(
+            &straight,
+            &split,
+            &format!("resumed at {resume_ranks} ranks"),
+        );
+    }
+}
+
+/// A bad case is refused on every rank with one message, from rank 0, and nothing runs.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn a_bad_case_is_refused_once() {
+    let out_dir = tmp("bad-case");
+    let case = root().join("examples/closed_vessel_tnt.toml");
+    let out = Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np", "3"])
+        .arg(mpi_bin())
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ])
+        .args(["--set", "run.end_time=-1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a bad case ran: {err}");
+    let messages = err.matches("error:").count();
+    assert_eq!(messages, 1, "one message, not one per rank:\n{err}");
+    assert!(
+        err.contains("run.end_time"),
+        "the message names the key:\n{err}"
+    );
+    assert!(!out_dir.join("energy.csv").exists(), "nothing runs");
+}
