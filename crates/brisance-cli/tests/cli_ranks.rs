@@ -89,11 +89,15 @@ fn assert_same_results(reference: &Path, other: &Path, what: &str) {
         "{}: too few histories to compare",
         reference.display()
     );
-    assert_eq!(
+    let (a, b) = (
         summary_less_wall_times(reference),
         summary_less_wall_times(other),
-        "{what}: summary.json differs"
     );
+    assert_eq!(
+        a["brisance_commit"], b["brisance_commit"],
+        "the two builds are of different sources: build both again"
+    );
+    assert_eq!(a, b, "{what}: summary.json differs");
 }
 
 /// The case run by the build without MPI and by the MPI build at 1 to 4 ranks.
@@ -255,4 +259,143 @@ fn a_bad_case_is_refused_once() {
         "the message names the key:\n{err}"
     );
     assert!(!out_dir.join("energy.csv").exists(), "nothing runs");
+}
+
+/// The closed vessel on 3 ranks with a checkpoint every 5 us, started in the background,
+/// with the first checkpoint waited for; returns the `mpirun` child and its ranks' pids.
+fn start_with_checkpoints(out: &Path) -> (std::process::Child, Vec<u32>) {
+    let case = root().join("examples/closed_vessel_tnt.toml");
+    let child = Command::new("mpirun")
+        .args(["--allow-run-as-root", "--oversubscribe", "-np", "3"])
+        .arg(mpi_bin())
+        .args(run_args(case.to_str().unwrap(), out, &VESSEL))
+        .args(["--checkpoint-every", "5e-6"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let checkpoint = out.join("checkpoint.bin");
+    let t0 = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    // Open MPI's mpirun starts the ranks of a one-node job as its own children
+    let children = std::fs::read_to_string(format!("/proc/{0}/task/{0}/children", child.id()))
+        .unwrap_or_default();
+    let ranks = children
+        .split_whitespace()
+        .map(|p| p.parse().unwrap())
+        .collect();
+    (child, ranks)
+}
+
+const VESSEL: [&str; 8] = [
+    "--set",
+    "run.end_time=60e-6",
+    "--set",
+    "charges.0.n_particles=50000",
+    "--set",
+    "output.vtk=false",
+    "--threads",
+    "1",
+];
+
+/// The job of `child` within 60 s (not a hang): its exit status and what it printed.
+fn ends(child: std::process::Child) -> (std::process::ExitStatus, String) {
+    let id = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let out = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .unwrap_or_else(|_| {
+            let _ = Command::new("kill").args(["-9", &id.to_string()]).status();
+            panic!("the job did not end within 60 s")
+        })
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    (out.status, text)
+}
+
+/// The straight run of the vessel by the build without MPI.
+fn vessel_straight(name: &str) -> Scratch {
+    let straight = tmp(name);
+    let case = root().join("examples/closed_vessel_tnt.toml");
+    let out = bin()
+        .args(run_args(case.to_str().unwrap(), &straight, &VESSEL))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    straight
+}
+
+/// A rank killed mid-run (SIGKILL) ends the job with a message naming it, not a hang, and
+/// the last checkpoint resumes, on 2 ranks, to the straight run's histories.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn a_killed_rank_ends_the_job_and_the_checkpoint_resumes() {
+    let split = tmp("killed");
+    let (child, ranks) = start_with_checkpoints(&split);
+    assert_eq!(ranks.len(), 3, "the ranks of mpirun: {ranks:?}");
+    let killed = Command::new("kill")
+        .args(["-9", &ranks[1].to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let (status, text) = ends(child);
+    assert!(!status.success(), "the job reported success:\n{text}");
+    assert!(
+        text.contains("signal 9"),
+        "no word of the killed rank:\n{text}"
+    );
+    mpirun(
+        2,
+        &[
+            "resume",
+            split.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
+    let straight = vessel_straight("killed-straight");
+    assert_same_results(&straight, &split, "resumed after a killed rank");
+}
+
+/// SIGTERM to `mpirun` stops every rank after the same step, with a checkpoint and a
+/// summary marked incomplete, and the run resumes on 2 ranks to the straight run's
+/// histories.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn sigterm_to_mpirun_checkpoints_every_rank() {
+    let split = tmp("terminated");
+    let (child, _) = start_with_checkpoints(&split);
+    let sent = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let (_, text) = ends(child);
+    let s: serde_json::Value = serde_json::from_slice(&read(&split.join("summary.json"))).unwrap();
+    assert_eq!(s["complete"], false, "{text}");
+    assert_eq!(
+        text.matches("interrupted at").count(),
+        1,
+        "rank 0 reports it:\n{text}"
+    );
+    mpirun(
+        2,
+        &[
+            "resume",
+            split.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
+    let straight = vessel_straight("terminated-straight");
+    assert_same_results(&straight, &split, "resumed after SIGTERM");
 }
