@@ -240,6 +240,13 @@ fn gas_on_ranks(
                 *bytes as f64 / steps as f64
             );
         }
+        let tm = &d.sim.state.clock.stages;
+        let tot = tm.total();
+        let parts: Vec<String> = tm
+            .iter()
+            .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
+            .collect();
+        println!("          rank 0's time share: {}", parts.join(", "));
     }
     Ok(())
 }

@@ -175,6 +175,40 @@ history_interval = "2 us"
 snapshot_interval = "20 us"
 "#;
 
+/// A charge alone in a closed box, no air: ranks whose cells the products have not yet
+/// reached hold no particle, and still take every step with the others.
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn ranks_without_particles_keep_step() {
+    let dir = tmp("charge-case");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("charge.toml");
+    std::fs::write(&case, CHARGE_ALONE).unwrap();
+    compare_rank_counts("charge", case.to_str().unwrap(), &["--threads", "1"]);
+}
+
+const CHARGE_ALONE: &str = r#"
+[run]
+end_time = "30 us"
+[domain]
+min = [-0.1, -0.1, -0.1]
+max = [0.1, 0.1, 0.1]
+faces = { x_min = "reflect", x_max = "reflect", y_min = "reflect", y_max = "reflect", z_min = "reflect", z_max = "reflect" }
+[gas]
+model = "pbm"
+[[charges]]
+name = "tnt"
+explosive = "TNT"
+geometry = { shape = "sphere", center = [-0.05, -0.05, -0.05], radius = "10 mm" }
+n_particles = 8000
+[[sensors]]
+name = "wall"
+wall = "domain.x_max"
+[output]
+history_interval = "2 us"
+vtk = false
+"#;
+
 /// The 150 mm air blast at a tenth of its resolution: the plate's node impulses come from
 /// particles on every rank and are applied in one order.
 #[test]

@@ -284,7 +284,7 @@ impl Driver {
                 t: self.sim.t(),
                 end_time: self.end_time(),
                 step: self.sim.step(),
-                particles: self.sim.gas().state.particles.len(),
+                particles: self.sim.gas().particle_count(),
             });
             if self.stop_at.is_some_and(|t| self.sim.t() >= t) && !self.finished() {
                 self.finish(false)?;

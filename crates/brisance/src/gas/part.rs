@@ -111,6 +111,9 @@ pub struct GasPart {
     /// Whether this gas is one rank's share of the gas: then `keys` is kept.
     #[serde(skip)]
     pub(crate) ranked: bool,
+    /// Under ranks, the particles of the whole gas after the last step.
+    #[serde(skip)]
+    pub(crate) whole_count: u64,
 }
 
 impl GasPart {
@@ -122,11 +125,20 @@ impl GasPart {
         }
     }
 
+    /// The particles of the whole gas (over every rank, as of the last step under ranks).
+    pub fn particle_count(&self) -> usize {
+        if self.ranked {
+            self.whole_count as usize
+        } else {
+            self.state.particles.len()
+        }
+    }
+
     /// Whether the gas takes part in the step: not after the blast phase, and only while
     /// it has particles, explosive waiting or an inflow.
     pub fn is_active(&self, has_inflow: bool) -> bool {
         let g = &self.state;
-        !self.ended && (!g.particles.is_empty() || g.next_pending < g.pending.len() || has_inflow)
+        !self.ended && (self.particle_count() > 0 || g.next_pending < g.pending.len() || has_inflow)
     }
 
     /// The fastest speed the next step has to resolve: the particles', or the activation
@@ -577,6 +589,7 @@ impl GasPart {
         let mut particles = s.particles.len() as u64;
         if self.ranked {
             (s.v_max, particles) = super::ranks::reduce_speed(comm, s.v_max, particles);
+            self.whole_count = particles;
         }
         if !s.v_max.is_finite() {
             return false;
@@ -640,5 +653,7 @@ impl GasPart {
         s.next_pending = s.pending.len();
         s.v_max = 0.0;
         s.dense_collision_frequency = 0.0;
+        self.keys.clear();
+        self.whole_count = 0;
     }
 }

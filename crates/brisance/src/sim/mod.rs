@@ -296,6 +296,7 @@ impl Sim {
         });
         let gas = self.gas_mut();
         let (mine, keys) = ranks::share_of(&gas.state.particles, &grid, &d, me);
+        gas.whole_count = gas.state.particles.len() as u64;
         gas.state.particles = mine;
         gas.keys = keys;
         gas.ranked = true;
