@@ -133,6 +133,17 @@ fn gas_with_every_face_kind_is_the_same_on_any_rank_count() {
     std::fs::write(&case, FACES_CASE).unwrap();
     let reference = compare_rank_counts("faces", case.to_str().unwrap(), &["--threads", "1"]);
     let s = summary_less_wall_times(&reference);
+    // and with the grid cut again whenever a rank holds 1% more than the mean
+    let often = ["--threads", "1", "--set", "run.rebalance_imbalance=1.01"];
+    let dir = tmp("faces-rebalanced");
+    mpirun(3, &run_args(case.to_str().unwrap(), &dir, &often));
+    assert_same_results(&reference, &dir, "faces on 3 ranks, rebalanced");
+    let stats: serde_json::Value =
+        serde_json::from_slice(&read(&dir.join("comm_stats.json"))).unwrap();
+    assert!(
+        stats["rebalances"].as_u64().unwrap() > 0,
+        "never rebalanced: {stats}"
+    );
     let removed = s["particles_removed"].as_u64().unwrap();
     let injected = s["particles_injected"].as_u64().unwrap();
     assert!(

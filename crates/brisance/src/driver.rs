@@ -204,7 +204,8 @@ impl Driver {
         let Some(w) = self.writer.as_ref() else {
             return Ok(());
         };
-        let doc = crate::output::comm_stats(&all, steps, rayon::current_num_threads());
+        let mut doc = crate::output::comm_stats(&all, steps, rayon::current_num_threads());
+        doc["rebalances"] = serde_json::json!(self.sim.rebalances());
         let path = w.dir.join("comm_stats.json");
         let text = serde_json::to_string_pretty(&doc).expect("json");
         std::fs::write(&path, text + "\n")

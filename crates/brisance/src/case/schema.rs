@@ -69,6 +69,10 @@ pub struct Run {
     /// Shell sub-steps are this fraction of the shells' Courant step.
     #[serde(default = "one_f64")]
     pub shell_courant: f64,
+    /// Under MPI ranks, the grid is cut again among them once the rank with the most
+    /// particles holds more than this many times the mean (0: never).
+    #[serde(default = "rebalance_imbalance")]
+    pub rebalance_imbalance: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -382,6 +386,9 @@ fn one_f64() -> f64 {
 }
 fn half() -> f64 {
     0.5
+}
+fn rebalance_imbalance() -> f64 {
+    1.1
 }
 fn ring_down_fraction() -> f64 {
     1e-4

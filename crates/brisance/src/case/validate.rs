@@ -122,6 +122,16 @@ fn validate_phases(r: &Run) -> Result<(), Invalid> {
         "(of the peak kinetic energy)",
     )?;
     range("run.shell_courant", r.shell_courant, 0.0, 1.0, true, "")?;
+    if r.rebalance_imbalance != 0.0 {
+        range(
+            "run.rebalance_imbalance",
+            r.rebalance_imbalance,
+            1.0,
+            1e3,
+            true,
+            "(times the mean; or 0, never)",
+        )?;
+    }
     Ok(())
 }
 

@@ -114,6 +114,9 @@ pub struct GasPart {
     /// Under ranks, the particles of the whole gas after the last step.
     #[serde(skip)]
     pub(crate) whole_count: u64,
+    /// Under ranks, the most particles a rank holds over the mean, after the last step.
+    #[serde(skip)]
+    pub(crate) imbalance: f64,
 }
 
 impl GasPart {
@@ -588,8 +591,10 @@ impl GasPart {
             .sqrt();
         let mut particles = s.particles.len() as u64;
         if self.ranked {
-            (s.v_max, particles) = super::ranks::reduce_speed(comm, s.v_max, particles);
+            let most;
+            (s.v_max, particles, most) = super::ranks::reduce_speed(comm, s.v_max, particles);
             self.whole_count = particles;
+            self.imbalance = most as f64 * comm.size() as f64 / (particles as f64).max(1.0);
         }
         if !s.v_max.is_finite() {
             return false;

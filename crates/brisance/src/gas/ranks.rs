@@ -307,9 +307,9 @@ pub fn reduce_collisions(comm: &dyn Comm, t: &mut super::collide::CellTally) {
     t.dense_collision_sum = sum(1);
 }
 
-/// The fastest speed over the ranks (NaN if any rank has a non-finite one) and the
-/// particles of the whole gas.
-pub fn reduce_speed(comm: &dyn Comm, v_max: f64, particles: u64) -> (f64, u64) {
+/// The fastest speed over the ranks (NaN if any rank has a non-finite one), the particles
+/// of the whole gas, and the most any rank holds.
+pub fn reduce_speed(comm: &dyn Comm, v_max: f64, particles: u64) -> (f64, u64, u64) {
     let all = gather_all(comm, &(v_max, particles));
     let v = all.iter().fold(0.0f64, |a, &(v, _)| {
         if a.is_finite() && v.is_finite() {
@@ -318,7 +318,38 @@ pub fn reduce_speed(comm: &dyn Comm, v_max: f64, particles: u64) -> (f64, u64) {
             f64::NAN
         }
     });
-    (v, all.iter().map(|s| s.1).sum())
+    let most = all.iter().map(|s| s.1).max().unwrap_or(0);
+    (v, all.iter().map(|s| s.1).sum(), most)
+}
+
+/// Drop the particles marked removed, keeping the others' order and keys.
+pub fn compact(p: &mut Particles, keys: &mut Vec<u64>) {
+    let keep: Vec<u32> = (0..p.len() as u32)
+        .filter(|&i| p.species[i as usize] != REMOVED)
+        .collect();
+    *keys = permuted(keys, &keep);
+    let mut spare = Particles::default();
+    p.permute(&keep, &mut spare);
+}
+
+/// The grid cut again among the ranks by the particles each holds now (each layer's load
+/// summed over the ranks, one more per cell, as at the start). Collective.
+pub fn cut_again(p: &Particles, grid: &Grid, comm: &dyn Comm) -> Decomposition {
+    let n = grid.n;
+    let mut mine = vec![0u64; grid.cell_count()];
+    for &x in &p.pos {
+        mine[grid.cell_of(x)] += 1;
+    }
+    Decomposition::bisect(n, comm.size(), &mut |b, axis| {
+        let mut load = crate::parallel::rcb::profile_of(n, &mine, b, axis);
+        crate::parallel::sum_u64(comm, &mut load);
+        let cells_per_layer: usize = (0..3)
+            .filter(|&a| a != axis)
+            .map(|a| b.hi[a] - b.lo[a])
+            .product();
+        load.iter_mut().for_each(|l| *l += cells_per_layer as u64);
+        load
+    })
 }
 
 /// The gas's energies per species, (translational, spin), summed over the ranks.

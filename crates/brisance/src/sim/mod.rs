@@ -202,6 +202,7 @@ pub struct Sim {
     ranks: Option<Decomposition>,
     /// What this rank sent, by phase, since this process started the run.
     pub comm_log: CommLog,
+    rebalances: u64,
 }
 
 impl Sim {
@@ -261,6 +262,7 @@ impl Sim {
             comm,
             ranks: None,
             comm_log: CommLog::default(),
+            rebalances: 0,
         };
         let (species, grid) = (sim.model.species.clone(), sim.model.grid.clone());
         let gas = sim.gas_mut();
@@ -302,6 +304,42 @@ impl Sim {
         gas.ranked = true;
         self.ranks = Some(d);
         Ok(())
+    }
+
+    /// Under ranks, cut the grid again when the rank with the most particles holds more
+    /// than `run.rebalance_imbalance` times the mean, and send the particles to their new
+    /// ranks. Which rank holds a particle changes no result: the particles keep their keys.
+    fn rebalance(&mut self) {
+        let limit = self.model.case.run.rebalance_imbalance;
+        let Some(old) = &self.ranks else {
+            return;
+        };
+        let gas = self.gas();
+        if limit == 0.0 || gas.imbalance <= limit {
+            return;
+        }
+        let sent = self.comm.stats();
+        let grid = &self.model.grid;
+        let d = ranks::cut_again(&gas.state.particles, grid, &*self.comm);
+        if d != *old {
+            let gas = by_kind(&mut self.state.parts).gas;
+            ranks::migrate(
+                &mut gas.state.particles,
+                &mut gas.keys,
+                grid,
+                &d,
+                &*self.comm,
+            );
+            ranks::compact(&mut gas.state.particles, &mut gas.keys);
+            self.ranks = Some(d);
+            self.rebalances += 1;
+        }
+        self.comm_log.since("rebalance", &*self.comm, sent);
+    }
+
+    /// How often the grid was cut again among the ranks since this process started.
+    pub fn rebalances(&self) -> u64 {
+        self.rebalances
     }
 
     /// Whether this run is split among several ranks.
@@ -371,6 +409,7 @@ impl Sim {
             comm,
             ranks: None,
             comm_log: CommLog::default(),
+            rebalances: 0,
         };
         sim.split_among_ranks()?;
         Ok(sim)
@@ -581,6 +620,7 @@ impl Sim {
         self.advance_soil(t1, dt, gas, &shell_x0)?;
         if gas {
             self.gas_step(t0, t1)?;
+            self.rebalance();
         }
         let c = &mut self.state.clock;
         let f = self.model.case.run.ring_down_fraction;
