@@ -465,7 +465,10 @@ fn displace(
 /// collisions happen (two or more particles) would read a biased-high density.
 ///
 /// The average needs the cells around each one: under several ranks, `halo` fills in the
-/// single cells' fractions of the cells next to this rank's own before it is taken.
+/// single cells' fractions of the cells next to this rank's own before it is taken. Only the
+/// cells of `region` (`lo <= i < hi` on each axis: the whole grid, or a rank's block grown by
+/// one cell) are computed; a cell of it whose 3x3x3 block lies inside it gets its average
+/// exactly, the cells of its outer layer do not, and the others keep what they held.
 #[allow(clippy::too_many_arguments)]
 pub fn excluded_fraction(
     species: &[Species],
@@ -476,6 +479,7 @@ pub fn excluded_fraction(
     eta: &mut Vec<f64>,
     tmp: &mut Vec<f64>,
     halo: &mut dyn FnMut(&mut [f64]),
+    (lo, hi): ([usize; 3], [usize; 3]),
 ) {
     use rayon::prelude::*;
     let nc = n[0] * n[1] * n[2];
@@ -491,17 +495,32 @@ pub fn excluded_fraction(
         .collect();
     eta.resize(nc, 0.0);
     tmp.resize(nc, 0.0);
-    eta.par_iter_mut().enumerate().for_each(|(c, e)| {
-        *e = cell_species[start[c] as usize..start[c + 1] as usize]
+    let slab = n[0] * n[1];
+    // each cell of the region, in z slabs run in parallel: f(cell, its value)
+    let over_region = |v: &mut [f64], f: &(dyn Fn(usize) -> f64 + Sync)| {
+        v.par_chunks_mut(slab)
+            .enumerate()
+            .filter(|(k, _)| (lo[2]..hi[2]).contains(k))
+            .for_each(|(k, plane)| {
+                for j in lo[1]..hi[1] {
+                    for i in lo[0]..hi[0] {
+                        let at = j * n[0] + i;
+                        plane[at] = f(k * slab + at);
+                    }
+                }
+            });
+    };
+    over_region(eta, &|c| {
+        cell_species[start[c] as usize..start[c + 1] as usize]
             .iter()
             .map(|&s| weight[s as usize])
-            .sum();
+            .sum()
     });
     halo(eta);
-    let stride = [1, n[0], n[0] * n[1]];
+    let stride = [1, n[0], slab];
     for axis in 0..3 {
-        let (src, dst) = (&*eta, &mut *tmp);
-        dst.par_iter_mut().enumerate().for_each(|(c, d)| {
+        let src = &*eta;
+        over_region(tmp, &|c| {
             let i = (c / stride[axis]) % n[axis];
             let mut sum = src[c];
             let mut k = 1.0;
@@ -513,7 +532,7 @@ pub fn excluded_fraction(
                 sum += src[c + stride[axis]];
                 k += 1.0;
             }
-            *d = sum / k;
+            sum / k
         });
         std::mem::swap(eta, tmp);
     }

@@ -446,7 +446,7 @@ impl GasPart {
         seed: u64,
         step: u64,
         admissible: &(dyn Fn(Vec3, Vec3) -> bool + Sync),
-        halo: &mut dyn FnMut(&mut [f64]),
+        (halo, region): (&mut dyn FnMut(&mut [f64]), ([usize; 3], [usize; 3])),
         comm: &dyn Comm,
     ) -> CellTally {
         let start = &self.sort.start;
@@ -475,6 +475,7 @@ impl GasPart {
                 &mut self.eta,
                 &mut self.eta_tmp,
                 halo,
+                region,
             );
         }
         let eta = &self.eta;

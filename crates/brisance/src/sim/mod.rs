@@ -843,13 +843,22 @@ impl Sim {
                 halo_sent.add(&(comm.stats() - before));
             }
         };
+        // the excluded fraction's cells: the grid, or this rank's block and one cell around
+        let n = model.grid.n;
+        let region = ranks.map_or(([0; 3], n), |d| {
+            let b = d.blocks[me];
+            (
+                [0, 1, 2].map(|a| b.lo[a].saturating_sub(1)),
+                [0, 1, 2].map(|a| (b.hi[a] + 1).min(n[a])),
+            )
+        });
         gas.collide(
             &rules,
             &model.grid,
             seed,
             step,
             &admissible,
-            &mut halo,
+            (&mut halo, region),
             comm,
         );
         stages.add(COLLIDE, clock.elapsed().as_secs_f64());
