@@ -163,15 +163,22 @@ pub fn run(w: Which, comm: Box<dyn brisance::parallel::Comm>) -> Result<()> {
             cs / el,
             el / steps as f64
         );
-        let tm = &s.sim.state.clock.stages;
-        let tot = tm.total();
-        let parts: Vec<String> = tm
-            .iter()
-            .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
-            .collect();
-        println!("          time share: {}", parts.join(", "));
+        println!(
+            "          time share: {}",
+            time_shares(&s.sim.state.clock.stages)
+        );
     }
     Ok(())
+}
+
+/// Each stage's share of the timed steps, as "name N%, ...".
+fn time_shares(stages: &brisance::sim::Stages) -> String {
+    let tot = stages.total();
+    let parts: Vec<String> = stages
+        .iter()
+        .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
+        .collect();
+    parts.join(", ")
 }
 
 /// `bench gas` under `mpirun`: the case split among the ranks, each on `threads` threads,
@@ -240,13 +247,8 @@ fn gas_on_ranks(
                 *bytes as f64 / steps as f64
             );
         }
-        let tm = &d.sim.state.clock.stages;
-        let tot = tm.total();
-        let parts: Vec<String> = tm
-            .iter()
-            .map(|(n, x)| format!("{n} {:.0}%", 100.0 * x / tot))
-            .collect();
-        println!("          rank 0's time share: {}", parts.join(", "));
+        let shares = time_shares(&d.sim.state.clock.stages);
+        println!("          rank 0's time share: {shares}");
     }
     Ok(())
 }

@@ -100,18 +100,26 @@ fn assert_same_results(reference: &Path, other: &Path, what: &str) {
     assert_eq!(a, b, "{what}: summary.json differs");
 }
 
+/// `brisance run CASE --out OUT` with the build without MPI, which must succeed.
+fn run_serial(case: &str, out: &Path, options: &[&str]) {
+    let done = bin().args(run_args(case, out, options)).output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{err}");
+}
+
+/// `text` as the case file `NAME.toml` in a scratch folder (kept while the folder is).
+fn case_file(name: &str, text: &str) -> (Scratch, std::path::PathBuf) {
+    let dir = tmp(&format!("{name}-case"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join(format!("{name}.toml"));
+    std::fs::write(&case, text).unwrap();
+    (dir, case)
+}
+
 /// The case run by the build without MPI and by the MPI build at 1 to 4 ranks.
 fn compare_rank_counts(name: &str, case: &str, options: &[&str]) -> Scratch {
     let reference = tmp(&format!("{name}-serial"));
-    let out = bin()
-        .args(run_args(case, &reference, options))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_serial(case, &reference, options);
     for ranks in 1..=4 {
         let dir = tmp(&format!("{name}-{ranks}-ranks"));
         mpirun(ranks, &run_args(case, &dir, options));
@@ -127,10 +135,7 @@ fn compare_rank_counts(name: &str, case: &str, options: &[&str]) -> Scratch {
 #[test]
 #[ignore = "needs the MPI build: scripts/test.sh runs it"]
 fn gas_with_every_face_kind_is_the_same_on_any_rank_count() {
-    let dir = tmp("faces-case");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("faces.toml");
-    std::fs::write(&case, FACES_CASE).unwrap();
+    let (_dir, case) = case_file("faces", FACES_CASE);
     let reference = compare_rank_counts("faces", case.to_str().unwrap(), &["--threads", "1"]);
     let s = summary_less_wall_times(&reference);
     // and with the grid cut again whenever a rank holds 1% more than the mean
@@ -191,10 +196,7 @@ snapshot_interval = "20 us"
 #[test]
 #[ignore = "needs the MPI build: scripts/test.sh runs it"]
 fn ranks_without_particles_keep_step() {
-    let dir = tmp("charge-case");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("charge.toml");
-    std::fs::write(&case, CHARGE_ALONE).unwrap();
+    let (_dir, case) = case_file("charge", CHARGE_ALONE);
     compare_rank_counts("charge", case.to_str().unwrap(), &["--threads", "1"]);
 }
 
@@ -249,11 +251,7 @@ fn a_checkpoint_at_three_ranks_resumes_at_two() {
     let case = root().join("examples/airblast_al6xn_150mm.toml");
     let case = case.to_str().unwrap();
     let straight = tmp("resume-straight");
-    let out = bin()
-        .args(run_args(case, &straight, &AIR_BLAST))
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    run_serial(case, &straight, &AIR_BLAST);
     for resume_ranks in [2, 1] {
         let split = tmp(&format!("resume-at-{resume_ranks}"));
         let mut options = AIR_BLAST.to_vec();
@@ -365,16 +363,23 @@ fn ends(child: std::process::Child) -> (std::process::ExitStatus, String) {
     (out.status, text)
 }
 
-/// The straight run of the vessel by the build without MPI.
-fn vessel_straight(name: &str) -> Scratch {
-    let straight = tmp(name);
+/// The vessel's run stopped in `split`, resumed on 2 ranks, has the histories of its
+/// straight run by the build without MPI.
+fn resumes_on_two_as_straight(split: &Path, name: &str, what: &str) {
+    mpirun(
+        2,
+        &[
+            "resume",
+            split.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
+    let straight = tmp(&format!("{name}-straight"));
     let case = root().join("examples/closed_vessel_tnt.toml");
-    let out = bin()
-        .args(run_args(case.to_str().unwrap(), &straight, &VESSEL))
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    straight
+    run_serial(case.to_str().unwrap(), &straight, &VESSEL);
+    assert_same_results(&straight, split, what);
 }
 
 /// A rank killed mid-run (SIGKILL) ends the job with a message naming it, not a hang, and
@@ -396,18 +401,7 @@ fn a_killed_rank_ends_the_job_and_the_checkpoint_resumes() {
         text.contains("signal 9"),
         "no word of the killed rank:\n{text}"
     );
-    mpirun(
-        2,
-        &[
-            "resume",
-            split.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            "1",
-        ],
-    );
-    let straight = vessel_straight("killed-straight");
-    assert_same_results(&straight, &split, "resumed after a killed rank");
+    resumes_on_two_as_straight(&split, "killed", "resumed after a killed rank");
 }
 
 /// SIGTERM to `mpirun` stops every rank after the same step, with a checkpoint and a
@@ -431,16 +425,5 @@ fn sigterm_to_mpirun_checkpoints_every_rank() {
         1,
         "rank 0 reports it:\n{text}"
     );
-    mpirun(
-        2,
-        &[
-            "resume",
-            split.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            "1",
-        ],
-    );
-    let straight = vessel_straight("terminated-straight");
-    assert_same_results(&straight, &split, "resumed after SIGTERM");
+    resumes_on_two_as_straight(&split, "terminated", "resumed after SIGTERM");
 }
