@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The whole test suite: Rust engine and command line, then the Python package.
-# About 9 minutes on two cores (most of it compiling; 8 min 55 s on 2026-12-23 after a
-# change to the build settings, 404 s in CI before it).
+# The whole test suite: Rust engine and command line, the same runs on 1 to 4 MPI ranks
+# (scripts/test_ranks.sh, which builds the MPI binary), then the Python package.
+# 13 min 3 s on two cores on 2026-12-25 with the dependencies already built (8 min 55 s on
+# 2026-12-23 from a fresh clone, before the rank tests; the MPI build adds a second build
+# of the engine and its dependencies).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py

@@ -458,16 +458,24 @@ fn displace(
     }
 }
 
+/// Where the excluded fraction of a rank's cells meets the other ranks: `halo` fills in the
+/// cells next to this rank's from theirs, and `region` is the box of cells to compute,
+/// `lo <= i < hi` on each axis (the whole grid in one process).
+pub struct ExcludedRegion<'a> {
+    pub halo: &'a mut dyn FnMut(&mut [f64]),
+    pub region: ([usize; 3], [usize; 3]),
+}
+
 /// Local excluded-volume fraction `eta = sum_s b_s rho_s / rho0_s` of every cell, averaged
 /// over the 3x3x3 block of cells around it (separably, within the domain). The Enskog factor
 /// 1/(1 - eta) is strongly non-linear, so it must not be taken from a single cell's particle
 /// count: with a few particles per cell that count is Poisson-noisy, and the cells where
 /// collisions happen (two or more particles) would read a biased-high density.
 ///
-/// The average needs the cells around each one: under several ranks, `halo` fills in the
-/// single cells' fractions of the cells next to this rank's own before it is taken. Only the
-/// cells of `region` (`lo <= i < hi` on each axis: the whole grid, or a rank's block grown by
-/// one cell) are computed; a cell of it whose 3x3x3 block lies inside it gets its average
+/// The average needs the cells around each one: under several ranks, `around.halo` fills in
+/// the single cells' fractions of the cells next to this rank's own before it is taken. Only
+/// the cells of `around.region` (the whole grid, or a rank's block grown by one cell) are
+/// computed; a cell of it whose 3x3x3 block lies inside it gets its average
 /// exactly, the cells of its outer layer do not, and the others keep what they held.
 #[allow(clippy::too_many_arguments)]
 pub fn excluded_fraction(
@@ -478,9 +486,12 @@ pub fn excluded_fraction(
     cell_volume: f64,
     eta: &mut Vec<f64>,
     tmp: &mut Vec<f64>,
-    halo: &mut dyn FnMut(&mut [f64]),
-    (lo, hi): ([usize; 3], [usize; 3]),
+    around: ExcludedRegion,
 ) {
+    let ExcludedRegion {
+        halo,
+        region: (lo, hi),
+    } = around;
     use rayon::prelude::*;
     let nc = n[0] * n[1] * n[2];
     let weight: Vec<f64> = species

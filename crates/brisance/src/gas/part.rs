@@ -3,7 +3,8 @@
 //! collide, each called by the schedule in `sim`.
 
 use super::collide::{
-    collide_cell, excluded_fraction, CellParticles, CellTally, CollisionRules, Scratch,
+    collide_cell, excluded_fraction, CellParticles, CellTally, CollisionRules, ExcludedRegion,
+    Scratch,
 };
 use super::ranks::HitRun;
 use super::{Particles, Pending, Species, MAX_EXCLUDED_FRACTION, REMOVED};
@@ -446,7 +447,7 @@ impl GasPart {
         seed: u64,
         step: u64,
         admissible: &(dyn Fn(Vec3, Vec3) -> bool + Sync),
-        (halo, region): (&mut dyn FnMut(&mut [f64]), ([usize; 3], [usize; 3])),
+        around: ExcludedRegion,
         comm: &dyn Comm,
     ) -> CellTally {
         let start = &self.sort.start;
@@ -474,8 +475,7 @@ impl GasPart {
                 grid.cell_volume(),
                 &mut self.eta,
                 &mut self.eta_tmp,
-                halo,
-                region,
+                around,
             );
         }
         let eta = &self.eta;

@@ -13,7 +13,7 @@ use crate::couple::{
     BodySet, CellLists, DomainFaces, DriftTally, FacetPart, FacetSet, SphereSet, SphereSurface,
     Surfaces, WallSet,
 };
-use crate::gas::collide::CollisionRules;
+use crate::gas::collide::{CollisionRules, ExcludedRegion};
 use crate::gas::part::GasPart;
 use crate::gas::ranks;
 use crate::geometry::{add, Vec3};
@@ -858,7 +858,10 @@ impl Sim {
             seed,
             step,
             &admissible,
-            (&mut halo, region),
+            ExcludedRegion {
+                halo: &mut halo,
+                region,
+            },
             comm,
         );
         stages.add(COLLIDE, clock.elapsed().as_secs_f64());
