@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The whole test suite: Rust engine and command line, the same runs on 1 to 4 MPI ranks
 # (scripts/test_ranks.sh, which builds the MPI binary), then the Python package.
-# 13 min 3 s on two cores on 2026-12-25 with the dependencies already built (8 min 55 s on
-# 2026-12-23 from a fresh clone, before the rank tests; the MPI build adds a second build
-# of the engine and its dependencies).
+# 14 min 47 s on two cores from a fresh clone on 2026-12-25 (Open MPI already installed),
+# 13 min 3 s with the dependencies already built; the MPI build is a second build of the
+# engine and its dependencies.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo test --release --workspace --exclude brisance-py
