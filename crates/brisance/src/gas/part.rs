@@ -437,8 +437,8 @@ impl GasPart {
         }
     }
 
-    /// Collisions in every cell, in blocks of whole cells run in parallel; tallies are
-    /// summed in block order, so that the float sums do not depend on the thread count.
+    /// Collisions in every cell, in blocks of whole cells run in parallel; the blocks'
+    /// tallies are integers and fixed-point sums, the same for any blocks and thread count.
     #[allow(clippy::too_many_arguments)]
     pub fn collide(
         &mut self,
@@ -451,19 +451,7 @@ impl GasPart {
         comm: &dyn Comm,
     ) -> CellTally {
         let start = &self.sort.start;
-        // blocks of whole cells holding about BLOCK particles each
-        let mut blocks: Vec<(usize, usize)> = vec![];
-        let nc = grid.cell_count();
-        let mut c0 = 0;
-        for c in 0..nc {
-            if (start[c + 1] - start[c0]) as usize >= BLOCK {
-                blocks.push((c0, c + 1));
-                c0 = c + 1;
-            }
-        }
-        if c0 < nc {
-            blocks.push((c0, nc));
-        }
+        let blocks = cell_blocks(start, grid.cell_count());
         let species = rules.species;
         let dense = species.iter().any(|s| s.co_volume > 0.0) && self.state.next_pending > 0;
         if dense {
@@ -479,38 +467,7 @@ impl GasPart {
             );
         }
         let eta = &self.eta;
-        let p = &mut self.state.particles;
-        let mut views: Vec<(usize, usize, CellParticles)> = Vec::with_capacity(blocks.len());
-        {
-            let (mut pos, mut vel, mut spin, mut spec) = (
-                &mut p.pos[..],
-                &mut p.vel[..],
-                &mut p.spin[..],
-                &p.species[..],
-            );
-            for &(a, b) in &blocks {
-                let len = (start[b] - start[a]) as usize;
-                let (p1, p2) = std::mem::take(&mut pos).split_at_mut(len);
-                let (v1, v2) = std::mem::take(&mut vel).split_at_mut(len);
-                let (s1, s2) = std::mem::take(&mut spin).split_at_mut(len);
-                let (k1, k2) = spec.split_at(len);
-                pos = p2;
-                vel = v2;
-                spin = s2;
-                spec = k1;
-                views.push((
-                    a,
-                    b,
-                    CellParticles {
-                        pos: p1,
-                        vel: v1,
-                        spin: s1,
-                        species: spec,
-                    },
-                ));
-                spec = k2;
-            }
-        }
+        let mut views = block_views(&mut self.state.particles, start, &blocks);
         let tallies: Vec<CellTally> = views
             .par_iter_mut()
             .map_init(Scratch::default, |scratch, (a, b, view)| {
@@ -551,6 +508,12 @@ impl GasPart {
         for t in &tallies {
             total.add(t);
         }
+        self.book_collisions(total, comm)
+    }
+
+    /// The step's collision counts and sums (over the ranks, under ranks) into the state,
+    /// and the co-volume particles' mean collision frequency, which bounds the next step.
+    fn book_collisions(&mut self, mut total: CellTally, comm: &dyn Comm) -> CellTally {
         if self.ranked {
             super::ranks::reduce_collisions(comm, &mut total);
         }
@@ -662,4 +625,58 @@ impl GasPart {
         self.keys.clear();
         self.whole_count = 0;
     }
+}
+
+/// Runs of whole cells holding about `BLOCK` particles each (`start`: the cells' starts
+/// after the sort), the units the collisions run in parallel.
+fn cell_blocks(start: &[u32], nc: usize) -> Vec<(usize, usize)> {
+    let mut blocks = vec![];
+    let mut c0 = 0;
+    for c in 0..nc {
+        if (start[c + 1] - start[c0]) as usize >= BLOCK {
+            blocks.push((c0, c + 1));
+            c0 = c + 1;
+        }
+    }
+    if c0 < nc {
+        blocks.push((c0, nc));
+    }
+    blocks
+}
+
+/// Each block's particles as its own mutable view: (first cell, end cell, particles).
+fn block_views<'p>(
+    p: &'p mut Particles,
+    start: &[u32],
+    blocks: &[(usize, usize)],
+) -> Vec<(usize, usize, CellParticles<'p>)> {
+    let mut views = Vec::with_capacity(blocks.len());
+    let (mut pos, mut vel, mut spin, mut spec) = (
+        &mut p.pos[..],
+        &mut p.vel[..],
+        &mut p.spin[..],
+        &p.species[..],
+    );
+    for &(a, b) in blocks {
+        let len = (start[b] - start[a]) as usize;
+        let (p1, p2) = std::mem::take(&mut pos).split_at_mut(len);
+        let (v1, v2) = std::mem::take(&mut vel).split_at_mut(len);
+        let (s1, s2) = std::mem::take(&mut spin).split_at_mut(len);
+        let (k1, k2) = spec.split_at(len);
+        pos = p2;
+        vel = v2;
+        spin = s2;
+        spec = k2;
+        views.push((
+            a,
+            b,
+            CellParticles {
+                pos: p1,
+                vel: v1,
+                spin: s1,
+                species: k1,
+            },
+        ));
+    }
+    views
 }

@@ -133,7 +133,9 @@ pub fn reduce_drift(
 
 /// `keys` in the order of a cell sort (`order[k]`: the particle that goes to place `k`).
 pub fn permuted(keys: &[u64], order: &[u32]) -> Vec<u64> {
-    order.iter().map(|&i| keys[i as usize]).collect()
+    let mut out = vec![];
+    crate::grid::gather(&mut out, keys, order);
+    out
 }
 
 /// After the cell sort of a rank's particles (`keys` sorted with them, `start` the cells'

@@ -13,7 +13,6 @@
 pub mod mpi;
 pub mod rcb;
 
-use crate::fixed::Fixed;
 use serde::{de::DeserializeOwned, Serialize};
 use std::cell::Cell;
 
@@ -144,18 +143,6 @@ pub fn exchange<T: Serialize + DeserializeOwned>(comm: &dyn Comm, to: &[T]) -> V
         .collect()
 }
 
-/// Element-wise sums of fixed-point values over the ranks: exact, so the same bits for any
-/// rank count (an invalid term anywhere makes the sum invalid, as in one process).
-pub fn sum_fixed(comm: &dyn Comm, v: &mut [Fixed]) {
-    if comm.size() == 1 {
-        return;
-    }
-    let all = gather_all(comm, &v.to_vec());
-    for (k, x) in v.iter_mut().enumerate() {
-        *x = all.iter().fold(Fixed::ZERO, |a, r| a + r[k]);
-    }
-}
-
 /// Element-wise sums of counts over the ranks.
 pub fn sum_u64(comm: &dyn Comm, v: &mut [u64]) {
     if comm.size() == 1 {
@@ -164,24 +151,6 @@ pub fn sum_u64(comm: &dyn Comm, v: &mut [u64]) {
     let all = gather_all(comm, &v.to_vec());
     for (k, x) in v.iter_mut().enumerate() {
         *x = all.iter().map(|r| r[k]).sum();
-    }
-}
-
-/// Element-wise maxima over the ranks; a NaN anywhere gives NaN, so that every rank sees
-/// a non-finite value that one rank found.
-pub fn max_f64(comm: &dyn Comm, v: &mut [f64]) {
-    if comm.size() == 1 {
-        return;
-    }
-    let all = gather_all(comm, &v.to_vec());
-    for (k, x) in v.iter_mut().enumerate() {
-        *x = all.iter().map(|r| r[k]).fold(f64::NEG_INFINITY, |a, b| {
-            if a.is_nan() || b.is_nan() {
-                f64::NAN
-            } else {
-                a.max(b)
-            }
-        });
     }
 }
 
@@ -199,13 +168,9 @@ mod tests {
     #[test]
     fn one_rank_reductions_are_the_values() {
         let c = Serial::default();
-        let mut f = [Fixed::from_f64(1.5), Fixed::from_f64(-2.0)];
-        sum_fixed(&c, &mut f);
-        assert_eq!(f[0].to_f64(), 1.5);
-        let mut m = [3.0, f64::NAN];
-        max_f64(&c, &mut m);
-        assert_eq!(m[0], 3.0);
-        assert!(m[1].is_nan());
+        let mut n = [3u64, 5];
+        sum_u64(&c, &mut n);
+        assert_eq!(n, [3, 5]);
         let back: Vec<Vec<u32>> = exchange(&c, &[vec![1u32, 2, 3]]);
         assert_eq!(back, vec![vec![1, 2, 3]]);
         assert!(any(&c, true) && !any(&c, false));
