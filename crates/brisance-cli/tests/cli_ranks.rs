@@ -44,26 +44,46 @@ fn run_args<'a>(case: &'a str, out: &'a Path, options: &[&'a str]) -> Vec<&'a st
     a
 }
 
-/// `summary.json` with its wall times taken out: every key that holds seconds of wall
-/// time or a rate per second of it.
-fn summary_less_wall_times(dir: &Path) -> serde_json::Value {
-    fn strip(v: &mut serde_json::Value) {
+/// `summary.json` with the keys `drop` names taken out, at any depth.
+fn summary_less(dir: &Path, drop: &dyn Fn(&str) -> bool) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value, drop: &dyn Fn(&str) -> bool) {
         if let serde_json::Value::Object(m) = v {
-            m.retain(|k, _| !(k.contains("wall") || k.ends_with("_per_s") || k == "timing_s"));
+            m.retain(|k, _| !drop(k));
             for x in m.values_mut() {
-                strip(x);
+                strip(x, drop);
             }
         }
     }
     let mut v: serde_json::Value =
         serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
-    strip(&mut v);
+    strip(&mut v, drop);
     v
+}
+
+/// Whether a summary key holds seconds of wall time or a rate per second of it.
+fn is_wall_time(k: &str) -> bool {
+    k.contains("wall") || k.ends_with("_per_s") || k == "timing_s"
+}
+
+/// `summary.json` with its wall times taken out.
+fn summary_less_wall_times(dir: &Path) -> serde_json::Value {
+    summary_less(dir, &is_wall_time)
 }
 
 /// Every history file of `reference` and its summary, wall times aside, are those of
 /// `other`.
 fn assert_same_results(reference: &Path, other: &Path, what: &str) {
+    assert_same_results_less(reference, other, what, &is_wall_time);
+}
+
+/// Every history file of `reference` is that of `other`, and so is its summary less the
+/// keys `drop` names.
+fn assert_same_results_less(
+    reference: &Path,
+    other: &Path,
+    what: &str,
+    drop: &dyn Fn(&str) -> bool,
+) {
     let mut files = 0;
     for name in [
         "energy.csv",
@@ -89,10 +109,7 @@ fn assert_same_results(reference: &Path, other: &Path, what: &str) {
         "{}: too few histories to compare",
         reference.display()
     );
-    let (a, b) = (
-        summary_less_wall_times(reference),
-        summary_less_wall_times(other),
-    );
+    let (a, b) = (summary_less(reference, drop), summary_less(other, drop));
     assert_eq!(
         a["brisance_commit"], b["brisance_commit"],
         "the two builds are of different sources: build both again"
@@ -274,6 +291,93 @@ fn a_checkpoint_at_three_ranks_resumes_at_two() {
         );
     }
 }
+
+/// A charge buried in wet sand under a plate: the gas of every rank hits the spheres, whose
+/// hits are replayed in one order on every rank, and the sand loads the plate. The same at
+/// 1 to 4 ranks; a checkpoint written at 3 ranks in mid-blast resumes at 2 to the
+/// straight run's histories (the spheres' contact springs travel in it).
+#[test]
+#[ignore = "needs the MPI build: scripts/test.sh runs it"]
+fn buried_charge_is_the_same_on_any_rank_count() {
+    let (dir, case) = case_file("buried", BURIED_CASE);
+    write_buried_sand(&dir);
+    let case = case.to_str().unwrap();
+    let options = ["--threads", "1"];
+    let reference = compare_rank_counts("buried", case, &options);
+    let s = summary_less_wall_times(&reference);
+    let j_gas = s["dem"]["gas_impulse_Ns"][2].as_f64().unwrap();
+    let j_plate = s["plate_impulse_dem_Ns"].as_f64().unwrap();
+    assert!(
+        j_gas != 0.0 && j_plate > 0.0,
+        "the gas drove the sand, and the sand hit the plate: {s}"
+    );
+    let split = tmp("buried-resumed");
+    let mut stopped = options.to_vec();
+    stopped.extend(["--stop-at", "0.4e-3"]);
+    mpirun(3, &run_args(case, &split, &stopped));
+    mpirun(2, &["resume", split.to_str().unwrap(), "--quiet", "--threads", "1"]);
+    // (the soil's list builds are counted by the process since it started, not kept in
+    // the checkpoint)
+    let less = |k: &str| is_wall_time(k) || k.ends_with("_builds");
+    assert_same_results_less(&reference, &split, "buried, resumed at 2 ranks", &less);
+}
+
+/// 4 mm spheres of wet sand on a lattice in the box of `BURIED_CASE`, less those that would
+/// reach into the charge, as `dir/sand.csv`.
+fn write_buried_sand(dir: &Path) {
+    let r = 4e-3;
+    let pitch = 2.05 * r;
+    let mut packing = String::from("x_m,y_m,z_m,radius_m\n");
+    for l in 0..3 {
+        for j in 0..6 {
+            for i in 0..6 {
+                let x = [
+                    -0.0205 + pitch * i as f64,
+                    -0.0205 + pitch * j as f64,
+                    -r - 1e-4 - pitch * l as f64,
+                ];
+                let to_charge = (x[0] * x[0] + x[1] * x[1] + (x[2] + 0.012).powi(2)).sqrt();
+                if to_charge > 0.005 + r + 1e-3 {
+                    packing += &format!("{:e},{:e},{:e},{:e}\n", x[0], x[1], x[2], r);
+                }
+            }
+        }
+    }
+    std::fs::write(dir.join("sand.csv"), packing).unwrap();
+}
+
+const BURIED_CASE: &str = r#"
+[run]
+end_time = "0.8 ms"
+seed = 3
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.07]
+faces = { x_min = "free", x_max = "free", y_min = "free", y_max = "free", z_min = "reflect", z_max = "free" }
+[[charges]]
+explosive = "M46"
+geometry = { shape = "sphere", center = [0, 0, -0.012], radius = "5 mm" }
+n_particles = 4000
+[air]
+n_particles = 6000
+[[shells]]
+name = "plate"
+thickness = "2 mm"
+material = { model = "elastic", density = 7850, youngs_modulus = "210 GPa", poisson_ratio = 0.3 }
+plate = { normal = "z", position = 0.03, min = [-0.04, -0.04], max = [0.04, 0.04], elements = [8, 8] }
+[[shells.constraints]]
+region = { shape = "box", min = [-0.05, -0.05, 0.02], max = [0.05, -0.039, 0.04] }
+fix = "clamped"
+[dem]
+preset = "sand_wet"
+packing = "sand.csv"
+soil = { min = [-0.025, -0.025, -0.025], max = [0.025, 0.025, 0] }
+radius = "4 mm"
+box_walls = false
+[output]
+history_interval = "0.02 ms"
+vtk = false
+"#;
 
 /// A bad case is refused on every rank with one message, from rank 0, and nothing runs.
 #[test]

@@ -20,7 +20,7 @@ pub use bodies::{BodyFacets, BodySet, RigidHit};
 pub use faces::{DomainFaces, FaceCondition};
 pub use facets::{FacetHit, FacetPart, FacetSet};
 use sensors::SensorDef;
-pub use spheres::{SphereHit, SphereSet, SphereSurface};
+pub use spheres::{Hitters, SphereHit, SphereSet, SphereSurface};
 use surface::{rebound, Contact, Path, Surface};
 pub use walls::{wall_touches, RigidWall, WallSet};
 
@@ -165,6 +165,9 @@ pub struct DriftTally {
     pub work_on_spheres: Fixed,
     /// Hits on DEM spheres, in the order they happened (see [`spheres::replay_hits`]).
     pub sphere_hits: Vec<SphereHit>,
+    /// Under ranks, the particles the `sphere_hits` of every rank name (after the drift's
+    /// reduction over the ranks).
+    pub hitters: Option<Hitters>,
     /// Hits on rigid bodies: (body, point, impulse), in the order they happened.
     pub rigid_hits: Vec<RigidHit>,
     /// Scratch: the nodes and weights of one smoothed hit.

@@ -11,6 +11,7 @@ use super::{CellLists, DriftTally};
 use crate::fixed::Fixed;
 use crate::geometry::{add, dot, scale, sub, Vec3};
 use crate::grid::Grid;
+use serde::{Deserialize, Serialize};
 
 /// The spheres of the DEM over one gas step.
 #[derive(Debug, Clone, Default)]
@@ -154,7 +155,7 @@ impl Surface for SphereSurface<'_> {
 }
 
 /// One gas particle's hit on a sphere in a drift.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct SphereHit {
     /// Index in the sphere set.
     pub sphere: u32,
@@ -174,6 +175,29 @@ pub struct SphereHit {
     pub v_post: Vec3,
     /// Impulse on the sphere, N s.
     pub impulse: Vec3,
+}
+
+/// Under ranks, the gas particles of a drift's hits on spheres, every rank's, in the order
+/// of their keys (which is one process's order of the particles): the `particle` of each
+/// hit indexes them. The replay changes their velocities on every rank alike; each rank
+/// then takes back those of its own particles.
+#[derive(Debug, Clone, Default)]
+pub struct Hitters {
+    /// The particles' velocities at the end of the drift.
+    pub vel: Vec<Vec3>,
+    /// Each particle's index on this rank, `u32::MAX` for another rank's.
+    pub local: Vec<u32>,
+}
+
+impl Hitters {
+    /// This rank's particles' velocities (`vel`) set to what the replay left them.
+    pub fn write_back(&self, vel: &mut [Vec3]) {
+        for (&i, v) in self.local.iter().zip(&self.vel) {
+            if i != u32::MAX {
+                vel[i as usize] = *v;
+            }
+        }
+    }
 }
 
 /// Replay the hits of each sphere that was hit more than once in a drift, one after the

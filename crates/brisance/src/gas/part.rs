@@ -353,7 +353,7 @@ impl GasPart {
         }
         if ranked {
             let outflow = [&mut out_energy, &mut out_mass];
-            super::ranks::reduce_drift(comm, &mut total, outflow, &runs, &self.keys);
+            super::ranks::reduce_drift(comm, &mut total, outflow, &runs, (&self.keys, &p.vel));
         }
         total.outflow_energy = out_energy.to_f64();
         total.outflow_explosive_mass = out_mass.to_f64();

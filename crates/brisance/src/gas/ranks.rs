@@ -13,7 +13,7 @@
 
 use super::{Particles, REMOVED};
 use crate::couple::bodies::RigidHit;
-use crate::couple::DriftTally;
+use crate::couple::{DriftTally, Hitters, SphereHit};
 use crate::fixed::Fixed;
 use crate::geometry::Vec3;
 use crate::grid::Grid;
@@ -26,42 +26,47 @@ use serde::{Deserialize, Serialize};
 pub const NEW: u64 = 1 << 63;
 
 /// How many entries of each of a drift's hit lists one particle made: (the particle's
-/// index, node impulses, held-element impulses, rigid-body hits).
+/// index, node impulses, held-element impulses, rigid-body hits, sphere hits).
 #[derive(Debug, Clone, Copy)]
 pub struct HitRun {
     particle: u32,
-    counts: [u32; 3],
+    counts: [u32; 4],
 }
 
 impl HitRun {
     /// The lengths of the tally's hit lists.
-    pub fn counts(t: &DriftTally) -> [usize; 3] {
+    pub fn counts(t: &DriftTally) -> [usize; 4] {
         [
             t.node_impulses.len(),
             t.held_impulses.len(),
             t.rigid_hits.len(),
+            t.sphere_hits.len(),
         ]
     }
 
     /// Note what particle `i` added to the lists since they were `before` long.
-    pub fn record(runs: &mut Vec<HitRun>, i: usize, before: [usize; 3], t: &DriftTally) {
+    pub fn record(runs: &mut Vec<HitRun>, i: usize, before: [usize; 4], t: &DriftTally) {
         let now = HitRun::counts(t);
         if now != before {
             runs.push(HitRun {
                 particle: i as u32,
-                counts: [0, 1, 2].map(|k| (now[k] - before[k]) as u32),
+                counts: [0, 1, 2, 3].map(|k| (now[k] - before[k]) as u32),
             });
         }
     }
 }
 
-/// One particle's hits, with its key.
+/// One particle's hits, with its key, its index on the rank that sent them and, if it hit
+/// spheres, its velocity at the end of the drift (which their replay reads and changes).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 struct KeyedHits {
     key: u64,
+    particle: u32,
+    vel: Vec3,
     nodes: Vec<(u32, u32, Vec3)>,
     held: Vec<(u32, Vec3)>,
     rigid: Vec<RigidHit>,
+    spheres: Vec<SphereHit>,
 }
 
 /// A drift's sums and counts over the ranks; its hits from every rank, in the order of
@@ -75,13 +80,16 @@ struct DriftShare {
 
 /// Reduce a drift over the ranks: the sensors' impulses, the work on shells and spheres
 /// and the outflow (`outflow`: energy and explosive mass) summed exactly, the removed
-/// particles counted, and the hit lists replaced by every rank's, in key order.
+/// particles counted, and the hit lists replaced by every rank's, in key order. The sphere
+/// hits then name their particles by place among every rank's particles that hit spheres,
+/// whose velocities (`vel`: this rank's particles' at the end of the drift) the tally's
+/// `hitters` holds.
 pub fn reduce_drift(
     comm: &dyn Comm,
     total: &mut DriftTally,
     outflow: [&mut Fixed; 2],
     runs: &[HitRun],
-    keys: &[u64],
+    (keys, vel): (&[u64], &[Vec3]),
 ) {
     let mut fixed = total.sensor.clone();
     fixed.extend([
@@ -90,22 +98,10 @@ pub fn reduce_drift(
         *outflow[0],
         *outflow[1],
     ]);
-    let mut hits = Vec::with_capacity(runs.len());
-    let mut at = [0usize; 3];
-    for r in runs {
-        let [n, h, g] = r.counts.map(|c| c as usize);
-        hits.push(KeyedHits {
-            key: keys[r.particle as usize],
-            nodes: total.node_impulses[at[0]..at[0] + n].to_vec(),
-            held: total.held_impulses[at[1]..at[1] + h].to_vec(),
-            rigid: total.rigid_hits[at[2]..at[2] + g].to_vec(),
-        });
-        at = [at[0] + n, at[1] + h, at[2] + g];
-    }
     let share = DriftShare {
         fixed,
         removed: total.removed,
-        hits,
+        hits: keyed_hits(total, runs, (keys, vel)),
     };
     let all = gather_all(comm, &share);
     let ns = total.sensor.len();
@@ -119,16 +115,64 @@ pub fn reduce_drift(
     *outflow[1] = sum(ns + 3);
     total.removed = all.iter().map(|s| s.removed).sum();
     // each particle's hits stay together and in the order it made them
-    let mut merged: Vec<KeyedHits> = all.into_iter().flat_map(|s| s.hits).collect();
-    merged.sort_by_key(|h| h.key);
+    let me = comm.rank();
+    let mut merged: Vec<(bool, KeyedHits)> = all
+        .into_iter()
+        .enumerate()
+        .flat_map(|(r, s)| s.hits.into_iter().map(move |h| (r == me, h)))
+        .collect();
+    merged.sort_by_key(|(_, h)| h.key);
+    merge_hits(total, merged);
+}
+
+/// The tally's hits grouped by the particle that made them, with its key (`runs`: what
+/// each particle added to each list).
+fn keyed_hits(total: &DriftTally, runs: &[HitRun], (keys, vel): (&[u64], &[Vec3])) -> Vec<KeyedHits> {
+    let mut hits = Vec::with_capacity(runs.len());
+    let mut at = [0usize; 4];
+    for r in runs {
+        let [n, h, g, s] = r.counts.map(|c| c as usize);
+        let i = r.particle as usize;
+        hits.push(KeyedHits {
+            key: keys[i],
+            particle: r.particle,
+            vel: vel[i],
+            nodes: total.node_impulses[at[0]..at[0] + n].to_vec(),
+            held: total.held_impulses[at[1]..at[1] + h].to_vec(),
+            rigid: total.rigid_hits[at[2]..at[2] + g].to_vec(),
+            spheres: total.sphere_hits[at[3]..at[3] + s].to_vec(),
+        });
+        at = [at[0] + n, at[1] + h, at[2] + g, at[3] + s];
+    }
+    hits
+}
+
+/// The tally's hit lists made again from every rank's hits in key order (`merged`, each
+/// marked whether this rank's).
+fn merge_hits(total: &mut DriftTally, merged: Vec<(bool, KeyedHits)>) {
     total.node_impulses.clear();
     total.held_impulses.clear();
     total.rigid_hits.clear();
-    for h in merged {
+    total.sphere_hits.clear();
+    let mut hitters = Hitters::default();
+    for (mine, h) in merged {
         total.node_impulses.extend(h.nodes);
         total.held_impulses.extend(h.held);
         total.rigid_hits.extend(h.rigid);
+        if h.spheres.is_empty() {
+            continue;
+        }
+        let place = hitters.vel.len() as u32;
+        total
+            .sphere_hits
+            .extend(h.spheres.into_iter().map(|s| SphereHit {
+                particle: place,
+                ..s
+            }));
+        hitters.vel.push(h.vel);
+        hitters.local.push(if mine { h.particle } else { u32::MAX });
     }
+    total.hitters = Some(hitters);
 }
 
 /// `keys` in the order of a cell sort (`order[k]`: the particle that goes to place `k`).

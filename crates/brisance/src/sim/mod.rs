@@ -275,16 +275,12 @@ impl Sim {
     /// Under several ranks, keep this rank's share of the gas, which every rank has set up
     /// whole (the seeding, or the checkpoint): the cells cut among the ranks by their
     /// particles (`parallel::rcb`), and each rank's particles keyed by their place in the
-    /// whole. The structures stay whole on every rank, their loads summed over the ranks.
+    /// whole. The structures and the soil stay whole on every rank, their loads gathered
+    /// from every rank and applied in one order.
     fn split_among_ranks(&mut self) -> Result<(), RunError> {
         let ranks = self.comm.size();
         if ranks == 1 {
             return Ok(());
-        }
-        if self.soil().is_some() {
-            return Err(RunError::Setup(format!(
-                "a case with soil ([dem]) runs on one rank for now, not on {ranks}: the spheres are not yet split among ranks (docs/parallel.md)"
-            )));
         }
         let grid = self.model.grid.clone();
         let me = self.comm.rank();
@@ -940,11 +936,17 @@ fn book_hits(
     sensor_impulse: &mut [f64],
 ) {
     if !tally.sphere_hits.is_empty() {
-        let de = crate::couple::spheres::replay_hits(
-            &mut tally.sphere_hits,
-            set,
-            &mut gas.state.particles.vel,
-        );
+        let vel = &mut gas.state.particles.vel;
+        let replay = crate::couple::spheres::replay_hits;
+        // under ranks, every rank replays every rank's hits alike and keeps its particles'
+        let de = match &mut tally.hitters {
+            None => replay(&mut tally.sphere_hits, set, vel),
+            Some(h) => {
+                let de = replay(&mut tally.sphere_hits, set, &mut h.vel);
+                h.write_back(vel);
+                de
+            }
+        };
         gas.state.work_on_spheres += de;
     }
     for (acc, d) in sensor_impulse.iter_mut().zip(&tally.sensor) {
