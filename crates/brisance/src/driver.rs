@@ -413,6 +413,7 @@ impl Driver {
     /// The snapshot at `t`: every part's file, and under ranks the gas as a partitioned
     /// `.pvtp` over one piece per rank, each rank writing its own.
     fn snapshot(&mut self, t: f64) -> Result<(), RunError> {
+        self.sim.gather_shells();
         let index = self.hist.snapshots.len();
         let ranks = self.sim.is_ranked().then(|| self.sim.comm().size());
         if ranks.is_some() {
@@ -455,6 +456,7 @@ impl Driver {
 
     /// A row of every history, written at once; a ledger out of balance stops the run.
     fn history(&mut self) -> Result<(), RunError> {
+        self.sim.gather_shells();
         let sent = self.sim.comm().stats();
         let check = self.hist.record(&self.sim);
         self.log_comm("histories", sent);

@@ -283,6 +283,18 @@ impl ShellBody {
     /// pending gas impulses spread evenly over the step, or with an `impulse_decay_time`
     /// tau, released by the fraction 1 - exp(-h / tau) of what is left at each sub-step h.
     pub fn advance(&mut self, t0: f64, dt: f64, max_sub: f64) -> u64 {
+        self.advance_on(t0, dt, max_sub, None)
+    }
+
+    /// [`ShellBody::advance`] with the elements split among the ranks of `share`, if given
+    /// (see [`crate::shell::ShellPart::step_on`]). Collective then.
+    pub fn advance_on(
+        &mut self,
+        t0: f64,
+        dt: f64,
+        max_sub: f64,
+        share: Option<&dyn crate::parallel::Comm>,
+    ) -> u64 {
         // The schedule's step is t1 - t0 of a step meant to be max_sub long: a rounding
         // error above max_sub must not split it in two (the sub-step size would then jump
         // between max_sub and max_sub / 2 from one step to the next).
@@ -318,7 +330,7 @@ impl ShellBody {
             }
             // the internal forces act over the mean of the last and this sub-step
             let hv = self.part.last_dt.map_or(h, |d| 0.5 * (d + h));
-            self.part.step(h, &f);
+            self.part.step_on(h, &f, share);
             self.prescribed_work += self.part.work_of(&prescribed);
             self.collect_tie_reactions(h, hv, &f);
         }

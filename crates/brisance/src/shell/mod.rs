@@ -19,9 +19,17 @@ pub use material::{preset, Material, PointState};
 pub use mesh::{generate_plate, generate_plate_rect, ShellMesh};
 
 use crate::geometry::{add, dot, norm, scale, sub, Vec3};
+use crate::parallel::{gather_all, Comm};
 use element::Context;
+use std::ops::Range;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// The elements rank `rank` of `ranks` computes when a part's `ne` elements are split
+/// among them: an equal share in index order.
+pub fn element_range(ne: usize, rank: usize, ranks: usize) -> Range<usize> {
+    ne * rank / ranks..ne * (rank + 1) / ranks
+}
 
 /// Safety factor on the Courant step of [`ShellPart::stable_dt`].
 pub const COURANT_SAFETY: f64 = 0.9;
@@ -310,10 +318,11 @@ impl ShellPart {
         }
     }
 
-    /// Element forces of the current configuration and stress state, into `forces`. With
+    /// Element forces of the current configuration and stress state, into `forces`, of
+    /// the elements `mine` (all of them unless the part is split among ranks). With
     /// `all == false`, rigid elements (every node fully fixed) are skipped: their forces
     /// act on fixed nodes only.
-    fn element_forces(&mut self, all: bool) {
+    fn element_forces(&mut self, all: bool, mine: Range<usize>) {
         let ne = self.elements.len();
         let nip = self.zeta.len();
         let mut forces = std::mem::take(&mut self.forces);
@@ -322,10 +331,11 @@ impl ShellPart {
             let ctx = self.ctx();
             let x = &self.x;
             let fixed = &self.fixed;
-            forces
+            let points = &self.points[mine.start * nip..mine.end * nip];
+            forces[mine.clone()]
                 .par_iter_mut()
-                .zip(self.elements.par_iter())
-                .zip(self.points.par_chunks(nip))
+                .zip(self.elements[mine].par_iter())
+                .zip(points.par_chunks(nip))
                 .for_each(|((f, el), ips)| {
                     if !all && rigid(fixed, el) {
                         *f = [[0.0; 6]; 4];
@@ -341,7 +351,7 @@ impl ShellPart {
     /// Internal nodal forces and moments [fx fy fz mx my mz] of the current configuration
     /// (global frame), gathered per node, every element included.
     pub fn internal_forces(&mut self) -> Vec<[f64; 6]> {
-        self.element_forces(true);
+        self.element_forces(true, 0..self.elements.len());
         (0..self.x.len()).map(|a| self.gather(a)).collect()
     }
 
@@ -375,13 +385,27 @@ impl ShellPart {
     ///
     /// Allocates nothing once the scratch buffers have their size.
     pub fn step(&mut self, dt: f64, f_ext: &[Vec3]) {
+        self.step_on(dt, f_ext, None);
+    }
+
+    /// [`ShellPart::step`] with the elements split among the ranks of `share`, if given:
+    /// each rank computes the forces and the stresses of its own elements
+    /// ([`element_range`]), the forces are gathered from every rank, and every rank
+    /// updates every node alike (the state of other ranks' elements goes stale until
+    /// [`ShellPart::gather_elements`]).
+    pub fn step_on(&mut self, dt: f64, f_ext: &[Vec3], share: Option<&dyn Comm>) {
         let nn = self.x.len();
         assert!(
             f_ext.is_empty() || f_ext.len() == nn,
             "shell step: f_ext has {} entries for {nn} nodes",
             f_ext.len()
         );
-        self.element_forces(false);
+        let ne = self.elements.len();
+        let mine = share.map_or(0..ne, |c| element_range(ne, c.rank(), c.size()));
+        self.element_forces(false, mine.clone());
+        if let Some(comm) = share {
+            self.gather_forces(comm);
+        }
         let hv = match self.last_dt {
             Some(d) => 0.5 * (d + dt),
             None => dt,
@@ -455,9 +479,9 @@ impl ShellPart {
             let (v, w) = (&self.v, &self.omega);
             let xm = &self.x_mid;
             let fixed = &self.fixed;
-            self.elements
+            self.elements[mine.clone()]
                 .par_iter_mut()
-                .zip(self.points.par_chunks_mut(nip))
+                .zip(self.points[mine.start * nip..mine.end * nip].par_chunks_mut(nip))
                 .for_each(|(el, ips)| {
                     let vs = el.nodes.map(|n| v[n as usize]);
                     let ws = el.nodes.map(|n| w[n as usize]);
@@ -472,6 +496,36 @@ impl ShellPart {
         self.last_dt = Some(dt);
         self.time += dt;
         self.steps += 1;
+    }
+
+    /// Every rank's element forces of this step, on every rank.
+    fn gather_forces(&mut self, comm: &dyn Comm) {
+        let ne = self.elements.len();
+        let (r, size) = (comm.rank(), comm.size());
+        let all: Vec<Vec<[[f64; 6]; 4]>> =
+            gather_all(comm, &self.forces[element_range(ne, r, size)].to_vec());
+        for (k, part) in all.into_iter().enumerate() {
+            self.forces[element_range(ne, k, size)].copy_from_slice(&part);
+        }
+    }
+
+    /// Under a split among the ranks of `comm`, every rank's element states and thickness
+    /// points on every rank: what the energies, the fields and a checkpoint read.
+    /// Collective.
+    pub fn gather_elements(&mut self, comm: &dyn Comm) {
+        let (ne, nip) = (self.elements.len(), self.zeta.len());
+        let size = comm.size();
+        let mine = element_range(ne, comm.rank(), size);
+        let share = (
+            self.elements[mine.clone()].to_vec(),
+            self.points[mine.start * nip..mine.end * nip].to_vec(),
+        );
+        let all: Vec<(Vec<ElementState>, Vec<PointState>)> = gather_all(comm, &share);
+        for (k, (elements, points)) in all.into_iter().enumerate() {
+            let theirs = element_range(ne, k, size);
+            self.points[theirs.start * nip..theirs.end * nip].copy_from_slice(&points);
+            self.elements[theirs].clone_from_slice(&elements);
+        }
     }
 
     /// Work over the last step of nodal forces `f` (a part of that step's `f_ext`), measured

@@ -333,6 +333,21 @@ impl Sim {
         self.comm_log.since("rebalance", &*self.comm, sent);
     }
 
+    /// Under ranks, every shell's elements whole on every rank (each rank steps only its
+    /// share of them): before anything reads their state, the energies, the fields of a
+    /// snapshot, a checkpoint. Collective.
+    pub fn gather_shells(&mut self) {
+        if self.ranks.is_none() {
+            return;
+        }
+        let sent = self.comm.stats();
+        let comm = &*self.comm;
+        for b in by_kind(&mut self.state.parts).shells {
+            b.part.gather_elements(comm);
+        }
+        self.comm_log.since("shell elements", comm, sent);
+    }
+
     /// How often the grid was cut again among the ranks since this process started.
     pub fn rebalances(&self) -> u64 {
         self.rebalances
@@ -358,6 +373,7 @@ impl Sim {
         if self.ranks.is_none() {
             return Some(f(self));
         }
+        self.gather_shells();
         let gas = self.gas();
         let whole = ranks::gather_whole(&gas.state.particles, &gas.keys, &*self.comm)?;
         let gas = self.gas_mut();
@@ -635,6 +651,8 @@ impl Sim {
     /// them move from.
     fn advance_structures(&mut self, t0: f64, dt: f64, gas: bool) -> Vec<Vec<Vec3>> {
         let max_sub = self.aligned_substep();
+        // under ranks, each rank computes its share of every shell's elements
+        let share = self.ranks.is_some().then_some(&*self.comm);
         let parts = by_kind(&mut self.state.parts);
         let moves_against = gas || parts.soil.is_some();
         self.facets.parts.clear();
@@ -669,9 +687,10 @@ impl Sim {
             stages.add("rigid bodies", clock.elapsed().as_secs_f64());
         }
         let clock = Instant::now();
+        let sent = self.comm.stats();
         for b in shells.iter_mut() {
             let start = moves_against.then(|| b.part.x.clone());
-            b.advance(t0, dt, max_sub);
+            b.advance_on(t0, dt, max_sub, share);
             b.pass_tie_reactions(|k, x, j, h| rigid[k as usize].take_tie_impulse(x, j, h));
             if let Some(start) = start {
                 if gas {
@@ -682,6 +701,9 @@ impl Sim {
         }
         if !shells.is_empty() {
             stages.add("shells", clock.elapsed().as_secs_f64());
+            if share.is_some() {
+                self.comm_log.since("shell forces", &*self.comm, sent);
+            }
         }
         for (r, start) in rigid.iter().zip(body_x0) {
             if gas {
