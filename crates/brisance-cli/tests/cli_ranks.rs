@@ -315,7 +315,16 @@ fn buried_charge_is_the_same_on_any_rank_count() {
     let mut stopped = options.to_vec();
     stopped.extend(["--stop-at", "0.4e-3"]);
     mpirun(3, &run_args(case, &split, &stopped));
-    mpirun(2, &["resume", split.to_str().unwrap(), "--quiet", "--threads", "1"]);
+    mpirun(
+        2,
+        &[
+            "resume",
+            split.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
     // (the soil's list builds are counted by the process since it started, not kept in
     // the checkpoint)
     let less = |k: &str| is_wall_time(k) || k.ends_with("_builds");

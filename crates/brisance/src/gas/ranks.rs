@@ -127,7 +127,11 @@ pub fn reduce_drift(
 
 /// The tally's hits grouped by the particle that made them, with its key (`runs`: what
 /// each particle added to each list).
-fn keyed_hits(total: &DriftTally, runs: &[HitRun], (keys, vel): (&[u64], &[Vec3])) -> Vec<KeyedHits> {
+fn keyed_hits(
+    total: &DriftTally,
+    runs: &[HitRun],
+    (keys, vel): (&[u64], &[Vec3]),
+) -> Vec<KeyedHits> {
     let mut hits = Vec::with_capacity(runs.len());
     let mut at = [0usize; 4];
     for r in runs {

@@ -21,9 +21,9 @@ pub use mesh::{generate_plate, generate_plate_rect, ShellMesh};
 use crate::geometry::{add, dot, norm, scale, sub, Vec3};
 use crate::parallel::{gather_all, Comm};
 use element::Context;
-use std::ops::Range;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 
 /// The elements rank `rank` of `ranks` computes when a part's `ne` elements are split
 /// among them: an equal share in index order.
