@@ -124,6 +124,14 @@ fn run_serial(case: &str, out: &Path, options: &[&str]) {
     assert!(done.status.success(), "{err}");
 }
 
+/// `mpirun -np RANKS brisance resume DIR` on one thread a rank, which must succeed.
+fn resume_on(ranks: usize, dir: &Path) {
+    mpirun(
+        ranks,
+        &["resume", dir.to_str().unwrap(), "--quiet", "--threads", "1"],
+    );
+}
+
 /// `text` as the case file `NAME.toml` in a scratch folder (kept while the folder is).
 fn case_file(name: &str, text: &str) -> (Scratch, std::path::PathBuf) {
     let dir = tmp(&format!("{name}-case"));
@@ -274,16 +282,7 @@ fn a_checkpoint_at_three_ranks_resumes_at_two() {
         let mut options = AIR_BLAST.to_vec();
         options.extend(["--stop-at", "0.06e-3"]);
         mpirun(3, &run_args(case, &split, &options));
-        mpirun(
-            resume_ranks,
-            &[
-                "resume",
-                split.to_str().unwrap(),
-                "--quiet",
-                "--threads",
-                "1",
-            ],
-        );
+        resume_on(resume_ranks, &split);
         assert_same_results(
             &straight,
             &split,
@@ -315,16 +314,7 @@ fn buried_charge_is_the_same_on_any_rank_count() {
     let mut stopped = options.to_vec();
     stopped.extend(["--stop-at", "0.4e-3"]);
     mpirun(3, &run_args(case, &split, &stopped));
-    mpirun(
-        2,
-        &[
-            "resume",
-            split.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            "1",
-        ],
-    );
+    resume_on(2, &split);
     // (the soil's list builds are counted by the process since it started, not kept in
     // the checkpoint)
     let less = |k: &str| is_wall_time(k) || k.ends_with("_builds");
@@ -479,16 +469,7 @@ fn ends(child: std::process::Child) -> (std::process::ExitStatus, String) {
 /// The vessel's run stopped in `split`, resumed on 2 ranks, has the histories of its
 /// straight run by the build without MPI.
 fn resumes_on_two_as_straight(split: &Path, name: &str, what: &str) {
-    mpirun(
-        2,
-        &[
-            "resume",
-            split.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            "1",
-        ],
-    );
+    resume_on(2, &split);
     let straight = tmp(&format!("{name}-straight"));
     let case = root().join("examples/closed_vessel_tnt.toml");
     run_serial(case.to_str().unwrap(), &straight, &VESSEL);
