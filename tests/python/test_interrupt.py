@@ -13,7 +13,10 @@ import brisance
 
 ROOT = Path(__file__).resolve().parents[2]
 FREE_AIR = ROOT / "examples" / "free_air_tnt_15kg.toml"
-SMALL = ["run.end_time=0.4e-3", "output.vtk=false"]
+# long enough (about 3 s on one thread) that the signal, sent after the second history row,
+# reaches the run well before its end even on a loaded machine: at 0.4 ms the whole run took
+# half a second and once ended before the signal came
+SMALL = ["run.end_time=4e-3", "output.vtk=false"]
 
 SCRIPT = """
 import sys, brisance
@@ -36,7 +39,7 @@ def test_ctrl_c_stops_the_run_with_a_checkpoint_and_raises_keyboard_interrupt(tm
     )
     energy = out / "energy.csv"
     t0 = time.time()
-    while not (energy.exists() and len(energy.read_text().splitlines()) >= 5):
+    while not (energy.exists() and len(energy.read_text().splitlines()) >= 3):
         assert time.time() - t0 < 120, "the run wrote no history"
         assert child.poll() is None, child.communicate()
         time.sleep(0.02)
