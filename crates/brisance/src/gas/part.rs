@@ -191,7 +191,7 @@ impl GasPart {
         if self.ranked {
             let keys = super::ranks::permuted(&self.keys, self.sort.order());
             p.permute(self.sort.order(), &mut self.spare);
-            self.keys = super::ranks::order_cells(p, keys, &self.sort.start);
+            self.keys = super::ranks::order_cells(p, keys, &self.sort);
         } else {
             p.permute(self.sort.order(), &mut self.spare);
         }

@@ -16,7 +16,7 @@ use crate::couple::bodies::RigidHit;
 use crate::couple::{DriftTally, Hitters, SphereHit};
 use crate::fixed::Fixed;
 use crate::geometry::Vec3;
-use crate::grid::Grid;
+use crate::grid::{CellSort, Grid};
 use crate::parallel::rcb::Decomposition;
 use crate::parallel::{exchange, gather_all, gather_as, Comm};
 use serde::{Deserialize, Serialize};
@@ -186,30 +186,36 @@ pub fn permuted(keys: &[u64], order: &[u32]) -> Vec<u64> {
     out
 }
 
-/// After the cell sort of a rank's particles (`keys` sorted with them, `start` the cells'
-/// starts): within each cell, the particles in key order, as one process stores them
-/// (the sort is stable, so only cells that took in particles from other ranks can be out of
-/// order); then each particle's new key, its cell and place.
-pub fn order_cells(p: &mut Particles, mut keys: Vec<u64>, start: &[u32]) -> Vec<u64> {
-    for c in 0..start.len() - 1 {
-        let (a, b) = (start[c] as usize, start[c + 1] as usize);
-        if keys[a..b].windows(2).all(|w| w[0] < w[1]) {
-            continue;
+/// After the cell sort of a rank's particles (`keys` sorted with them, `sort` the sort):
+/// within each cell, the particles in key order, as one process stores them (the sort is
+/// stable, so only cells that took in particles from other ranks can be out of order); then
+/// each particle's new key, its cell and place. It walks the particles, not the cells: a
+/// rank's particles fill only its block of the grid.
+pub fn order_cells(p: &mut Particles, mut keys: Vec<u64>, sort: &CellSort) -> Vec<u64> {
+    let order = sort.order();
+    let cell_at = |k: usize| sort.cell[order[k] as usize];
+    let n = keys.len();
+    let mut a = 0;
+    while a < n {
+        let c = cell_at(a);
+        let mut b = a + 1;
+        while b < n && cell_at(b) == c {
+            b += 1;
         }
-        let mut order: Vec<usize> = (a..b).collect();
-        order.sort_by_key(|&i| keys[i]);
-        reorder(&mut p.pos[a..b], &order, a);
-        reorder(&mut p.vel[a..b], &order, a);
-        reorder(&mut p.spin[a..b], &order, a);
-        reorder(&mut p.species[a..b], &order, a);
-        reorder(&mut p.id[a..b], &order, a);
-        reorder(&mut keys[a..b], &order, a);
-    }
-    for c in 0..start.len() - 1 {
-        let cell = &mut keys[start[c] as usize..start[c + 1] as usize];
-        for (place, k) in cell.iter_mut().enumerate() {
+        if !keys[a..b].windows(2).all(|w| w[0] < w[1]) {
+            let mut by_key: Vec<usize> = (a..b).collect();
+            by_key.sort_by_key(|&i| keys[i]);
+            reorder(&mut p.pos[a..b], &by_key, a);
+            reorder(&mut p.vel[a..b], &by_key, a);
+            reorder(&mut p.spin[a..b], &by_key, a);
+            reorder(&mut p.species[a..b], &by_key, a);
+            reorder(&mut p.id[a..b], &by_key, a);
+            reorder(&mut keys[a..b], &by_key, a);
+        }
+        for (place, k) in keys[a..b].iter_mut().enumerate() {
             *k = (c as u64) << 32 | place as u64;
         }
+        a = b;
     }
     keys
 }
