@@ -121,6 +121,79 @@ pub struct ShellPart {
     /// Scratch: per-node work displacement of the last step (see [`ShellPart::work_of`]).
     #[serde(skip)]
     work_disp: Vec<Vec3>,
+    /// Scratch: the internal force and moment on each node of the last step, its elements'
+    /// summed in adjacency order.
+    #[serde(skip)]
+    node_force: Vec<[f64; 6]>,
+    /// Scratch: what each rank sends of its elements' forces, for the rank count it was
+    /// made for (see [`ForceShares`]).
+    #[serde(skip)]
+    shares: Option<ForceShares>,
+}
+
+/// What each rank of a split sends of its share of the elements' forces every sub-step: the
+/// summed force of each node whose elements are all its own, and the forces of its elements
+/// that touch a node of another rank's element (whose sum that node's ranks form alike from
+/// every rank's). A fourth of the bytes of all its elements' forces on a plate.
+#[derive(Clone, Debug, Default)]
+struct ForceShares {
+    ranks: usize,
+    /// Per rank: the nodes all of whose elements are in its share.
+    own_nodes: Vec<Vec<u32>>,
+    /// Per rank: its elements with a node of another rank's element.
+    edge_elements: Vec<Vec<u32>>,
+    /// The nodes with elements of several ranks.
+    shared_nodes: Vec<u32>,
+}
+
+impl ForceShares {
+    fn new(adj_start: &[u32], adj: &[(u32, u8)], elements: &[ElementState], ranks: usize) -> Self {
+        let ne = elements.len();
+        let rank_of = |e: u32| {
+            (0..ranks)
+                .find(|&k| element_range(ne, k, ranks).contains(&(e as usize)))
+                .unwrap()
+        };
+        let nn = adj_start.len() - 1;
+        let mut owner = vec![None; nn];
+        let mut own_nodes = vec![vec![]; ranks];
+        let mut shared_nodes = vec![];
+        for (a, o) in owner.iter_mut().enumerate() {
+            let around = &adj[adj_start[a] as usize..adj_start[a + 1] as usize];
+            let Some(&(first, _)) = around.first() else {
+                continue;
+            };
+            let k = rank_of(first);
+            if around
+                .iter()
+                .all(|&(e, _)| element_range(ne, k, ranks).contains(&(e as usize)))
+            {
+                own_nodes[k].push(a as u32);
+                *o = Some(k);
+            } else {
+                shared_nodes.push(a as u32);
+            }
+        }
+        let edge_elements = (0..ranks)
+            .map(|k| {
+                element_range(ne, k, ranks)
+                    .filter(|&e| {
+                        elements[e]
+                            .nodes
+                            .iter()
+                            .any(|&n| owner[n as usize] != Some(k))
+                    })
+                    .map(|e| e as u32)
+                    .collect()
+            })
+            .collect();
+        ForceShares {
+            ranks,
+            own_nodes,
+            edge_elements,
+            shared_nodes,
+        }
+    }
 }
 
 impl ShellPart {
@@ -232,6 +305,8 @@ impl ShellPart {
             x_mid: Vec::new(),
             node_work: Vec::new(),
             work_disp: Vec::new(),
+            node_force: Vec::new(),
+            shares: None,
             mesh,
         })
     }
@@ -358,7 +433,10 @@ impl ShellPart {
     /// The internal force and moment [fx fy fz mx my mz] on node `a` that the last step
     /// applied (from the configuration at its start).
     pub fn nodal_force(&self, a: usize) -> [f64; 6] {
-        self.gather(a)
+        match self.node_force.get(a) {
+            Some(f) => *f,
+            None => self.gather(a),
+        }
     }
 
     #[inline]
@@ -403,8 +481,9 @@ impl ShellPart {
         let ne = self.elements.len();
         let mine = share.map_or(0..ne, |c| element_range(ne, c.rank(), c.size()));
         self.element_forces(false, mine.clone());
-        if let Some(comm) = share {
-            self.gather_forces(comm);
+        match share {
+            Some(comm) => self.share_node_forces(comm),
+            None => self.sum_node_forces(),
         }
         let hv = match self.last_dt {
             Some(d) => 0.5 * (d + dt),
@@ -420,7 +499,7 @@ impl ShellPart {
         // Node update: velocities, positions, midpoint; per-node energy terms summed serially
         // after (deterministic).
         {
-            let (forces, adj_start, adj) = (&self.forces, &self.adj_start, &self.adj);
+            let node_force = &self.node_force;
             let (mass, inertia, fixed) = (&self.mass, &self.inertia, &self.fixed);
             self.v
                 .par_iter_mut()
@@ -431,7 +510,7 @@ impl ShellPart {
                 .zip(self.work_disp.par_iter_mut())
                 .enumerate()
                 .for_each(|(a, (((((vn, wn), x), xm), work), wd))| {
-                    let f = gather(forces, adj_start, adj, a);
+                    let f = node_force[a];
                     let fe = if f_ext.is_empty() { [0.0; 3] } else { f_ext[a] };
                     let (m, j) = (mass[a], inertia[a]);
                     let fx = fixed[a];
@@ -498,15 +577,56 @@ impl ShellPart {
         self.steps += 1;
     }
 
-    /// Every rank's element forces of this step, on every rank.
-    fn gather_forces(&mut self, comm: &dyn Comm) {
-        let ne = self.elements.len();
-        let (r, size) = (comm.rank(), comm.size());
-        let all: Vec<Vec<[[f64; 6]; 4]>> =
-            gather_all(comm, &self.forces[element_range(ne, r, size)].to_vec());
-        for (k, part) in all.into_iter().enumerate() {
-            self.forces[element_range(ne, k, size)].copy_from_slice(&part);
+    /// Each node's internal force and moment from its elements' of this step.
+    fn sum_node_forces(&mut self) {
+        let (forces, adj_start, adj) = (&self.forces, &self.adj_start, &self.adj);
+        self.node_force.resize(self.x.len(), [0.0; 6]);
+        self.node_force
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(a, f)| *f = gather(forces, adj_start, adj, a));
+    }
+
+    /// [`ShellPart::sum_node_forces`] with the elements split among the ranks of `comm`:
+    /// each rank sums the nodes whose elements are all its own and sends the sums, and the
+    /// forces of its elements next to another rank's, from which every rank sums the nodes
+    /// they share in the same order as one process.
+    fn share_node_forces(&mut self, comm: &dyn Comm) {
+        let (me, size) = (comm.rank(), comm.size());
+        if self.shares.as_ref().is_none_or(|s| s.ranks != size) {
+            self.shares = Some(ForceShares::new(
+                &self.adj_start,
+                &self.adj,
+                &self.elements,
+                size,
+            ));
         }
+        let shares = self.shares.take().expect("made above");
+        self.node_force.resize(self.x.len(), [0.0; 6]);
+        let (forces, adj_start, adj) = (&self.forces, &self.adj_start, &self.adj);
+        let sums: Vec<[f64; 6]> = shares.own_nodes[me]
+            .iter()
+            .map(|&a| gather(forces, adj_start, adj, a as usize))
+            .collect();
+        let edge: Vec<[[f64; 6]; 4]> = shares.edge_elements[me]
+            .iter()
+            .map(|&e| forces[e as usize])
+            .collect();
+        type Share = (Vec<[f64; 6]>, Vec<[[f64; 6]; 4]>);
+        let all: Vec<Share> = gather_all(comm, &(sums, edge));
+        for (k, (sums, edge)) in all.into_iter().enumerate() {
+            for (&a, f) in shares.own_nodes[k].iter().zip(sums) {
+                self.node_force[a as usize] = f;
+            }
+            for (&e, f) in shares.edge_elements[k].iter().zip(edge) {
+                self.forces[e as usize] = f;
+            }
+        }
+        for &a in &shares.shared_nodes {
+            self.node_force[a as usize] =
+                gather(&self.forces, &self.adj_start, &self.adj, a as usize);
+        }
+        self.shares = Some(shares);
     }
 
     /// Under a split among the ranks of `comm`, every rank's element states and thickness
