@@ -11,7 +11,9 @@ Inputs, from `benches/ranks.sh`'s folder (OUT, default /tmp/brisance-ranks):
 The model, per gas step and rank, on a network of latency ALPHA and bandwidth BETA:
   compute   the gas's time over the ranks' share of the particles (the measured rate per
             thread), plus the shells' whole time (replicated on every rank) or a rank's
-            share of it (partitioned, with a gather of the element forces);
+            share of it (partitioned, as the code does: with each sub-step's gather of
+            the node sums within a rank's share and the forces of the elements at its
+            edges, and each history row's gather of the element states);
   exchange  each all-to-all as (P - 1) latencies (the code's all-to-all reaches every rank)
             or 26 (neighbours only), plus the bytes a rank receives over BETA; each
             all-gather as 2 log2(P) latencies plus the bytes a rank receives (every other
@@ -73,10 +75,19 @@ def step_time(p, n, base, phases, p0, shells, neighbours):
     compute = gas * n / n_base / p
     if shells == "replicated":
         compute += shell
+    elif p > 1:
+        # each rank a share of the elements (a band of rows of the 75 x 75 plate), then, once
+        # a shell sub-step, every rank's sums of the nodes all of whose elements are its own
+        # (6 x 8 bytes) and the forces of its elements next to another rank's (4 nodes x 6 x
+        # 8 bytes: the two rows at each edge of its band), never more than every element's
+        substeps = phases.get("shell forces", (0.0, 1.1))[1]
+        sent = min(5625 * 192, 5776 * 48 + p * 2 * 75 * 192)
+        compute += shell / p + substeps * allgather(p, sent * (p - 1) / p)
+        # and the element states (480 bytes an element) gathered for each history row
+        rows = phases.get("shell elements", (0.0, 0.0))[1]
+        compute += rows * allgather(p, 5625 * 480 * (p - 1) / p)
     else:
-        # each rank a share of the elements, then every element's nodal forces (4 nodes x
-        # 6 components x 8 bytes) gathered once a sub-step, about two sub-steps a gas step
-        compute += shell / p + 2 * allgather(p, 5625 * 192 * (p - 1) / p)
+        compute += shell
     if p == 1:
         return compute
     # a rank's block faces against other blocks: at p0 = 2 one cut across the domain, of
@@ -84,7 +95,8 @@ def step_time(p, n, base, phases, p0, shells, neighbours):
     surface = 6 * ((n / p) / n_base) ** (2 / 3) if p > 2 else 1.0
     t = compute
     for name, (sent, coll) in phases.items():
-        if name in ("output",):
+        # (the shells' exchanges are modelled with their compute above)
+        if name in ("output", "shell forces", "shell elements"):
             continue
         if name in ("migration", "halo"):
             # what a rank sends it also receives, about
