@@ -13,13 +13,13 @@ import brisance
 
 ROOT = Path(__file__).resolve().parents[2]
 FREE_AIR = ROOT / "examples" / "free_air_tnt_15kg.toml"
-# long enough (about 3 s on one thread) that the signal, sent after the second history row,
-# reaches the run well before its end even on a loaded machine: at 0.4 ms the whole run took
-# half a second and once ended before the signal came
-SMALL = ["run.end_time=4e-3", "output.vtk=false"]
+SMALL = ["run.end_time=0.4e-3", "output.vtk=false"]
 
+# (SIGINT back to Python's handler first: a child started from a shell's background job
+# inherits SIGINT ignored, and Python then installs no handler of its own)
 SCRIPT = """
-import sys, brisance
+import signal, sys, brisance
+signal.signal(signal.SIGINT, signal.default_int_handler)
 try:
     brisance.run(sys.argv[1], out=sys.argv[2], set=sys.argv[3:], resolution=0.05, threads=1)
 except KeyboardInterrupt:
@@ -39,7 +39,7 @@ def test_ctrl_c_stops_the_run_with_a_checkpoint_and_raises_keyboard_interrupt(tm
     )
     energy = out / "energy.csv"
     t0 = time.time()
-    while not (energy.exists() and len(energy.read_text().splitlines()) >= 3):
+    while not (energy.exists() and len(energy.read_text().splitlines()) >= 5):
         assert time.time() - t0 < 120, "the run wrote no history"
         assert child.poll() is None, child.communicate()
         time.sleep(0.02)

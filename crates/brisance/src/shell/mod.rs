@@ -152,7 +152,7 @@ impl ForceShares {
         let rank_of = |e: u32| {
             (0..ranks)
                 .find(|&k| element_range(ne, k, ranks).contains(&(e as usize)))
-                .unwrap()
+                .expect("every element is in one rank's share")
         };
         let nn = adj_start.len() - 1;
         let mut owner = vec![None; nn];
@@ -468,9 +468,9 @@ impl ShellPart {
 
     /// [`ShellPart::step`] with the elements split among the ranks of `share`, if given:
     /// each rank computes the forces and the stresses of its own elements
-    /// ([`element_range`]), the forces are gathered from every rank, and every rank
-    /// updates every node alike (the state of other ranks' elements goes stale until
-    /// [`ShellPart::gather_elements`]).
+    /// ([`element_range`]), every rank forms every node's force from what each rank sends of
+    /// its share (`share_node_forces`) and updates every node alike (the state of other
+    /// ranks' elements goes stale until [`ShellPart::gather_elements`]).
     pub fn step_on(&mut self, dt: f64, f_ext: &[Vec3], share: Option<&dyn Comm>) {
         let nn = self.x.len();
         assert!(
