@@ -56,17 +56,23 @@ impl HitRun {
     }
 }
 
-/// One particle's hits, with its key, its index on the rank that sent them and, if it hit
-/// spheres, its velocity at the end of the drift (which their replay reads and changes).
+/// One particle's hits, with its key.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 struct KeyedHits {
     key: u64,
-    particle: u32,
-    vel: Vec3,
     nodes: Vec<(u32, u32, Vec3)>,
     held: Vec<(u32, Vec3)>,
     rigid: Vec<RigidHit>,
-    spheres: Vec<SphereHit>,
+    spheres: Option<ParticleOnSpheres>,
+}
+
+/// A particle's hits on spheres, with its index on the rank that sent them and its velocity
+/// at the end of the drift, which their replay reads and changes.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct ParticleOnSpheres {
+    particle: u32,
+    vel: Vec3,
+    hits: Vec<SphereHit>,
 }
 
 /// A drift's sums and counts over the ranks; its hits from every rank, in the order of
@@ -139,12 +145,14 @@ fn keyed_hits(
         let i = r.particle as usize;
         hits.push(KeyedHits {
             key: keys[i],
-            particle: r.particle,
-            vel: vel[i],
             nodes: total.node_impulses[at[0]..at[0] + n].to_vec(),
             held: total.held_impulses[at[1]..at[1] + h].to_vec(),
             rigid: total.rigid_hits[at[2]..at[2] + g].to_vec(),
-            spheres: total.sphere_hits[at[3]..at[3] + s].to_vec(),
+            spheres: (s > 0).then(|| ParticleOnSpheres {
+                particle: r.particle,
+                vel: vel[i],
+                hits: total.sphere_hits[at[3]..at[3] + s].to_vec(),
+            }),
         });
         at = [at[0] + n, at[1] + h, at[2] + g, at[3] + s];
     }
@@ -163,18 +171,20 @@ fn merge_hits(total: &mut DriftTally, merged: Vec<(bool, KeyedHits)>) {
         total.node_impulses.extend(h.nodes);
         total.held_impulses.extend(h.held);
         total.rigid_hits.extend(h.rigid);
-        if h.spheres.is_empty() {
+        let Some(on) = h.spheres else {
             continue;
-        }
+        };
         let place = hitters.vel.len() as u32;
         total
             .sphere_hits
-            .extend(h.spheres.into_iter().map(|s| SphereHit {
+            .extend(on.hits.into_iter().map(|s| SphereHit {
                 particle: place,
                 ..s
             }));
-        hitters.vel.push(h.vel);
-        hitters.local.push(if mine { h.particle } else { u32::MAX });
+        hitters.vel.push(on.vel);
+        hitters
+            .local
+            .push(if mine { on.particle } else { u32::MAX });
     }
     total.hitters = Some(hitters);
 }
