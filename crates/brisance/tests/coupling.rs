@@ -453,6 +453,7 @@ fn one_particle_on_a_moving_sphere_conserves_momentum_and_energy() {
         v_end: vec![[-18.0, 5.5, 1.0]],
         radius: vec![0.05],
         inv_mass: vec![1.0 / big_m],
+        id: vec![0],
     };
     let m = 5.0e-4;
     let mut x = [0.2, 0.52, 0.49];
@@ -503,6 +504,7 @@ fn a_particle_rattling_against_one_sphere_makes_no_energy() {
         v_end: vec![u],
         radius: vec![0.05],
         inv_mass: vec![1.0 / big_m],
+        id: vec![0],
     };
     let m = 5.0e-4;
     let mut x = [0.02, 0.5, 0.5];

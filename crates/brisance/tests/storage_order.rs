@@ -10,7 +10,7 @@ mod sand_support;
 use brisance::gas::part::GasPart;
 use brisance::sense::FrontTracker;
 use brisance::{load_file, load_str, Case, Driver, Overrides};
-use sand_support::write_sand_pile;
+use sand_support::{write_buried_sand, write_sand_pile, BURIED_CASE};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -175,6 +175,28 @@ fn sand_case_is_independent_of_storage_order() {
     assert!(
         soil.gas_impulse[2] < 0.0,
         "the gas did not push the sand down"
+    );
+}
+
+/// A charge buried in 100 spheres of wet sand under a plate, to 0.4 ms: the products hit
+/// spheres several times a step, and a particle is cooled for the cross terms of two
+/// spheres' hits in one step, which goes sphere by sphere in the order of their ids.
+#[test]
+fn buried_charge_is_independent_of_storage_order() {
+    let dir = scratch("buried-sand");
+    std::fs::create_dir_all(&dir.0).unwrap();
+    write_buried_sand(&dir.0);
+    let sand = dir.0.join("sand.csv");
+    let text = BURIED_CASE
+        .replace("\"sand.csv\"", &format!("{:?}", sand.to_str().unwrap()))
+        .replace("end_time = \"0.8 ms\"", "end_time = \"0.4 ms\"");
+    let case =
+        load_str(&text, "buried.toml", &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    let d = assert_storage_order_free("buried", &case, &["energy.csv", "sensors.csv", "nodes.csv"]);
+    let j = d.sim.soil().unwrap().gas_impulse;
+    assert!(
+        j.iter().map(|c| c * c).sum::<f64>() > 0.0,
+        "the products did not load the sand"
     );
 }
 

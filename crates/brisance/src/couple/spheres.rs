@@ -29,6 +29,8 @@ pub struct SphereSet {
     pub radius: Vec<f64>,
     /// Inverse mass (0 for a fixed sphere).
     pub inv_mass: Vec<f64>,
+    /// The spheres' ids: the replay of several hits goes sphere by sphere in their order.
+    pub id: Vec<u64>,
 }
 
 impl SphereSet {
@@ -215,14 +217,14 @@ impl Hitters {
 /// are then taken from the gas by [`balance_cross_terms`]. Returns the change of the energy
 /// the gas gives the spheres, J.
 pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) -> f64 {
-    // (sphere, hit) sorted by sphere; stable, so each sphere's hits stay in hit order
-    // (deterministic: the particle order). The spheres go in the set's order, which is the
-    // soil's storage order: a particle cooled by two spheres' cross terms in one step
-    // (`balance_cross_terms`) depends on it (D52 lists it as still to make storage-free).
+    // (sphere, hit) sorted by the spheres' ids; stable, so each sphere's hits stay in hit
+    // order (the particle order). A particle cooled by two spheres' cross terms in one step
+    // (`balance_cross_terms`) depends on the order of the spheres, so it is one that no
+    // storage of the spheres changes (decision D71).
     let mut order: Vec<(u32, u32)> = (0..hits.len() as u32)
         .map(|k| (hits[k as usize].sphere, k))
         .collect();
-    order.sort_by_key(|&(s, _)| s);
+    order.sort_by_key(|&(s, _)| set.id[s as usize]);
     let mut de = Fixed::ZERO;
     let several = || order.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1);
     for group in several() {
@@ -411,6 +413,7 @@ mod tests {
             v_end: vec![u],
             radius: vec![0.01],
             inv_mass: vec![1.0 / big_m],
+            id: vec![0],
         }
     }
 

@@ -114,6 +114,7 @@ impl DemBody {
         out.v_end.clear();
         out.radius.clear();
         out.inv_mass.clear();
+        out.id.clone_from(&p.id);
         for i in 0..p.len() {
             let x0 = x0_by_id[p.id[i] as usize];
             out.x0.push(x0);
@@ -421,6 +422,7 @@ mod tests {
             set.v_end.push(*v);
             set.radius.push(3e-3);
             set.inv_mass.push(1.0);
+            set.id.push(set.id.len() as u64);
         }
         let mut ids = vec![0u64, 1, 2, 3];
         let mut lists = SphereLists::default();
