@@ -1,10 +1,10 @@
 //! Results that do not depend on how the particles are stored (issue 23, decision D52):
 //! a run whose gas particles and spheres are put in a random storage order after setup,
 //! before the first sort, writes the same `energy.csv`, `sensors.csv` and `nodes.csv`
-//! byte for byte as the straight run, for a gas case, an air blast on a plate and sand on
-//! a plate; and the sums that the outputs take over the particles (the gas's and the
-//! spheres' energies, the front tracker's) are the same bit for bit over any storage
-//! order of the same state.
+//! byte for byte as the straight run, for a gas case, an air blast on a plate, sand on a
+//! plate and a charge buried in sand under a plate (D71); and the sums that the outputs
+//! take over the particles (the gas's and the spheres' energies, the front tracker's) are
+//! the same bit for bit over any storage order of the same state.
 
 mod sand_support;
 use brisance::gas::part::GasPart;
