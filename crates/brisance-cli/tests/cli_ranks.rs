@@ -415,7 +415,7 @@ fn ends(child: std::process::Child) -> (std::process::ExitStatus, String) {
 /// The vessel's run stopped in `split`, resumed on 2 ranks, has the histories of its
 /// straight run by the build without MPI.
 fn resumes_on_two_as_straight(split: &Path, name: &str, what: &str) {
-    resume_on(2, &split);
+    resume_on(2, split);
     let straight = tmp(&format!("{name}-straight"));
     let case = root().join("examples/closed_vessel_tnt.toml");
     run_serial(case.to_str().unwrap(), &straight, &VESSEL);
