@@ -68,25 +68,22 @@ fn is_wall_time(k: &str) -> bool {
     k.contains("wall") || k.ends_with("_per_s") || k == "timing_s"
 }
 
+/// Whether a summary key says how the run did its work rather than what it computed: its
+/// wall times, and how often the lists of neighbours were rebuilt (each rank rebuilds its
+/// lists of the spheres as its share of them changes, and a process counts the builds
+/// since it started, not since the run did). Decision D73.
+fn is_bookkeeping(k: &str) -> bool {
+    is_wall_time(k) || k.ends_with("_builds")
+}
+
 /// `summary.json` with its wall times taken out.
 fn summary_less_wall_times(dir: &Path) -> serde_json::Value {
     summary_less(dir, &is_wall_time)
 }
 
-/// Every history file of `reference` and its summary, wall times aside, are those of
+/// Every history file of `reference` and its summary, its bookkeeping aside, are those of
 /// `other`.
 fn assert_same_results(reference: &Path, other: &Path, what: &str) {
-    assert_same_results_less(reference, other, what, &is_wall_time);
-}
-
-/// Every history file of `reference` is that of `other`, and so is its summary less the
-/// keys `drop` names.
-fn assert_same_results_less(
-    reference: &Path,
-    other: &Path,
-    what: &str,
-    drop: &dyn Fn(&str) -> bool,
-) {
     let mut files = 0;
     for name in [
         "energy.csv",
@@ -112,7 +109,10 @@ fn assert_same_results_less(
         "{}: too few histories to compare",
         reference.display()
     );
-    let (a, b) = (summary_less(reference, drop), summary_less(other, drop));
+    let (a, b) = (
+        summary_less(reference, &is_bookkeeping),
+        summary_less(other, &is_bookkeeping),
+    );
     assert_eq!(
         a["brisance_commit"], b["brisance_commit"],
         "the two builds are of different sources: build both again"
@@ -318,10 +318,7 @@ fn buried_charge_is_the_same_on_any_rank_count() {
     stopped.extend(["--stop-at", "0.4e-3"]);
     mpirun(3, &run_args(case, &split, &stopped));
     resume_on(2, &split);
-    // (the soil's list builds are counted by the process since it started, not kept in
-    // the checkpoint)
-    let less = |k: &str| is_wall_time(k) || k.ends_with("_builds");
-    assert_same_results_less(&reference, &split, "buried, resumed at 2 ranks", &less);
+    assert_same_results(&reference, &split, "buried, resumed at 2 ranks");
 }
 
 /// A bad case is refused on every rank with one message, from rank 0, and nothing runs.

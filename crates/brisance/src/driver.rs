@@ -434,18 +434,20 @@ impl Driver {
                 ));
             }
         }
-        let hist = &self.hist;
-        let written = match self.writer.as_mut() {
-            Some(w) => {
-                let name = w.snapshot(&self.sim, index, ranks).and_then(|name| {
-                    let mut series = hist.snapshots.clone();
-                    series.push((t, name.clone()));
-                    w.write_series(&series).map(|_| name)
-                });
-                Some(name)
-            }
-            None => None,
-        };
+        let (hist, writer) = (&self.hist, &mut self.writer);
+        // (the spheres' file from the whole soil, which rank 0 gathers)
+        let written = self
+            .sim
+            .with_whole_soil(|sim| {
+                writer.as_mut().map(|w| {
+                    w.snapshot(sim, index, ranks).and_then(|name| {
+                        let mut series = hist.snapshots.clone();
+                        series.push((t, name.clone()));
+                        w.write_series(&series).map(|_| name)
+                    })
+                })
+            })
+            .flatten();
         let written = self.agree(written)?;
         // (the other ranks keep the times, which decide the next snapshot, not the names)
         if self.writer.is_some() || ranks.is_some() {

@@ -196,6 +196,81 @@ fn thread_count_does_not_change_the_run() {
     assert_eq!(runs[0].2, runs[1].2);
 }
 
+/// Test 6b: the same kind of pile split among 3 ranks (threads of one process), each owning
+/// the spheres whose centres lie in its block of a grid over the box, with ghost copies of
+/// the others' spheres across the cuts, spheres moving between the ranks as they fly and
+/// the mesh floor's reactions summed over the ranks: after 1,200 steps the pile gathered
+/// from the ranks is the pile of one process bit for bit (state, springs, energy tallies),
+/// and so are the mesh reactions and the energies summed over the ranks.
+#[test]
+fn a_pile_split_among_ranks_is_the_pile_of_one_process() {
+    use brisance::dem::ranks;
+    use brisance::grid::Grid;
+    use brisance::parallel::rcb::Decomposition;
+    use brisance::parallel::threads::ThreadRank;
+    use brisance::parallel::Comm;
+
+    let model = soft_sand();
+    let make = || pile([12, 12, 6], 1e-3, 3.0, 3, model, true);
+    let steps = 1200;
+    let mut one = make();
+    let h = one.stable_dt();
+    for _ in 0..steps {
+        one.advance(h, h);
+    }
+    let a = 2.15e-3;
+    let grid = Grid::new([0.0; 3], [12.0 * a, 12.0 * a, 12.0 * a], 2e-3);
+    // (the gas's cut, which decides what each rank's gas would see: the soil cuts the grid
+    // by its own spheres)
+    let cut = Decomposition::bisect(grid.n, 3, &mut |b, axis| vec![1; b.hi[axis] - b.lo[axis]]);
+    let runs: Vec<_> = std::thread::scope(|sc| {
+        let handles: Vec<_> = ThreadRank::group(3)
+            .into_iter()
+            .map(|comm| {
+                let (grid, cut, make) = (&grid, &cut, &make);
+                sc.spawn(move || {
+                    let mut p = make();
+                    ranks::split(&mut p, grid, cut, comm.rank(), 1.1);
+                    let start: Vec<u64> = p.id[..p.len()].to_vec();
+                    for _ in 0..steps {
+                        p.advance_on(h, h, &comm);
+                    }
+                    let end: Vec<u64> = p.id[..p.len()].to_vec();
+                    let energies = ranks::energies_on(&p, &comm);
+                    let whole = ranks::gather_whole(&p, &comm);
+                    let moved = start.iter().filter(|i| !end.contains(i)).count();
+                    let state = (p.ghosts(), ranks::cuts(&p));
+                    (moved, state, mesh_impulse_bits(&p), energies, whole)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let whole = runs[0].4.as_ref().expect("rank 0 gathers the pile");
+    assert_eq!(whole.len(), one.len());
+    // the spheres that end on another rank than they started on
+    let moved: usize = runs.iter().map(|r| r.0).sum();
+    let ghosts: Vec<usize> = runs.iter().map(|r| r.1 .0).collect();
+    let cuts = runs[0].1 .1;
+    println!(
+        "{moved} spheres changed rank, the pile was cut again {cuts} times; ghosts per rank \
+         at the end {ghosts:?}"
+    );
+    assert!(
+        moved > 20,
+        "too few spheres moved between the ranks to test it"
+    );
+    assert!(ghosts.iter().all(|&g| g > 0));
+    assert!(
+        fingerprint(whole) == fingerprint(&one),
+        "the split changed the run"
+    );
+    for (r, run) in runs.iter().enumerate() {
+        assert_eq!(run.2, mesh_impulse_bits(&one), "mesh reactions on rank {r}");
+        assert_eq!(run.3, one.energies(), "energies on rank {r}");
+    }
+}
+
 /// Test 7: the energy ledger closes for damped runs with friction and rolling resistance:
 /// 512 spheres thrown into a box under gravity for 0.01 s at the stable step, with the sand
 /// preset (linear), with Hertz-Mindlin contacts (restitution 0.5, whose tangential

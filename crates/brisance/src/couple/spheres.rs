@@ -125,8 +125,12 @@ impl Surface for SphereSurface<'_> {
 
     fn book(&self, c: &Contact, _x: Vec3, m: f64, e: &Exchange, tally: &mut DriftTally) {
         tally.work_on_spheres += e.work;
+        let i = c.item as usize;
         tally.sphere_hits.push(SphereHit {
             sphere: c.item,
+            id: self.set.id[i],
+            v_end: self.set.v_end[i],
+            inv_mass: self.set.inv_mass[i],
             particle: u32::MAX,
             last: false,
             left: false,
@@ -161,6 +165,11 @@ impl Surface for SphereSurface<'_> {
 pub struct SphereHit {
     /// Index in the sphere set.
     pub sphere: u32,
+    /// The sphere's id, its velocity at the end of the step and its inverse mass: what the
+    /// replay needs of it, so that a rank can replay the hits on spheres it does not hold.
+    pub id: u64,
+    pub v_end: Vec3,
+    pub inv_mass: f64,
     /// Index of the gas particle.
     pub particle: u32,
     /// Whether the rebound left the particle with its final velocity of the step (no other
@@ -216,21 +225,21 @@ impl Hitters {
 /// cross terms among those (in the buried case 7% of the hits on spheres hit several times)
 /// are then taken from the gas by [`balance_cross_terms`]. Returns the change of the energy
 /// the gas gives the spheres, J.
-pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) -> f64 {
+pub fn replay_hits(hits: &mut [SphereHit], vel: &mut [Vec3]) -> f64 {
     // (sphere, hit) sorted by the spheres' ids; stable, so each sphere's hits stay in hit
     // order (the particle order). A particle cooled by two spheres' cross terms in one step
     // (`balance_cross_terms`) depends on the order of the spheres, so it is one that no
     // storage of the spheres changes (decision D71).
-    let mut order: Vec<(u32, u32)> = (0..hits.len() as u32)
-        .map(|k| (hits[k as usize].sphere, k))
+    let mut order: Vec<(u64, u32)> = (0..hits.len() as u32)
+        .map(|k| (hits[k as usize].id, k))
         .collect();
-    order.sort_by_key(|&(s, _)| set.id[s as usize]);
+    order.sort_by_key(|&(id, _)| id);
     let mut de = Fixed::ZERO;
     let several = || order.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1);
     for group in several() {
-        let s = group[0].0 as usize;
-        let inv_big_m = set.inv_mass[s];
-        let mut u = set.v_end[s];
+        let first = &hits[group[0].1 as usize];
+        let inv_big_m = first.inv_mass;
+        let mut u = first.v_end;
         for &(_, k) in group {
             let h = &hits[k as usize];
             if !h.last {
@@ -267,7 +276,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
     // velocities the particles leave the step with
     let mut scratch = CrossScratch::default();
     for group in several() {
-        let inv_big_m = set.inv_mass[group[0].0 as usize];
+        let inv_big_m = hits[group[0].1 as usize].inv_mass;
         de += balance_cross_terms(group, hits, inv_big_m, vel, &mut scratch);
     }
     de.to_f64()
@@ -287,7 +296,7 @@ pub fn replay_hits(hits: &mut [SphereHit], set: &SphereSet, vel: &mut [Vec3]) ->
 /// still in the domain or the excess is more than half their energy of relative motion.
 /// Returns the gas's loss, J.
 fn balance_cross_terms(
-    group: &[(u32, u32)],
+    group: &[(u64, u32)],
     hits: &[SphereHit],
     inv_big_m: f64,
     vel: &mut [Vec3],
@@ -425,6 +434,9 @@ mod tests {
         let factor = 2.0 / (1.0 + m * set.inv_mass[0]);
         SphereHit {
             sphere: 0,
+            id: set.id[0],
+            v_end: set.v_end[0],
+            inv_mass: set.inv_mass[0],
             particle: k as u32,
             last,
             left: false,
@@ -466,7 +478,7 @@ mod tests {
             lost(vel) - (dot(j, u) + 0.5 * dot(j, j) / big_m)
         };
         let (before, lost_before) = (balance(&hits, &vel), lost(&vel));
-        let de = replay_hits(&mut hits, &set, &mut vel);
+        let de = replay_hits(&mut hits, &mut vel);
         let after = balance(&hits, &vel);
         let scale_e = e(v_pre[0]);
         assert!(
@@ -525,7 +537,7 @@ mod tests {
         };
         let e_pre = energy(&v_pre);
         let e_post = energy(&vel);
-        let de = replay_hits(&mut hits, &set, &mut vel);
+        let de = replay_hits(&mut hits, &mut vel);
         let j = hits.iter().fold([0.0; 3], |a, h| add(a, h.impulse));
         let gain = dot(j, u) + 0.5 * dot(j, j) / big_m;
         let lost = e_pre - energy(&vel);

@@ -221,6 +221,23 @@ impl History {
         self.len += 1;
     }
 
+    /// Keep the first `n` spheres' contacts (parked).
+    pub fn truncate(&mut self, n: usize) {
+        self.park();
+        if n >= self.len {
+            return;
+        }
+        self.blocks.truncate(n.div_ceil(BLOCK));
+        if let Some(b) = self.blocks.last_mut() {
+            let m = n - (n - 1) / BLOCK * BLOCK;
+            b.start.truncate(m + 1);
+            b.entries.truncate(b.start[m] as usize);
+            b.surface_start.truncate(m + 1);
+            b.surface_force.truncate(b.surface_start[m] as usize);
+        }
+        self.len = n;
+    }
+
     /// Each sphere's number of acting contacts (partners and surfaces), `id` the spheres'
     /// ids: a pair's entry lies with the sphere of smaller id only, and counts for both.
     pub fn contacts_per_sphere(&self, id: &[u64]) -> Vec<u32> {

@@ -29,6 +29,7 @@ pub mod neighbours;
 pub mod pair;
 mod pass;
 pub mod presets;
+pub mod ranks;
 mod step;
 pub mod walls;
 
@@ -49,6 +50,7 @@ pub use walls::{BoxWall, Plane, TriangleMesh, Wall, WallShape};
 
 use crate::fixed::Fixed;
 use crate::geometry::{dot, norm, Vec3};
+use crate::parallel::{Comm, Serial};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -118,6 +120,28 @@ pub struct Tally {
     pub verlet_shift: f64,
 }
 
+/// The extremes over the spheres that the stable step depends on (`DemPart::stable_dt`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepBounds {
+    pub m_min: f64,
+    pub r_min: f64,
+    pub r_max: f64,
+    /// Largest `|v| + |J|/M`.
+    pub speed: f64,
+}
+
+impl StepBounds {
+    /// The extremes of both.
+    pub fn join(&self, o: &StepBounds) -> StepBounds {
+        StepBounds {
+            m_min: self.m_min.min(o.m_min),
+            r_min: self.r_min.min(o.r_min),
+            r_max: self.r_max.max(o.r_max),
+            speed: self.speed.max(o.speed),
+        }
+    }
+}
+
 /// Energy account of a part, J.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct DemEnergies {
@@ -169,6 +193,26 @@ impl DemEnergies {
             - self.stiffness_change
             - self.external_work
             - self.verlet
+    }
+
+    /// The account from its exact sums (`DemPart::energy_sums`, or their total over ranks).
+    pub fn from_sums(s: &[Fixed; 13]) -> DemEnergies {
+        let e = s.map(Fixed::to_f64);
+        DemEnergies {
+            translational: e[0],
+            rotational: e[1],
+            gravity_potential: e[2],
+            verlet: e[3],
+            spring: e[4],
+            damping: e[5],
+            friction: e[6],
+            rolling: e[7],
+            cohesion: e[8],
+            stiffness_change: e[9],
+            surface_work: e[10],
+            external_work: e[11],
+            pending_kick: e[12],
+        }
     }
 
     /// Damping, friction, rolling and cohesion together.
@@ -255,12 +299,24 @@ impl DemPart {
         })
     }
 
+    /// The spheres of the part (under ranks, this rank's own: the columns hold the ghost
+    /// copies of other ranks' spheres after them, `ranks.rs`).
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.x.len() - self.ghosts()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.len() == 0
+    }
+
+    /// Whether the part is this rank's share of a soil split among ranks (`ranks.rs`).
+    pub fn is_split(&self) -> bool {
+        self.work.split.is_some()
+    }
+
+    /// Ghost copies stored after the own spheres (none outside a run split among ranks).
+    pub fn ghosts(&self) -> usize {
+        self.work.split.as_ref().map_or(0, |s| s.ghosts)
     }
 
     /// Whether the spheres turn: LS-DYNA's FRICS = 0 gives 3 DOF.
@@ -271,6 +327,10 @@ impl DemPart {
     /// Add a sphere of the part's density; returns its id.
     pub fn add_sphere(&mut self, x: Vec3, v: Vec3, radius: f64) -> u64 {
         assert!(radius > 0.0 && radius.is_finite(), "dem: radius {radius}");
+        assert!(
+            self.work.split.is_none(),
+            "spheres are added before a split"
+        );
         let mass = self.material.density * 4.0 / 3.0 * PI * radius.powi(3);
         let id = self.next_id;
         self.next_id += 1;
@@ -332,7 +392,7 @@ impl DemPart {
     /// were changed from outside the part). Springs are kept.
     pub fn refresh_forces(&mut self) {
         self.forces_current = false;
-        self.ensure_forces();
+        self.ensure_forces(&Serial::default());
     }
 
     /// The largest step the contacts allow (O(n), in parallel). Linear contacts:
@@ -342,11 +402,42 @@ impl DemPart {
     /// `RAYLEIGH_STEP_FACTOR` Rayleigh times of the smallest sphere and the Hertz contact
     /// time of the fastest possible approach (twice the fastest sphere, its pending impulse
     /// included, plus the fastest wall) over `HERTZ_STEPS_PER_CONTACT`.
+    ///
+    /// Under ranks, from every rank's extremes at the last reduction (`ranks::stable_dt_on`,
+    /// which each advance of a coupled run makes).
     pub fn stable_dt(&self) -> f64 {
-        if self.is_empty() {
+        match &self.work.split {
+            Some(s) => self.stable_dt_of(&s.bounds),
+            None => self.stable_dt_of(&self.step_bounds()),
+        }
+    }
+
+    /// What the stable step depends on, over this part's spheres: the smallest mass and
+    /// radius, the largest radius (exact, so the same for any order of the spheres) and the
+    /// fastest approach bound (`speed_bound`).
+    pub(crate) fn step_bounds(&self) -> StepBounds {
+        let (m_min, r_min, r_max) = (0..self.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| (self.mass[i], self.radius[i], self.radius[i]))
+            .reduce(
+                || (f64::INFINITY, f64::INFINITY, 0.0),
+                |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2)),
+            );
+        StepBounds {
+            m_min,
+            r_min,
+            r_max,
+            speed: self.speed_bound(),
+        }
+    }
+
+    /// The stable step for the extremes `b` (of this part, or of every rank's share).
+    pub(crate) fn stable_dt_of(&self, b: &StepBounds) -> f64 {
+        if b.m_min == f64::INFINITY {
             return f64::INFINITY;
         }
-        let vmax = self.speed_bound() * 2.0 + self.wall_speed();
+        let vmax = b.speed * 2.0 + self.wall_speed();
         let mut dt = f64::INFINITY;
         let mut models: Vec<(&ContactModel, f64, f64)> = vec![(
             &self.contact,
@@ -359,16 +450,7 @@ impl DemPart {
         let m = &self.material;
         let k_bulk = m.youngs_modulus / (3.0 * (1.0 - 2.0 * m.poisson_ratio));
         let e_grain = m.youngs_modulus / (1.0 - m.poisson_ratio * m.poisson_ratio);
-        // extremes over the spheres: smallest mass and radius, largest radius (exact, so
-        // the same for any order of the spheres)
-        let (m_min, r_min, r_max) = (0..self.len())
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|i| (self.mass[i], self.radius[i], self.radius[i]))
-            .reduce(
-                || (f64::INFINITY, f64::INFINITY, 0.0),
-                |a, b| (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2)),
-            );
+        let (m_min, r_min, r_max) = (b.m_min, b.r_min, b.r_max);
         for (k, &(c, e_w, nu_w)) in models.iter().enumerate() {
             let wall = k > 0;
             let tangential = match c.tangential {
@@ -444,12 +526,18 @@ impl DemPart {
     /// kick adds is what the gas gave; docs/soil-coupling.md section 4); walls move with
     /// their velocities. Returns the number of sub-steps.
     pub fn advance(&mut self, dt: f64, max_sub: f64) -> u64 {
+        self.advance_on(dt, max_sub, &Serial::default())
+    }
+
+    /// [`DemPart::advance`] of a part split among the ranks of `comm` (collective; each
+    /// rank with the same `dt` and `max_sub`), or of a whole part.
+    pub fn advance_on(&mut self, dt: f64, max_sub: f64, comm: &dyn Comm) -> u64 {
         // a rounding error above max_sub must not split the step in two (as ShellBody::advance)
         let n_sub = (dt / max_sub * (1.0 - 1e-9)).ceil().max(1.0) as u64;
         let h = dt / n_sub as f64;
         self.give_impulses();
         for _ in 0..n_sub {
-            self.step(h);
+            self.step_on(h, comm);
         }
         n_sub
     }
@@ -474,18 +562,41 @@ impl DemPart {
 
     /// One step of length `h` (no external force).
     pub fn step(&mut self, h: f64) {
-        if !self.is_empty() {
-            self.ensure_forces();
+        self.step_on(h, &Serial::default());
+    }
+
+    fn step_on(&mut self, h: f64, comm: &dyn Comm) {
+        if !self.is_empty() || self.work.split.is_some() {
+            self.ensure_forces(comm);
             if h != self.last_step {
                 self.shift_verlet(self.last_step, h);
             }
         }
-        self.substep(h);
+        self.substep(h, comm);
+    }
+
+    /// Note where every sphere is now (the start of a gas step, which the gas sees the
+    /// spheres move from): [`DemPart::marked`] until the next mark, whatever the sorts and
+    /// the ranks do with the spheres meanwhile.
+    pub fn mark_positions(&mut self) {
+        let n = self.len();
+        self.work.mark.clear();
+        self.work.mark.extend_from_slice(&self.x[..n]);
+    }
+
+    /// Where sphere `i` was at the last [`DemPart::mark_positions`].
+    pub fn marked(&self, i: usize) -> Vec3 {
+        self.work.mark[i]
     }
 
     /// Energy account, summed in fixed point (`crate::fixed`): the same bits for any order
     /// of the spheres in memory, and partial sums of any subsets add up to it exactly.
     pub fn energies(&self) -> DemEnergies {
+        DemEnergies::from_sums(&self.energy_sums())
+    }
+
+    /// The terms of [`DemPart::energies`] as exact sums over this part's spheres.
+    pub(crate) fn energy_sums(&self) -> [Fixed; 13] {
         let mut s = [Fixed::ZERO; 13];
         for i in 0..self.len() {
             let (v, w, m) = (self.v[i], self.omega[i], self.mass[i]);
@@ -510,22 +621,7 @@ impl DemPart {
                 *a += x;
             }
         }
-        let e = s.map(Fixed::to_f64);
-        DemEnergies {
-            translational: e[0],
-            rotational: e[1],
-            gravity_potential: e[2],
-            verlet: e[3],
-            spring: e[4],
-            damping: e[5],
-            friction: e[6],
-            rolling: e[7],
-            cohesion: e[8],
-            stiffness_change: e[9],
-            surface_work: e[10],
-            external_work: e[11],
-            pending_kick: e[12],
-        }
+        s
     }
 
     /// `h^2 |a|^2 M / 8 + h^2 |alpha|^2 I / 8` of sphere `i`.
@@ -576,7 +672,18 @@ impl DemPart {
     /// Reorder the spheres: the sphere at new index `k` is the one at `order[k]`. Nothing
     /// the part computes depends on the order.
     pub fn permute(&mut self, order: &[u32]) {
-        assert_eq!(order.len(), self.len());
+        assert_eq!(
+            order.len(),
+            self.x.len(),
+            "no ghosts while the spheres are reordered"
+        );
+        self.reorder(order);
+    }
+
+    /// Keep the spheres `order` names, in its order (the sphere at new index `k` is the one
+    /// at `order[k]`); the others are dropped.
+    fn reorder(&mut self, order: &[u32]) {
+        let n_old = self.x.len();
         let w = &mut self.work;
         step::gather(&mut self.id, &mut w.spare_u, order);
         step::gather(&mut self.x, &mut w.spare_v, order);
@@ -590,11 +697,14 @@ impl DemPart {
         step::gather(&mut self.inertia, &mut w.spare_f, order);
         step::gather(&mut self.tally, &mut w.spare_t, order);
         // (the predicted velocities: a sort may come between the drift and the contact pass)
-        if w.v_pred.len() == order.len() {
+        if w.v_pred.len() == n_old {
             step::gather(&mut w.v_pred, &mut w.spare_v, order);
         }
-        if w.w_pred.len() == order.len() {
+        if w.w_pred.len() == n_old {
             step::gather(&mut w.w_pred, &mut w.spare_v, order);
+        }
+        if w.mark.len() == n_old {
+            step::gather(&mut w.mark, &mut w.spare_v, order);
         }
         // the Verlet list names spheres by index
         w.verlet.valid = false;
@@ -616,6 +726,35 @@ impl DemPart {
     pub fn contact_distance(&self) -> f64 {
         let (r_max, pairs, walls) = self.reaches();
         (2.0 * r_max + pairs.max(walls)).max(f64::MIN_POSITIVE)
+    }
+
+    /// A part of no spheres with this one's law, walls and clock.
+    fn empty_like(&self) -> DemPart {
+        DemPart {
+            id: vec![],
+            x: vec![],
+            v: vec![],
+            omega: vec![],
+            radius: vec![],
+            mass: vec![],
+            inertia: vec![],
+            force: vec![],
+            torque: vec![],
+            impulse: vec![],
+            history: History::default(),
+            tally: vec![],
+            gravity: self.gravity,
+            material: self.material,
+            contact: self.contact,
+            walls: self.walls.clone(),
+            time: self.time,
+            steps: self.steps,
+            last_step: self.last_step,
+            sphere_steps: 0,
+            next_id: self.next_id,
+            forces_current: self.forces_current,
+            work: Default::default(),
+        }
     }
 
     fn body_of_radius(&self, r: f64) -> Body {

@@ -51,6 +51,9 @@ pub struct Verlet {
     /// Each sphere's own skin at the build where larger than the common one, as (index, skin),
     /// ascending by index.
     pub fast: Vec<(u32, f64)>,
+    /// The spheres from this index on are ghosts (under ranks, `ranks.rs`): copies of other
+    /// ranks' spheres, listed only with the rank's own.
+    pub owned: usize,
     /// False: rebuild at the next contact pass.
     pub valid: bool,
     /// Builds since the part was made (or loaded).
@@ -149,13 +152,15 @@ impl Verlet {
             .is_ok()
     }
 
-    /// Each sphere's skin: half the list's, or, for a sphere whose mean motion since the last
-    /// build (matched by id if the spheres were reordered) would take it further in
-    /// `FAST_STEPS` steps, that motion, up to `MAX_OWN_SKIN` contact distances.
-    fn own_skins(&mut self, x: &[Vec3], id: &[u64]) {
-        self.fast.clear();
-        if !self.valid || self.since_build == 0 || x.len() != self.x_ref.len() {
-            return;
+    /// The own skin of each sphere at `x` (ids `id`) for the next build (after
+    /// [`Verlet::begin_build`]), 0 for the common skin: half the list's skin, or, for a
+    /// sphere whose mean motion since the last build (matched by id if the spheres were
+    /// reordered) would take it further in `FAST_STEPS` steps, that motion, up to
+    /// `MAX_OWN_SKIN` contact distances. A sphere not in the last build gets the common one.
+    pub fn sphere_skins(&self, x: &[Vec3], id: &[u64]) -> Vec<f64> {
+        let mut skins = vec![0.0; x.len()];
+        if !self.valid || self.since_build == 0 {
+            return skins;
         }
         // the positions at the last build, in the present order (the DEM's sort may have
         // reordered the spheres since)
@@ -184,15 +189,37 @@ impl Verlet {
             let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
             let s = per_step * (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
             if s > common {
-                self.fast.push((k as u32, s.min(MAX_OWN_SKIN * self.size)));
+                skins[k] = s.min(MAX_OWN_SKIN * self.size);
             }
         }
+        skins
+    }
+
+    /// The own skins of the next build, one per sphere (0: the common skin).
+    pub fn set_skins(&mut self, skins: &[f64]) {
+        self.fast.clear();
+        self.fast.extend(
+            skins
+                .iter()
+                .enumerate()
+                .filter(|&(_, &s)| s > 0.0)
+                .map(|(k, &s)| (k as u32, s)),
+        );
     }
 
     /// Record a build at positions `x` of spheres of radii `radius` for the largest contact
     /// distance `size`, of which `reach` is the law's gap, the spheres binned in cells of edge
     /// `size + skin` (the candidates are then gathered chunk by chunk).
     pub fn rebuild(&mut self, x: &[Vec3], id: &[u64], radius: &[f64], size: f64, reach: f64) {
+        self.begin_build(size, reach);
+        let skins = self.sphere_skins(x, id);
+        self.set_skins(&skins);
+        self.build(x, id, radius, x.len());
+    }
+
+    /// The skin of the next build, for the largest contact distance `size` and the law's
+    /// gap `reach`: grown while the lists last short, shrunk while they last long.
+    pub fn begin_build(&mut self, size: f64, reach: f64) {
         self.fraction = if self.fraction == 0.0 {
             SKIN_FRACTION
         } else if self.since_build < SHORT_LIST {
@@ -205,9 +232,14 @@ impl Verlet {
         self.skin = self.fraction * size;
         self.size = size;
         self.reach = reach;
-        self.own_skins(x, id);
+    }
+
+    /// The build itself (after [`Verlet::begin_build`] and the own skins), the spheres from
+    /// `owned` on being ghosts.
+    pub fn build(&mut self, x: &[Vec3], id: &[u64], radius: &[f64], owned: usize) {
         self.since_build = 0;
-        self.cells.build(x, size + self.skin);
+        self.owned = owned;
+        self.cells.build(x, self.size + self.skin);
         self.x_ref.clear();
         self.x_ref.extend_from_slice(x);
         self.id_ref.clear();
@@ -377,6 +409,10 @@ impl Verlet {
                 .neighbour_runs(self.cells.cell[i] as usize, &mut runs);
             for &(a, b) in &runs[..m] {
                 for &j in &self.cells.items[a as usize..b as usize] {
+                    // (two ghosts: the pair of other ranks)
+                    if i >= self.owned && j as usize >= self.owned {
+                        continue;
+                    }
                     let xj = x[j as usize];
                     let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
                     let cut = near + radius[j as usize];
@@ -410,7 +446,7 @@ impl Verlet {
                     self.cells.start[row + c1[0] + 1],
                 );
                 for &j in &self.cells.items[a as usize..b as usize] {
-                    if j as usize == i {
+                    if j as usize == i || (i >= self.owned && j as usize >= self.owned) {
                         continue;
                     }
                     let xj = x[j as usize];

@@ -20,6 +20,7 @@ use super::walls::{
 };
 use super::{ContactModel, SphereMaterial, Tally};
 use crate::geometry::{add, cross, dot, scale, sub, Vec3};
+use serde::{Deserialize, Serialize};
 
 /// Spheres per chunk of the contact pass: the history's blocks (results do not depend on
 /// it).
@@ -55,7 +56,7 @@ struct Geo {
 pub(super) type Record = [Vec3; 3];
 
 /// A sphere's force on a triangle, for the nodes' reaction impulses.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub(super) struct Hit {
     pub(super) wall: u32,
     pub(super) tri: u32,
@@ -117,6 +118,9 @@ pub(super) struct View<'a> {
     pub(super) zeta_walls: &'a [(f64, f64)],
     /// Largest gap a sphere-pair contact acts across.
     pub(super) reach: f64,
+    /// The spheres before this index are the part's own; those after, ghosts of other
+    /// ranks' spheres, evaluate only their pairs with own spheres (`ranks.rs`).
+    pub(super) owned: usize,
     pub(super) h: f64,
 }
 
@@ -249,11 +253,14 @@ pub(super) fn sphere_contacts(
     sc.used.resize(old.len(), false);
     let mut stored = 0.0;
     own_pairs(me, s, verlet, (springs, records), tally, &mut stored);
-    find_surfaces(me, s, sc);
-    match_surface_springs(s, sc, old);
-    surface_contacts(me, s, sc, (old, old_forces), tally, &mut stored);
-    if s.h > 0.0 {
-        book_ended(s, (old, old_forces), &sc.used, tally);
+    // a ghost's surfaces are its own rank's
+    if i < s.owned {
+        find_surfaces(me, s, sc);
+        match_surface_springs(s, sc, old);
+        surface_contacts(me, s, sc, (old, old_forces), tally, &mut stored);
+        if s.h > 0.0 {
+            book_ended(s, (old, old_forces), &sc.used, tally);
+        }
     }
     tally.stored = stored;
     sc.next.close_sphere();

@@ -21,9 +21,11 @@ use super::neighbours::{split_by_start, Verlet};
 use super::pass::{
     sphere_contacts, sum_contacts, wall_body, ChunkScratch, Hit, Record, Results, View, CHUNK,
 };
+use super::ranks::{self, Split};
 use super::walls::{Wall, WallShape};
 use super::{DemPart, Tally, SORT_INTERVAL};
 use crate::geometry::Vec3;
+use crate::parallel::Comm;
 use rayon::prelude::*;
 
 /// Scratch of the part, rebuilt as needed (not part of a checkpoint).
@@ -45,6 +47,10 @@ pub(super) struct Work {
     pub spare_u: Vec<u64>,
     pub spare_t: Vec<Tally>,
     pub spare_h: History,
+    /// Where each sphere was at the last `DemPart::mark_positions` (empty: never marked).
+    pub mark: Vec<Vec3>,
+    /// Under ranks: this rank's share of the soil and its ghosts (`ranks.rs`).
+    pub split: Option<Split>,
 }
 
 /// `v[k] <- v[order[k]]`, through `spare` (swapped in).
@@ -56,28 +62,30 @@ pub(super) fn gather<T: Copy>(v: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32])
 
 impl DemPart {
     /// Contact forces of the initial state, if not yet computed.
-    pub(super) fn ensure_forces(&mut self) {
+    /// Collective under ranks.
+    pub(super) fn ensure_forces(&mut self, comm: &dyn Comm) {
         if self.forces_current {
             return;
         }
         self.work.v_pred.clone_from(&self.v);
         self.work.w_pred.clone_from(&self.omega);
-        self.compute_forces(0.0);
+        self.compute_forces(0.0, comm);
         self.forces_current = true;
     }
 
-    pub(super) fn substep(&mut self, h: f64) {
-        if self.is_empty() {
+    /// Collective under ranks: every rank steps, whether it holds spheres or not.
+    pub(super) fn substep(&mut self, h: f64, comm: &dyn Comm) {
+        if self.is_empty() && self.work.split.is_none() {
             self.move_walls(h);
             self.time += h;
             self.steps += 1;
             return;
         }
-        self.ensure_forces();
+        self.ensure_forces(comm);
         self.first_half(h);
         self.move_walls(h);
         self.time += h;
-        self.compute_forces(h);
+        self.compute_forces(h, comm);
         self.steps += 1;
         self.last_step = h;
         self.sphere_steps += self.len() as u64;
@@ -103,18 +111,19 @@ impl DemPart {
         }
     }
 
-    /// Half-kick and drift; the predicted end-of-step velocities.
+    /// Half-kick and drift of the own spheres (a ghost's state comes from its rank); the
+    /// predicted end-of-step velocities.
     fn first_half(&mut self, h: f64) {
         let hh = 0.5 * h;
         let g = self.gravity;
         let n = self.len();
         let w = &mut self.work;
-        w.v_pred.resize(n, [0.0; 3]);
-        w.w_pred.resize(n, [0.0; 3]);
-        self.x
+        w.v_pred.resize(self.x.len(), [0.0; 3]);
+        w.w_pred.resize(self.x.len(), [0.0; 3]);
+        self.x[..n]
             .par_iter_mut()
-            .zip(self.v.par_iter_mut())
-            .zip(w.v_pred.par_iter_mut())
+            .zip(self.v[..n].par_iter_mut())
+            .zip(w.v_pred[..n].par_iter_mut())
             .zip(self.force.par_iter().zip(self.mass.par_iter()))
             .with_min_len(1024)
             .for_each(|(((x, v), vp), (f, m))| {
@@ -127,9 +136,9 @@ impl DemPart {
                 }
             });
         if self.contact.rotations() {
-            self.omega
+            self.omega[..n]
                 .par_iter_mut()
-                .zip(w.w_pred.par_iter_mut())
+                .zip(w.w_pred[..n].par_iter_mut())
                 .zip(self.torque.par_iter().zip(self.inertia.par_iter()))
                 .with_min_len(1024)
                 .for_each(|((o, op), (t, i))| {
@@ -145,9 +154,15 @@ impl DemPart {
 
     /// Contact forces and torques at the current positions, springs advanced by `h`
     /// (0: the initial state), mesh reactions added to the meshes' impulses; for `h > 0`,
-    /// the closing half-kick of the step too (step 4).
-    pub(super) fn compute_forces(&mut self, h: f64) {
-        let (size, r_max, reach_pairs, reach_walls) = self.refresh_neighbours();
+    /// the closing half-kick of the step too (step 4). Under ranks the ghosts first take
+    /// their ranks' new state, and the mesh reactions are every rank's (collective).
+    pub(super) fn compute_forces(&mut self, h: f64, comm: &dyn Comm) {
+        if self.work.split.is_some() {
+            ranks::refresh_ghosts(self, comm);
+        }
+        let (size, r_max, reach_pairs, reach_walls) = self.refresh_neighbours(comm);
+        let owned = self.len();
+        let ranked = self.work.split.is_some();
         let nch = self.x.len().div_ceil(CHUNK);
         if self.work.chunks.len() < nch {
             self.work.chunks.resize_with(nch, Default::default);
@@ -210,6 +225,7 @@ impl DemPart {
             zeta: contact.damping_ratios(),
             zeta_walls,
             reach: reach_pairs,
+            owned,
             h,
         };
         // the history is stored in blocks of CHUNK spheres: block k is chunk k's
@@ -227,41 +243,48 @@ impl DemPart {
         let kick = (h, *gravity, contact.rotations());
         second_pass(
             &results,
-            verlet,
+            (verlet, owned),
             (force, torque),
             tally,
             (v, omega),
             (mass, inertia),
             kick,
         );
-        mesh_reactions(hits, &chunks[..nch], walls, h);
+        let comm = ranked.then_some(comm);
+        mesh_reactions(hits, &chunks[..nch], walls, h, comm);
     }
 
     /// Rebuild the Verlet list if it is stale (sorting the spheres into cell order first,
     /// at most every SORT_INTERVAL steps). Returns the cell size, the largest radius and
     /// the largest gaps a sphere-pair and a wall contact act across.
-    fn refresh_neighbours(&mut self) -> (f64, f64, f64, f64) {
+    fn refresh_neighbours(&mut self, comm: &dyn Comm) -> (f64, f64, f64, f64) {
         let (r_max, reach_pairs, reach_walls) = self.reaches();
         let size = (2.0 * r_max + reach_pairs.max(reach_walls)).max(f64::MIN_POSITIVE);
         self.work.verlet.since_build += 1;
-        let rebuild = self.work.verlet.stale(&self.x, &self.id, size, reach_pairs);
+        let mut rebuild = self.work.verlet.stale(&self.x, &self.id, size, reach_pairs);
+        if self.work.split.is_some() {
+            // (every rank rebuilds together: the spheres move between them)
+            rebuild = crate::parallel::any(comm, rebuild);
+        }
         if rebuild {
             // the list's slots are renumbered: the springs parked by key meanwhile
             self.history.park();
-            // sort into cell order when the list is rebuilt anyway, at most every
-            // SORT_INTERVAL steps
-            if self
-                .work
-                .verlet
-                .last_sort
-                .is_none_or(|s| self.steps >= s + SORT_INTERVAL)
-            {
-                self.sort_by_cell();
-                self.work.verlet.last_sort = Some(self.steps);
+            self.work.verlet.begin_build(size, reach_pairs);
+            if self.work.split.is_some() {
+                ranks::redistribute(self, size, comm);
+            } else {
+                let mut skins = self.work.verlet.sphere_skins(&self.x, &self.id);
+                self.sort_if_due(&mut skins);
+                let DemPart {
+                    x,
+                    id,
+                    radius,
+                    work,
+                    ..
+                } = self;
+                work.verlet.set_skins(&skins);
+                work.verlet.build(x, id, radius, x.len());
             }
-            self.work
-                .verlet
-                .rebuild(&self.x, &self.id, &self.radius, size, reach_pairs);
         }
         // the pairs' springs into the list's slots (after a rebuild, a re-sort, a new
         // sphere or a loaded checkpoint)
@@ -270,9 +293,29 @@ impl DemPart {
         (size, r_max, reach_pairs, reach_walls)
     }
 
-    /// Largest radius; largest gap a sphere-pair contact and a wall contact act across.
+    /// Sort the spheres into cell order when the list is rebuilt anyway, at most every
+    /// SORT_INTERVAL steps (no ghosts stored); `skins`, one per sphere, sorted with them.
+    pub(super) fn sort_if_due(&mut self, skins: &mut Vec<f64>) {
+        let due = self
+            .work
+            .verlet
+            .last_sort
+            .is_none_or(|s| self.steps >= s + SORT_INTERVAL);
+        if due {
+            self.sort_by_cell();
+            let order = &self.work.cells.items;
+            *skins = order.iter().map(|&k| skins[k as usize]).collect();
+            self.work.verlet.last_sort = Some(self.steps);
+        }
+    }
+
+    /// Largest radius (under ranks, of every rank's spheres); largest gap a sphere-pair
+    /// contact and a wall contact act across.
     pub(super) fn reaches(&self) -> (f64, f64, f64) {
-        let r_max = self.radius.iter().fold(0.0f64, |a, &b| a.max(b));
+        let r_max = match &self.work.split {
+            Some(s) => s.bounds.r_max,
+            None => self.radius.iter().fold(0.0f64, |a, &b| a.max(b)),
+        };
         let big = self.body_of_radius(r_max);
         let pairs = self.contact.range(&big, &big);
         let walls = self
@@ -324,12 +367,12 @@ fn first_pass(
         });
 }
 
-/// The second pass: each sphere sums its contacts from the first pass's `results` into
-/// `force` and `torque`, then, for a step `h > 0`, takes the closing half-kick of its
-/// velocity and (with `rotations`) its spin under gravity `g`.
+/// The second pass: each own sphere (those before `owned`) sums its contacts from the first
+/// pass's `results` into `force` and `torque`, then, for a step `h > 0`, takes the closing
+/// half-kick of its velocity and (with `rotations`) its spin under gravity `g`.
 fn second_pass(
     results: &Results,
-    verlet: &Verlet,
+    (verlet, owned): (&Verlet, usize),
     (force, torque): (&mut [Vec3], &mut [Vec3]),
     tally: &mut [Tally],
     (v, omega): (&mut [Vec3], &mut [Vec3]),
@@ -345,7 +388,8 @@ fn second_pass(
         .zip(mass.par_chunks(CHUNK).zip(inertia.par_chunks(CHUNK)))
         .enumerate()
         .for_each(|(k, ((((f, t), ts), (v, w)), (ms, is)))| {
-            for m in 0..f.len() {
+            // (a ghost's forces are its rank's)
+            for m in 0..f.len().min(owned.saturating_sub(k * CHUNK)) {
                 let (a, b) = sum_contacts(
                     (k * CHUNK + m, k, m),
                     verlet,
@@ -373,11 +417,24 @@ fn second_pass(
 }
 
 /// Reactions of the chunks' triangle contacts on the mesh nodes over a step `h`, summed in
-/// (wall, triangle, sphere id) order into the nodes' impulses (`hits`: scratch).
-fn mesh_reactions(hits: &mut Vec<Hit>, chunks: &[ChunkScratch], walls: &mut [Wall], h: f64) {
+/// (wall, triangle, sphere id) order into the nodes' impulses (`hits`: scratch); under
+/// ranks (`comm`), every rank's, so that every rank's meshes take the same impulses.
+fn mesh_reactions(
+    hits: &mut Vec<Hit>,
+    chunks: &[ChunkScratch],
+    walls: &mut [Wall],
+    h: f64,
+    comm: Option<&dyn Comm>,
+) {
     hits.clear();
     for ch in chunks {
         hits.extend_from_slice(&ch.hits);
+    }
+    let meshes = walls.iter().any(|w| matches!(w.shape, WallShape::Mesh(_)));
+    if let Some(comm) = comm.filter(|_| meshes && h > 0.0) {
+        let all: Vec<Vec<Hit>> = crate::parallel::gather_all(comm, hits);
+        hits.clear();
+        hits.extend(all.into_iter().flatten());
     }
     if h > 0.0 && !hits.is_empty() {
         hits.sort_unstable_by_key(|a| (a.wall, a.tri, a.id));

@@ -12,6 +12,7 @@
 #[cfg(feature = "mpi")]
 pub mod mpi;
 pub mod rcb;
+pub mod threads;
 
 use serde::{de::DeserializeOwned, Serialize};
 use std::cell::Cell;

@@ -6,10 +6,11 @@
 //! the spheres moving from where they were to where they are.
 
 use crate::couple::{CellLists, SphereHit, SphereSet};
-use crate::dem::DemPart;
+use crate::dem::{DemEnergies, DemPart};
 use crate::fixed::Fixed3;
 use crate::geometry::{add, scale, sub, Vec3};
 use crate::grid::Grid;
+use crate::parallel::Comm;
 use crate::part::packing_file::PackingNotes;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -59,25 +60,16 @@ impl DemBody {
         self.initial_energy = e.translational + e.rotational + e.spring + e.gravity_potential;
     }
 
-    /// Positions indexed by sphere id (ids are dense from 0), to follow the spheres across
-    /// the re-sorts of an advance.
-    pub fn positions_by_id(&self) -> Vec<Vec3> {
-        let p = &self.part;
-        let mut out = vec![[0.0; 3]; p.next_id as usize];
-        for i in 0..p.len() {
-            out[p.id[i] as usize] = p.x[i];
-        }
-        out
-    }
-
     /// Advance over a gas step of length `dt`, the structures' surfaces (their meshes among
     /// the soil's walls, `structure_walls`) moving linearly from `x0` (their nodes at the
     /// start) to where the structures now are; the structures take the contact impulses.
+    /// Collective under ranks (`comm` of a split soil).
     pub fn advance(
         &mut self,
         dt: f64,
         structures: &mut [&mut dyn Structure],
         x0: &[Vec<Vec3>],
+        comm: &dyn Comm,
     ) -> Result<u64, String> {
         for (s, b) in structures.iter().enumerate() {
             let w = self.structure_walls[s] as usize;
@@ -88,10 +80,21 @@ impl DemBody {
                 m.v[i] = scale(sub(*x1, x0[i]), 1.0 / dt);
             }
         }
-        let max_sub = self.part.stable_dt();
-        let n = self.part.advance(dt, max_sub);
+        let ranked = self.part.is_split();
+        self.part.mark_positions();
+        let max_sub = if ranked {
+            crate::dem::ranks::stable_dt_on(&mut self.part, comm)
+        } else {
+            self.part.stable_dt()
+        };
+        let n = self.part.advance_on(dt, max_sub, comm);
         self.substeps += n;
-        check_finite(&self.part)?;
+        let finite = check_finite(&self.part);
+        if ranked {
+            crate::dem::ranks::agree(comm, finite)?;
+        } else {
+            finite?;
+        }
         for (s, b) in structures.iter_mut().enumerate() {
             let w = self.structure_walls[s] as usize;
             let m = self.part.mesh_mut(w).expect("a structure's wall is a mesh");
@@ -104,24 +107,30 @@ impl DemBody {
         Ok(n)
     }
 
-    /// The spheres as the gas sees them over a step of length `dt` that moved them from
-    /// `x0_by_id` to where they are; their contact radius against a gas particle is their
-    /// radius and `gas_contact_margin`.
-    pub fn sphere_set(&self, x0_by_id: &[Vec3], dt: f64, out: &mut SphereSet) {
+    /// The spheres as the gas sees them over the step of length `dt` of the last advance,
+    /// which moved them from where they were marked to where they are; their contact radius
+    /// against a gas particle is their radius and `gas_contact_margin`. Under ranks, this
+    /// rank's spheres and then the other ranks' whose paths come within `reach` of its block
+    /// (collective).
+    pub fn sphere_set(&self, dt: f64, reach: f64, comm: &dyn Comm, out: &mut SphereSet) {
         let p = &self.part;
         out.x0.clear();
         out.vel.clear();
         out.v_end.clear();
         out.radius.clear();
         out.inv_mass.clear();
-        out.id.clone_from(&p.id);
+        out.id.clear();
         for i in 0..p.len() {
-            let x0 = x0_by_id[p.id[i] as usize];
+            let x0 = p.marked(i);
+            out.id.push(p.id[i]);
             out.x0.push(x0);
             out.vel.push(scale(sub(p.x[i], x0), 1.0 / dt));
             out.v_end.push(p.v[i]);
             out.radius.push(p.radius[i] + self.gas_contact_margin);
             out.inv_mass.push(1.0 / p.mass[i]);
+        }
+        if p.is_split() {
+            crate::dem::ranks::share_sphere_set(p, out, dt, reach, comm);
         }
     }
 
@@ -138,13 +147,42 @@ impl DemBody {
     /// redoes them (so a rank must hand a sphere its hits in that order anyway); fixed point
     /// would change the spheres' motion in its last bits (decision D52). The total over all
     /// spheres, a diagnostic, is in fixed point.
+    ///
+    /// Under ranks every rank has every rank's hits: each gives its own spheres theirs, found
+    /// by id, and sums the total of all.
     pub fn take_gas_impulses(&mut self, hits: &[SphereHit]) {
         let mut total = Fixed3::ZERO;
-        for h in hits {
-            self.part.add_impulse(h.sphere as usize, h.impulse);
-            total += h.impulse;
+        if self.part.is_split() {
+            let p = &self.part;
+            let mut index = vec![u32::MAX; p.next_id as usize];
+            for i in 0..p.len() {
+                index[p.id[i] as usize] = i as u32;
+            }
+            for h in hits {
+                let i = index[h.id as usize];
+                if i != u32::MAX {
+                    self.part.add_impulse(i as usize, h.impulse);
+                }
+                total += h.impulse;
+            }
+        } else {
+            for h in hits {
+                self.part.add_impulse(h.sphere as usize, h.impulse);
+                total += h.impulse;
+            }
         }
         self.gas_impulse = add(self.gas_impulse, total.to_vec3());
+    }
+
+    /// The part's terms of the energy ledger (see `Part::energy_terms`), summed over the
+    /// ranks of a split soil (collective then).
+    pub fn energy_terms_on(&self, comm: &dyn Comm, v: &mut Vec<EnergyTerm>) {
+        let e = if self.part.is_split() {
+            crate::dem::ranks::energies_on(&self.part, comm)
+        } else {
+            self.part.energies()
+        };
+        push_energy_terms(&e, v);
     }
 }
 
@@ -171,33 +209,7 @@ impl Part for DemBody {
     }
 
     fn energy_terms(&self, _model: &Model, v: &mut Vec<EnergyTerm>) {
-        let e = self.part.energies();
-        // the same exchange with the gas as the spheres book it, with the gas's impulses of
-        // the last step still to be given as kicks: the difference from the gas's
-        // `to_spheres_J` is the coupling error
-        v.push(term("dem_external_work_J", e.external_work, Role::Detail));
-        v.push(term("dem_pending_kick_J", e.pending_kick, Role::Stored));
-        v.push(term("dem_translational_J", e.translational, Role::Stored));
-        v.push(term("dem_rotational_J", e.rotational, Role::Stored));
-        v.push(term("dem_spring_J", e.spring, Role::Stored));
-        v.push(term(
-            "dem_gravity_potential_J",
-            e.gravity_potential,
-            Role::Stored,
-        ));
-        v.push(term("dem_damping_J", e.damping, Role::Sink));
-        v.push(term("dem_friction_J", e.friction, Role::Sink));
-        v.push(term("dem_rolling_J", e.rolling, Role::Sink));
-        v.push(term("dem_cohesion_J", e.cohesion, Role::Sink));
-        // what the velocity-Verlet kicks give beyond the forces' trapezoidal work, and
-        // what a change of tangential stiffness adds to the springs: not work of a force
-        v.push(term("dem_verlet_J", e.verlet, Role::Source));
-        v.push(term(
-            "dem_stiffness_change_J",
-            e.stiffness_change,
-            Role::Source,
-        ));
-        v.push(term("dem_on_surfaces_J", e.surface_work, Role::Detail));
+        push_energy_terms(&self.part.energies(), v);
     }
 
     fn initial_energy(&self) -> f64 {
@@ -247,6 +259,36 @@ impl Part for DemBody {
         self.frozen = true;
         0.0
     }
+}
+
+/// The soil's terms of the energy ledger from its account `e`, in column order.
+fn push_energy_terms(e: &DemEnergies, v: &mut Vec<EnergyTerm>) {
+    // the same exchange with the gas as the spheres book it, with the gas's impulses of
+    // the last step still to be given as kicks: the difference from the gas's
+    // `to_spheres_J` is the coupling error
+    v.push(term("dem_external_work_J", e.external_work, Role::Detail));
+    v.push(term("dem_pending_kick_J", e.pending_kick, Role::Stored));
+    v.push(term("dem_translational_J", e.translational, Role::Stored));
+    v.push(term("dem_rotational_J", e.rotational, Role::Stored));
+    v.push(term("dem_spring_J", e.spring, Role::Stored));
+    v.push(term(
+        "dem_gravity_potential_J",
+        e.gravity_potential,
+        Role::Stored,
+    ));
+    v.push(term("dem_damping_J", e.damping, Role::Sink));
+    v.push(term("dem_friction_J", e.friction, Role::Sink));
+    v.push(term("dem_rolling_J", e.rolling, Role::Sink));
+    v.push(term("dem_cohesion_J", e.cohesion, Role::Sink));
+    // what the velocity-Verlet kicks give beyond the forces' trapezoidal work, and
+    // what a change of tangential stiffness adds to the springs: not work of a force
+    v.push(term("dem_verlet_J", e.verlet, Role::Source));
+    v.push(term(
+        "dem_stiffness_change_J",
+        e.stiffness_change,
+        Role::Source,
+    ));
+    v.push(term("dem_on_surfaces_J", e.surface_work, Role::Detail));
 }
 
 /// A sphere whose position or velocity is no longer finite has blown up: name it. (Energy

@@ -299,6 +299,10 @@ impl Sim {
         gas.state.particles = mine;
         gas.keys = keys;
         gas.ranked = true;
+        let limit = self.model.case.run.rebalance_imbalance;
+        if let Some(soil) = by_kind(&mut self.state.parts).soil {
+            crate::dem::ranks::split(&mut soil.part, &grid, &d, me, limit);
+        }
         self.ranks = Some(d);
         Ok(())
     }
@@ -328,6 +332,9 @@ impl Sim {
                 &*self.comm,
             );
             ranks::compact(&mut gas.state.particles, &mut gas.keys);
+            if let Some(soil) = by_kind(&mut self.state.parts).soil {
+                crate::dem::ranks::set_gas_ranks(&mut soil.part, &d);
+            }
             self.ranks = Some(d);
             self.rebalances += 1;
         }
@@ -368,25 +375,61 @@ impl Sim {
         &*self.comm
     }
 
-    /// Call `f` with the whole gas in this rank's state, as one process would hold it, on
-    /// rank 0 (the one that writes); the other ranks only send their particles. Collective.
+    /// Call `f` with the whole gas and soil in this rank's state, as one process would hold
+    /// them, on rank 0 (the one that writes); the other ranks only send their particles and
+    /// spheres. Collective.
     pub fn with_whole_gas<R>(&mut self, f: impl FnOnce(&Sim) -> R) -> Option<R> {
         if self.ranks.is_none() {
             return Some(f(self));
         }
         self.gather_shells();
         let gas = self.gas();
-        let whole = ranks::gather_whole(&gas.state.particles, &gas.keys, &*self.comm)?;
+        let whole = ranks::gather_whole(&gas.state.particles, &gas.keys, &*self.comm);
+        let soil = self.whole_soil();
+        let whole = whole?;
         let gas = self.gas_mut();
         let mine = std::mem::replace(&mut gas.state.particles, whole);
         gas.ranked = false;
         let saved = self.ranks.take();
+        let my_soil = self.swap_soil(soil);
         let r = f(self);
+        self.swap_soil(my_soil);
         self.ranks = saved;
         let gas = self.gas_mut();
         gas.state.particles = mine;
         gas.ranked = true;
         Some(r)
+    }
+
+    /// Call `f` with the whole soil in this rank's state on rank 0 (see
+    /// [`Sim::with_whole_gas`]); `None` on the other ranks. Collective under ranks.
+    pub fn with_whole_soil<R>(&mut self, f: impl FnOnce(&Sim) -> R) -> Option<R> {
+        if self.ranks.is_none() {
+            return Some(f(self));
+        }
+        let soil = self.whole_soil();
+        if self.rank() != 0 {
+            return None;
+        }
+        let mine = self.swap_soil(soil);
+        let r = f(self);
+        self.swap_soil(mine);
+        Some(r)
+    }
+
+    /// Under ranks, the whole soil on rank 0 (`None` elsewhere, or without soil).
+    /// Collective.
+    fn whole_soil(&self) -> Option<crate::dem::DemPart> {
+        let d = self.soil().filter(|d| d.part.is_split())?;
+        crate::dem::ranks::gather_whole(&d.part, &*self.comm)
+    }
+
+    /// Put `part` in the soil's place, if both are there; returns what was there.
+    fn swap_soil(&mut self, part: Option<crate::dem::DemPart>) -> Option<crate::dem::DemPart> {
+        let (Some(part), Some(d)) = (part, by_kind(&mut self.state.parts).soil) else {
+            return None;
+        };
+        Some(std::mem::replace(&mut d.part, part))
     }
 
     /// The run of `case` continued from a saved state. The model is built around the
@@ -510,6 +553,8 @@ impl Sim {
             match p {
                 // the gas's energy is a sum over every rank's particles
                 AnyPart::Gas(g) => g.energy_terms_on(&self.model, &*self.comm, &mut v),
+                // and a split soil's over every rank's spheres
+                AnyPart::Soil(d) => d.energy_terms_on(&*self.comm, &mut v),
                 _ => p.part().energy_terms(&self.model, &mut v),
             }
         }
@@ -731,15 +776,24 @@ impl Sim {
             return Ok(());
         };
         let clock = Instant::now();
-        let sphere_x0 = if gas { d.positions_by_id() } else { vec![] };
+        let comm = &*self.comm;
+        let sent = comm.stats();
+        // a particle of this rank starts the drift in its block and moves at most the
+        // fastest particle's speed, or more after rebounds off surfaces moving towards it:
+        // three times the fastest particle's path holds surfaces up to that speed
+        let reach = 3.0 * parts.gas.state.v_max * dt;
         let mut structures = parts.structures();
-        d.advance(dt, &mut structures, shell_x0)
+        d.advance(dt, &mut structures, shell_x0, comm)
             .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
         if gas {
-            d.sphere_set(&sphere_x0, dt, &mut self.spheres.set);
+            let set = &mut self.spheres.set;
+            d.sphere_set(dt, reach, comm, set);
             self.spheres
                 .lists
-                .update(&self.model.grid, &self.spheres.set, &d.part.id, dt);
+                .update(&self.model.grid, set, &set.id, dt);
+        }
+        if d.part.is_split() {
+            self.comm_log.since("soil", comm, sent);
         }
         self.state
             .clock
@@ -810,13 +864,7 @@ impl Sim {
             shells: parts.shells,
             rigid: parts.rigid,
         };
-        book_hits(
-            &mut tally,
-            gas,
-            loaded,
-            &self.spheres.set,
-            &mut self.state.sensor_impulse,
-        );
+        book_hits(&mut tally, gas, loaded, &mut self.state.sensor_impulse);
         if !model.inflows.is_empty() {
             let admissible = |x: Vec3| surfaces.admissible(x);
             gas.inject(
@@ -951,21 +999,15 @@ struct Loaded<'a> {
 /// Book a drift's hits for what they load, in a fixed order: the spheres' hits replayed
 /// (which sets their particles' final velocities), the sensors, the spheres, the shells'
 /// nodes and held elements, the rigid bodies.
-fn book_hits(
-    tally: &mut DriftTally,
-    gas: &mut GasPart,
-    parts: Loaded,
-    set: &SphereSet,
-    sensor_impulse: &mut [f64],
-) {
+fn book_hits(tally: &mut DriftTally, gas: &mut GasPart, parts: Loaded, sensor_impulse: &mut [f64]) {
     if !tally.sphere_hits.is_empty() {
         let vel = &mut gas.state.particles.vel;
         let replay = crate::couple::spheres::replay_hits;
         // under ranks, every rank replays every rank's hits alike and keeps its particles'
         let de = match &mut tally.hitters {
-            None => replay(&mut tally.sphere_hits, set, vel),
+            None => replay(&mut tally.sphere_hits, vel),
             Some(h) => {
-                let de = replay(&mut tally.sphere_hits, set, &mut h.vel);
+                let de = replay(&mut tally.sphere_hits, &mut h.vel);
                 h.write_back(vel);
                 de
             }
