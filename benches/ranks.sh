@@ -4,7 +4,7 @@
 # build on 1 rank (1 and 2 threads) and on 2 ranks of 1 thread, ROUNDS times in turn; then the
 # 150 mm air blast at RESOLUTION (2: 100k/850k particles in the whole plate) to AIR_END, on 1
 # process of 1 and 2 threads, 1 rank of 1 thread and 2 ranks of 1 thread, with the ranks'
-# comm_stats.json kept in OUT. Needs both builds (scripts/test_ranks.sh makes the MPI one).
+# comm_stats.json kept in OUT; with PACKING, the coarse buried case too (below). Needs both builds (scripts/test_ranks.sh makes the MPI one).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SERIAL=${SERIAL:-$PWD/target/release/brisance}
@@ -32,3 +32,12 @@ $SERIAL run $case --out "$OUT/ab_2t" --threads 2 "${options[@]}"; echo "  one pr
 $MPIRUN -np 1 "$MPI" run $case --out "$OUT/ab_1r" --threads 1 "${options[@]}"; echo "  1 rank, 1 thread:        $(wall "$OUT/ab_1r")"
 $MPIRUN -np 2 "$MPI" run $case --out "$OUT/ab_2r" --threads 1 "${options[@]}"; echo "  2 ranks x 1 thread:      $(wall "$OUT/ab_2r")"
 for d in ab_1r ab_2r; do cmp "$OUT/ab_1t/energy.csv" "$OUT/$d/energy.csv" && echo "  $d: energy.csv as one process's"; done
+# the coarse DOB 50 wet case (its box packed once: PACKING=FILE) on one process of one thread
+# and on 2 ranks of 1 thread, for the soil's part of benches/scaling_model.py
+if [ -n "${PACKING:-}" ]; then
+    bur=(examples/buried_m46/dob50_wet.toml --set output.vtk=false --set "dem.packing=$PACKING" --quiet --force)
+    echo "buried DOB 50 wet, coarse"
+    $SERIAL run "${bur[@]}" --out "$OUT/bur_1t" --threads 1; echo "  one process, 1 thread:   $(wall "$OUT/bur_1t")"
+    $MPIRUN -np 2 "$MPI" run "${bur[@]}" --out "$OUT/bur_2r" --threads 1; echo "  2 ranks x 1 thread:      $(wall "$OUT/bur_2r")"
+    cmp "$OUT/bur_1t/energy.csv" "$OUT/bur_2r/energy.csv" && echo "  bur_2r: energy.csv as one process's"
+fi

@@ -22,6 +22,18 @@ The model, per gas step and rank, on a network of latency ALPHA and bandwidth BE
   migration and halo bytes scale with a block's faces against other blocks: one cut across
   the domain at 2 ranks, six faces of a cube of 1/P of it at P (the domain taken as a cube);
   the hits on the plate are the whole run's, gathered by every rank whatever P.
+
+The soil (optional inputs, written by `benches/ranks.sh` when PACKING names the coarse DOB 50
+wet box: bur_1t/summary.json on one process of one thread, bur_2r/ on 2 ranks), per DEM
+sub-step and rank:
+  compute   the DEM's time per sphere sub-step over the rank's share of the spheres, and
+            half as much for each ghost (a ghost evaluates only its pairs with own spheres);
+            the ghosts a fraction of the own spheres measured at 2 ranks (one cut, from the
+            bytes of their refresh), at P six faces of a cube of 1/P of the domain (the
+            fraction grows as P^(1/3));
+  exchange  the ghosts' refresh (an all-to-all of 120 bytes a ghost), the stale flag and the
+            mesh's forces (two all-gathers); the builds of the lists and the gas's spheres near
+            another block, once a gas step, are left out.
 """
 import json
 import math
@@ -148,6 +160,51 @@ def main():
             row.append(f"{p}: {t1 / tp:5.1%}")
         label = "neighbour" if neighbours else "all-to-all"
         print(f"weak, free air {share:.0f} particles a rank, {label} exchange: " + ", ".join(row))
+    soil_projection()
+
+
+def soil_projection():
+    """Strong scaling of the DEM stage of a buried case from the coarse DOB 50 wet runs, at the
+    paper's resolution (8 times the spheres of the 11 mm box, in the whole model)."""
+    try:
+        one = load("bur_1t/summary.json")
+        two = load("bur_2r/comm_stats.json")
+    except FileNotFoundError:
+        print("soil: no buried runs in OUT (run benches/ranks.sh with PACKING set)")
+        return
+    dem = one["dem"]
+    t_sphere = one["timing_s"]["dem"] / dem["sphere_steps"]
+    substeps, spheres = dem["substeps"], dem["spheres"]
+    ranks = two["per_rank"]
+    # what a rank sent in the DEM's sub-steps: most of it the ghosts' refresh, 120 bytes a
+    # ghost and sub-step
+    sub = sum(r["phases"]["soil sub-steps"]["bytes_sent"] for r in ranks) / len(ranks)
+    ghosts2 = sub / substeps / 120 / (spheres / len(ranks))
+    print(f"soil, measured: {t_sphere * 1e6:.2f} us a sphere sub-step on one thread, "
+          f"{spheres} spheres, {substeps} sub-steps; on 2 ranks {sub / substeps:.0f} bytes a "
+          f"rank and sub-step, ghosts about {ghosts2:.2f} of a rank's own spheres")
+    scale = 8
+    n = spheres * scale
+    # the ghost layer is a fixed number of sphere diameters: at half the diameter it is half
+    # as thick against the box
+    f2 = ghosts2 / scale ** (1 / 3)
+
+    def sub_step(p, neighbours):
+        if p == 1:
+            return t_sphere * n
+        f = f2 if p == 2 else 3 * f2 * p ** (1 / 3)
+        own = n / p
+        t = t_sphere * own * (1 + 0.5 * f)
+        # the ghosts' refresh, then the stale flag and the mesh's forces
+        t += alltoall(p, 120 * own * f, neighbours) + 2 * allgather(p, 64 * (p - 1))
+        return t
+
+    for neighbours in (False, True):
+        row = [f"{p}: {sub_step(1, neighbours) / (p * sub_step(p, neighbours)):5.1%}"
+               for p in (8, 64, 512)]
+        label = "neighbour" if neighbours else "all-to-all"
+        print(f"strong, the DEM of a buried case at the paper's resolution ({n} spheres), "
+              f"{label} exchange: " + ", ".join(row))
 
 
 if __name__ == "__main__":
