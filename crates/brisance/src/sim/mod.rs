@@ -785,6 +785,11 @@ impl Sim {
         let mut structures = parts.structures();
         d.advance(dt, &mut structures, shell_x0, comm)
             .map_err(|m| RunError::Unstable(format!("{m} (at t = {t1:.6e} s)")))?;
+        let ranked = d.part.is_split();
+        if ranked {
+            self.comm_log.since("soil sub-steps", comm, sent);
+        }
+        let sent = comm.stats();
         if gas {
             let set = &mut self.spheres.set;
             d.sphere_set(dt, reach, comm, set);
@@ -792,8 +797,8 @@ impl Sim {
                 .lists
                 .update(&self.model.grid, set, &set.id, dt);
         }
-        if d.part.is_split() {
-            self.comm_log.since("soil", comm, sent);
+        if ranked {
+            self.comm_log.since("soil for the gas", comm, sent);
         }
         self.state
             .clock
