@@ -730,31 +730,15 @@ impl DemPart {
 
     /// A part of no spheres with this one's law, walls and clock.
     fn empty_like(&self) -> DemPart {
-        DemPart {
-            id: vec![],
-            x: vec![],
-            v: vec![],
-            omega: vec![],
-            radius: vec![],
-            mass: vec![],
-            inertia: vec![],
-            force: vec![],
-            torque: vec![],
-            impulse: vec![],
-            history: History::default(),
-            tally: vec![],
-            gravity: self.gravity,
-            material: self.material,
-            contact: self.contact,
-            walls: self.walls.clone(),
-            time: self.time,
-            steps: self.steps,
-            last_step: self.last_step,
-            sphere_steps: 0,
-            next_id: self.next_id,
-            forces_current: self.forces_current,
-            work: Default::default(),
-        }
+        let mut p = DemPart::new(self.material, self.contact, self.gravity)
+            .expect("the law of a part already made");
+        p.walls.clone_from(&self.walls);
+        p.time = self.time;
+        p.steps = self.steps;
+        p.last_step = self.last_step;
+        p.next_id = self.next_id;
+        p.forces_current = self.forces_current;
+        p
     }
 
     fn body_of_radius(&self, r: f64) -> Body {

@@ -242,21 +242,69 @@ pub(super) fn refresh_ghosts(part: &mut DemPart, comm: &dyn Comm) {
     debug_assert_eq!(k, part.x.len(), "a ghost for every sphere sent");
 }
 
-/// A sphere moving to another rank: all it carries.
+/// A sphere as it leaves its rank, for another rank or for the whole part on rank 0: its
+/// columns and its contacts.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Migrant {
+struct Sphere {
     id: u64,
-    /// Position, velocity, spin, force, torque, pending impulse, predicted velocity and
-    /// spin, and the marked position.
-    state: [Vec3; 9],
+    /// Position, velocity, spin, force, torque and pending impulse.
+    state: [Vec3; 6],
     radius: f64,
     mass: f64,
     inertia: f64,
     tally: Tally,
-    /// Its own skin for the next list (0: the common one).
-    skin: f64,
     entries: Vec<Entry>,
     surface_forces: Vec<Vec3>,
+}
+
+impl Sphere {
+    /// Sphere `i` of `part` (the springs parked).
+    fn of(part: &DemPart, i: usize) -> Sphere {
+        Sphere {
+            id: part.id[i],
+            state: [
+                part.x[i],
+                part.v[i],
+                part.omega[i],
+                part.force[i],
+                part.torque[i],
+                part.impulse[i],
+            ],
+            radius: part.radius[i],
+            mass: part.mass[i],
+            inertia: part.inertia[i],
+            tally: part.tally[i],
+            entries: part.history.sphere(i),
+            surface_forces: part.history.surface_forces(i).to_vec(),
+        }
+    }
+
+    /// Append it to `part`'s columns (the springs parked; the scratch is the caller's).
+    fn push_onto(self, part: &mut DemPart) {
+        let [x, v, w, f, t, j] = self.state;
+        part.id.push(self.id);
+        part.x.push(x);
+        part.v.push(v);
+        part.omega.push(w);
+        part.force.push(f);
+        part.torque.push(t);
+        part.impulse.push(j);
+        part.radius.push(self.radius);
+        part.mass.push(self.mass);
+        part.inertia.push(self.inertia);
+        part.tally.push(self.tally);
+        part.history.push(&self.entries, &self.surface_forces);
+    }
+}
+
+/// A sphere moving to another rank: all it carries.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Migrant {
+    sphere: Sphere,
+    /// The predicted velocity and spin, and the marked position.
+    scratch: [Vec3; 3],
+    /// Its own skin for the next list (0: the common one).
+    skin: f64,
 }
 
 /// A ghost as its rank first sends it: its state, its body, its skin, and the springs of
@@ -343,25 +391,9 @@ fn migrate(part: &mut DemPart, skins: Vec<f64>, comm: &dyn Comm) -> Vec<f64> {
         let w = &part.work;
         let mark = if marked { w.mark[i] } else { part.x[i] };
         to[r].push(Migrant {
-            id: part.id[i],
-            state: [
-                part.x[i],
-                part.v[i],
-                part.omega[i],
-                part.force[i],
-                part.torque[i],
-                part.impulse[i],
-                w.v_pred[i],
-                w.w_pred[i],
-                mark,
-            ],
-            radius: part.radius[i],
-            mass: part.mass[i],
-            inertia: part.inertia[i],
-            tally: part.tally[i],
+            sphere: Sphere::of(part, i),
+            scratch: [w.v_pred[i], w.w_pred[i], mark],
             skin,
-            entries: part.history.sphere(i),
-            surface_forces: part.history.surface_forces(i).to_vec(),
         });
     }
     let got: Vec<Vec<Migrant>> = exchange(comm, &to);
@@ -370,19 +402,8 @@ fn migrate(part: &mut DemPart, skins: Vec<f64>, comm: &dyn Comm) -> Vec<f64> {
         part.reorder(&keep);
     }
     for m in got.into_iter().flatten() {
-        let [x, v, w, f, t, j, vp, wp, mark] = m.state;
-        part.id.push(m.id);
-        part.x.push(x);
-        part.v.push(v);
-        part.omega.push(w);
-        part.force.push(f);
-        part.torque.push(t);
-        part.impulse.push(j);
-        part.radius.push(m.radius);
-        part.mass.push(m.mass);
-        part.inertia.push(m.inertia);
-        part.tally.push(m.tally);
-        part.history.push(&m.entries, &m.surface_forces);
+        m.sphere.push_onto(part);
+        let [vp, wp, mark] = m.scratch;
         let wk = &mut part.work;
         wk.v_pred.push(vp);
         wk.w_pred.push(wp);
@@ -528,67 +549,24 @@ pub fn share_sphere_set(
     }
 }
 
-/// One sphere as the whole part gathers it: its columns and contacts.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Whole {
-    id: u64,
-    state: [Vec3; 6],
-    radius: f64,
-    mass: f64,
-    inertia: f64,
-    tally: Tally,
-    entries: Vec<Entry>,
-    surface_forces: Vec<Vec3>,
-}
-
 /// The whole soil, as one process would hold it (the spheres in id order), on rank 0;
 /// `None` on the other ranks, which send it their spheres. Collective.
 pub fn gather_whole(part: &DemPart, comm: &dyn Comm) -> Option<DemPart> {
-    let mine: Vec<Whole> = (0..part.len())
-        .map(|i| Whole {
-            id: part.id[i],
-            state: [
-                part.x[i],
-                part.v[i],
-                part.omega[i],
-                part.force[i],
-                part.torque[i],
-                part.impulse[i],
-            ],
-            radius: part.radius[i],
-            mass: part.mass[i],
-            inertia: part.inertia[i],
-            tally: part.tally[i],
-            entries: part.history.sphere(i),
-            surface_forces: part.history.surface_forces(i).to_vec(),
-        })
-        .collect();
-    let mut to: Vec<(u64, Vec<Whole>)> = vec![(0, vec![]); comm.size()];
+    let mine: Vec<Sphere> = (0..part.len()).map(|i| Sphere::of(part, i)).collect();
+    let mut to: Vec<(u64, Vec<Sphere>)> = vec![(0, vec![]); comm.size()];
     to[0] = (part.sphere_steps, mine);
-    let got: Vec<(u64, Vec<Whole>)> = exchange(comm, &to);
+    let got: Vec<(u64, Vec<Sphere>)> = exchange(comm, &to);
     if comm.rank() != 0 {
         return None;
     }
     let sphere_steps = got.iter().map(|g| g.0).sum();
-    let mut all: Vec<Whole> = got.into_iter().flat_map(|g| g.1).collect();
+    let mut all: Vec<Sphere> = got.into_iter().flat_map(|g| g.1).collect();
     all.sort_by_key(|w| w.id);
     let mut whole = part.empty_like();
     whole.sphere_steps = sphere_steps;
     whole.work.verlet.builds = part.work.verlet.builds;
     for w in all {
-        let [x, v, o, f, t, j] = w.state;
-        whole.id.push(w.id);
-        whole.x.push(x);
-        whole.v.push(v);
-        whole.omega.push(o);
-        whole.force.push(f);
-        whole.torque.push(t);
-        whole.impulse.push(j);
-        whole.radius.push(w.radius);
-        whole.mass.push(w.mass);
-        whole.inertia.push(w.inertia);
-        whole.tally.push(w.tally);
-        whole.history.push(&w.entries, &w.surface_forces);
+        w.push_onto(&mut whole);
     }
     Some(whole)
 }
