@@ -24,8 +24,8 @@ The model, per gas step and rank, on a network of latency ALPHA and bandwidth BE
   the hits on the plate are the whole run's, gathered by every rank whatever P.
 
 The soil (optional inputs, written by `benches/ranks.sh` when PACKING names the coarse DOB 50
-wet box: bur_1t/summary.json on one process of one thread, bur_2r/ on 2 ranks), per DEM
-sub-step and rank:
+wet box: bur_1t/summary.json on one process of one thread, bur_2r/comm_stats.json on 2
+ranks), per DEM sub-step and rank, for spheres of half the diameter (the paper's sand):
   compute   the DEM's time per sphere sub-step over the rank's share of the spheres, and
             half as much for each ghost (a ghost evaluates only its pairs with own spheres);
             the ghosts a fraction of the own spheres measured at 2 ranks (one cut, from the
@@ -165,7 +165,8 @@ def main():
 
 def soil_projection():
     """Strong scaling of the DEM stage of a buried case from the coarse DOB 50 wet runs, at the
-    paper's resolution (8 times the spheres of the 11 mm box, in the whole model)."""
+    paper's resolution (spheres of half the diameter: 8 times the 11 mm box's, in the same
+    quarter model)."""
     try:
         one = load("bur_1t/summary.json")
         two = load("bur_2r/comm_stats.json")
@@ -203,7 +204,8 @@ def soil_projection():
         row = [f"{p}: {sub_step(1, neighbours) / (p * sub_step(p, neighbours)):5.1%}"
                for p in (8, 64, 512)]
         label = "neighbour" if neighbours else "all-to-all"
-        print(f"strong, the DEM of a buried case at the paper's resolution ({n} spheres), "
+        print(f"strong, the DEM of a buried case at the paper's resolution ({n} spheres, the "
+              f"quarter model), "
               f"{label} exchange: " + ", ".join(row))
 
 
