@@ -15,9 +15,9 @@
 //!   partners' ids, as one process does.
 //! - **The list is rebuilt by every rank at once**, when any rank's list is stale. The
 //!   grid is then cut again if one rank holds too many spheres, the spheres move to the
-//!   rank of their new cell with everything they carry (their
-//!   state, their energy account, their springs and surface contacts, keyed by ids), the
-//!   own spheres are sorted into cell order, and the ghosts are sent again.
+//!   rank of their new cell with everything they carry (their state, their energy account,
+//!   their springs and surface contacts, keyed by ids), the own spheres are sorted into
+//!   cell order, and the ghosts are sent again.
 //! - **The meshes' reactions** of every rank are gathered and summed on every rank in
 //!   (wall, triangle, sphere id) order; the energies are exact sums over the ranks; the
 //!   stable step comes from every rank's extremes.
