@@ -294,8 +294,9 @@ fn a_checkpoint_at_three_ranks_resumes_at_two() {
     }
 }
 
-/// A charge buried in wet sand under a plate: the gas of every rank hits the spheres, whose
-/// hits are replayed in one order on every rank, and the sand loads the plate. The same at
+/// A charge buried in wet sand under a plate: the sand split among the ranks (ghost spheres
+/// across the cuts, spheres moving between ranks), the gas of every rank hitting the spheres,
+/// whose hits are replayed in one order on every rank, and the sand loading the plate. The same at
 /// 1 to 4 ranks; a checkpoint written at 3 ranks in mid-blast resumes at 2 to the
 /// straight run's histories (the spheres' contact springs travel in it).
 #[test]

@@ -275,9 +275,9 @@ impl Sim {
     /// Under several ranks, keep this rank's share of the gas, which every rank has set up
     /// whole (the seeding, or the checkpoint): the cells cut among the ranks by their
     /// particles (`parallel::rcb`), and each rank's particles keyed by their place in the
-    /// whole. The soil, the rigid bodies and the shells' nodes stay whole on every rank
-    /// (each rank steps its share of the shells' elements), their loads gathered from every
-    /// rank and applied in one order.
+    /// whole; and its share of the soil, by a cut of its own (`dem::ranks`). The rigid
+    /// bodies and the shells' nodes stay whole on every rank (each rank steps its share of
+    /// the shells' elements), their loads gathered from every rank and applied in one order.
     fn split_among_ranks(&mut self) -> Result<(), RunError> {
         let ranks = self.comm.size();
         if ranks == 1 {
