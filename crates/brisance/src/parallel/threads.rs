@@ -15,6 +15,7 @@ struct Shared {
 /// One rank of a group of threads.
 pub struct ThreadRank {
     rank: usize,
+    size: usize,
     shared: Arc<Shared>,
     collectives: Cell<u64>,
 }
@@ -29,6 +30,7 @@ impl ThreadRank {
         (0..size)
             .map(|rank| ThreadRank {
                 rank,
+                size,
                 shared: shared.clone(),
                 collectives: Cell::new(0),
             })
