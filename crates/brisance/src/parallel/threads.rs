@@ -44,11 +44,7 @@ impl Comm for ThreadRank {
     }
 
     fn size(&self) -> usize {
-        self.shared
-            .slots
-            .lock()
-            .expect("a rank's thread panicked")
-            .len()
+        self.size
     }
 
     fn all_gather(&self, bytes: &[u8]) -> Vec<Vec<u8>> {
