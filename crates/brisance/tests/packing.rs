@@ -365,3 +365,45 @@ fn statistics_of_a_cubic_lattice() {
     assert!((s.radius[0] - r).abs() < 1e-15 && s.radius[1] < 1e-15);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The packing does not depend on how its spheres are stored (the standard the runs meet,
+/// decision D52): the small box of 3 mm spheres around its charge, packed under 100 g (the
+/// deposition, the unloading under the column's drag, the cut and the settling), comes out
+/// the same, sphere by sphere by id, bit for bit, with its spheres stored in a random order
+/// after the start and after the cut; and so do its steps and its statistics.
+#[test]
+fn a_packing_is_the_same_for_any_storage_order() {
+    let dir = scratch("storage-order");
+    let text = SMALL
+        .replace("{packing}", &dir.join("unused.csv").display().to_string())
+        .replace("{soil_max_x}", "0.03")
+        .replace("{seed}", "3")
+        .replace("radius = \"3 mm\"", "radius = \"3 mm\"\npacking_gravity_factor = 100")
+        .replace("shape = \"sphere\", center = [0.03, 0.03, 0.04]", "shape = \"cylinder\", center = [0.03, 0.03, -0.01], axis = [0, 0, 1], length = \"10 mm\"");
+    let case =
+        load_str(&text, "small.toml", &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
+    let by_id = |p: &brisance::dem::DemPart| {
+        let mut s: Vec<(u64, [f64; 3], f64)> = (0..p.len())
+            .map(|i| (p.id[i], p.x[i], p.radius[i]))
+            .collect();
+        s.sort_unstable_by_key(|e| e.0);
+        s
+    };
+    let (straight, report) = brisance::sim::packing::pack(&case, &mut |_, _, _| {}).unwrap();
+    assert!(
+        report.at_rest && report.statistics.spheres > 200,
+        "{report:?}"
+    );
+    let (shuffled, other) =
+        brisance::sim::packing::pack_shuffled(&case, &mut |_, _, _| {}, 11).unwrap();
+    assert_eq!(report.steps, other.steps);
+    assert_eq!(
+        report.statistics.packing_fraction.to_bits(),
+        other.statistics.packing_fraction.to_bits()
+    );
+    assert!(
+        by_id(&straight.part) == by_id(&shuffled.part),
+        "the spheres differ"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -11,6 +11,7 @@
 
 use crate::case::{Case, Dem};
 use crate::dem::{ContactModel, TriangleMesh, Wall, WallShape};
+use crate::fixed::{Fixed, Fixed3};
 use crate::geometry::{add, cross, dot, normalized, scale, Shape, Vec3};
 use crate::part::soil::DemBody;
 use std::f64::consts::PI;
@@ -137,6 +138,25 @@ pub fn pack(
     case: &Case,
     progress: &mut dyn FnMut(&str, f64, f64),
 ) -> Result<(DemBody, PackingReport), String> {
+    pack_stored(case, progress, None)
+}
+
+/// [`pack`] with the spheres stored in a random order (`seed`) after the start and after
+/// the cut: for the tests that the packing does not depend on the storage order.
+#[doc(hidden)]
+pub fn pack_shuffled(
+    case: &Case,
+    progress: &mut dyn FnMut(&str, f64, f64),
+    seed: u64,
+) -> Result<(DemBody, PackingReport), String> {
+    pack_stored(case, progress, Some(seed))
+}
+
+fn pack_stored(
+    case: &Case,
+    progress: &mut dyn FnMut(&str, f64, f64),
+    shuffle: Option<u64>,
+) -> Result<(DemBody, PackingReport), String> {
     let d: &Dem = case.dem.as_ref().ok_or("the case has no [dem] table")?;
     let soil = &d.soil;
     let volume = super::setup::soil::soil_volume(case, d);
@@ -164,6 +184,9 @@ pub fn pack(
     let clock = std::time::Instant::now();
     let passes = place_spheres(case, d, &mut body, count, top)?;
     let start = (passes, clock.elapsed().as_secs_f64());
+    if let Some(seed) = shuffle {
+        body.shuffle_storage(seed);
+    }
     let schedule = Schedule::new(d, &body, top, grain * 4.0 / 3.0 * PI * mean_r3);
     let (mut deposition_time, mut deposited) = schedule.deposit(&mut body, progress);
     if schedule.factor > 1.0 {
@@ -173,10 +196,16 @@ pub fn pack(
     }
     // cut flat at the surface, restore the laws and the walls, settle again
     let deposition_steps = body.part.steps;
-    let keep: Vec<u32> = (0..body.part.len() as u32)
+    // (in id order: the settled box's ids, and with them the order its sums are taken
+    // in, do not depend on where the sorts left the spheres in memory)
+    let mut keep: Vec<u32> = (0..body.part.len() as u32)
         .filter(|&i| body.part.x[i as usize][2] <= soil.max[2])
         .collect();
+    keep.sort_unstable_by_key(|&i| body.part.id[i as usize]);
     body = rebuilt(case, &body, &keep, sphere_law)?;
+    if let Some(seed) = shuffle {
+        body.shuffle_storage(seed + 1);
+    }
     let (settling_time, settled) = schedule.settle(&mut body, progress);
     let p = &body.part;
     let statistics = statistics(case, d, &p.x, &p.radius);
@@ -375,7 +404,8 @@ impl Settling {
 /// contacts' dashpots, acting on relative velocities only, hardly damp, die in a few
 /// periods; a sphere's own motion relative to its slab (a sphere falling onto its support)
 /// is not slowed. The kinetic energy it takes is booked as external work, so the part's
-/// energy account still closes. Sums in index order: the same for any thread count.
+/// energy account still closes. The slabs' momenta and masses are sums in fixed point
+/// (`crate::fixed`): the same for any order of the spheres in memory and any thread count.
 fn column_drag(part: &mut crate::dem::DemPart, (bottom, slab): (f64, f64), x: f64) {
     let c = 1.0 - (-x).exp();
     let slab_of = |z: f64| ((z - bottom) / slab).max(0.0) as usize;
@@ -384,12 +414,16 @@ fn column_drag(part: &mut crate::dem::DemPart, (bottom, slab): (f64, f64), x: f6
         .max()
         .unwrap_or(0)
         + 1;
-    let mut momentum = vec![([0.0; 3], 0.0); n];
+    let mut sums = vec![(Fixed3::ZERO, Fixed::ZERO); n];
     for i in 0..part.len() {
-        let (p, m) = &mut momentum[slab_of(part.x[i][2])];
-        *p = add(*p, scale(part.v[i], part.mass[i]));
+        let (p, m) = &mut sums[slab_of(part.x[i][2])];
+        *p += scale(part.v[i], part.mass[i]);
         *m += part.mass[i];
     }
+    let momentum: Vec<(Vec3, f64)> = sums
+        .iter()
+        .map(|(p, m)| (p.to_vec3(), m.to_f64()))
+        .collect();
     for i in 0..part.len() {
         let (p, m) = momentum[slab_of(part.x[i][2])];
         let dv = scale(p, -c / m);
@@ -409,9 +443,10 @@ fn column_drag(part: &mut crate::dem::DemPart, (bottom, slab): (f64, f64), x: f6
 /// of the column's slow mode measured under the drag gave about 27 ms.
 fn column_period(part: &crate::dem::DemPart, height: f64, gravity: f64) -> f64 {
     use crate::dem::{LinearStiffness, Normal};
+    // (sums in fixed point: the same for any order of the spheres)
     let n = part.len().max(1) as f64;
-    let r = part.radius.iter().sum::<f64>() / n;
-    let m = part.mass.iter().sum::<f64>() / n;
+    let r = part.radius.iter().copied().sum::<Fixed>().to_f64() / n;
+    let m = part.mass.iter().copied().sum::<Fixed>().to_f64() / n;
     let mat = &part.material;
     let nu = mat.poisson_ratio;
     let c = &part.contact;

@@ -4,6 +4,7 @@
 
 use crate::case::{Case, Dem};
 use crate::dem::cells::Cells;
+use crate::fixed::Fixed;
 use crate::geometry::{dot, sub, Vec3};
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -33,9 +34,11 @@ pub struct PackingStatistics {
 pub fn statistics(case: &Case, d: &Dem, x: &[Vec3], radius: &[f64]) -> PackingStatistics {
     let n = x.len();
     let volume = crate::sim::setup::soil::soil_volume(case, d);
-    let sphere_volume: f64 = radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)).sum();
-    let mean = radius.iter().sum::<f64>() / n.max(1) as f64;
-    let var = radius.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n.max(1) as f64;
+    // sums in fixed point, here and below: the same for any order of the spheres
+    let sum = |terms: &mut dyn Iterator<Item = f64>| terms.sum::<Fixed>().to_f64();
+    let sphere_volume = sum(&mut radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)));
+    let mean = sum(&mut radius.iter().copied()) / n.max(1) as f64;
+    let var = sum(&mut radius.iter().map(|r| (r - mean).powi(2))) / n.max(1) as f64;
     let (least, largest) = radius
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
@@ -149,9 +152,10 @@ fn profile(case: &Case, d: &Dem, x: &[Vec3], radius: &[f64]) -> Vec<(f64, f64, f
     (0..PROFILE_SLABS)
         .map(|j| {
             let (z1, z2) = (s.min[2] + j as f64 * dz, s.min[2] + (j + 1) as f64 * dz);
-            let v: f64 = (0..x.len())
+            let v = (0..x.len())
                 .map(|i| sphere_slice(x[i][2], radius[i], z1, z2))
-                .sum();
+                .sum::<Fixed>()
+                .to_f64();
             (z1, z2, v / (area * dz - cavity[j]))
         })
         .collect()
