@@ -367,8 +367,9 @@ fn statistics_of_a_cubic_lattice() {
 }
 
 /// The packing does not depend on how its spheres are stored (the standard the runs meet,
-/// decision D52): the small box of 3 mm spheres around its charge, packed under 100 g (the
-/// deposition, the unloading under the column's drag, the cut and the settling), comes out
+/// decision D52): a 30 x 60 x 30 mm box of 3 mm spheres (257) with a cylinder charge buried
+/// at its x face, packed under 100 g (the deposition, the unloading under the column's
+/// drag, the cut and the settling), comes out
 /// the same, sphere by sphere by id, bit for bit, with its spheres stored in a random order
 /// after the start and after the cut; and so do its steps and its statistics.
 #[test]
