@@ -35,10 +35,18 @@ pub fn statistics(case: &Case, d: &Dem, x: &[Vec3], radius: &[f64]) -> PackingSt
     let n = x.len();
     let volume = crate::sim::setup::soil::soil_volume(case, d);
     // sums in fixed point, here and below: the same for any order of the spheres
-    let sum = |terms: &mut dyn Iterator<Item = f64>| terms.sum::<Fixed>().to_f64();
-    let sphere_volume = sum(&mut radius.iter().map(|r| 4.0 / 3.0 * PI * r.powi(3)));
-    let mean = sum(&mut radius.iter().copied()) / n.max(1) as f64;
-    let var = sum(&mut radius.iter().map(|r| (r - mean).powi(2))) / n.max(1) as f64;
+    let sphere_volume = radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * PI * r.powi(3))
+        .sum::<Fixed>()
+        .to_f64();
+    let mean = radius.iter().copied().sum::<Fixed>().to_f64() / n.max(1) as f64;
+    let var = radius
+        .iter()
+        .map(|r| (r - mean).powi(2))
+        .sum::<Fixed>()
+        .to_f64()
+        / n.max(1) as f64;
     let (least, largest) = radius
         .iter()
         .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
